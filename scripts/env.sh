@@ -1,0 +1,17 @@
+# Source this file to get the project's ROS 2 environment in a shell:
+#   source scripts/env.sh
+# It activates .venv (rclpy and the ros-jazzy wheels), points the ament index at the venv,
+# sources the colcon workspace and keeps DDS discovery on this machine.
+_tt_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+# shellcheck disable=SC1091
+. "$_tt_root/.venv/bin/activate"
+export AMENT_PREFIX_PATH="$_tt_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$_tt_root/.venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export MPLBACKEND="${MPLBACKEND:-Agg}"
+if [ -f "$_tt_root/ros2_ws/install/setup.bash" ]; then
+  # shellcheck disable=SC1091
+  . "$_tt_root/ros2_ws/install/setup.bash"
+fi
+unset _tt_root

@@ -1,0 +1,91 @@
+"""Start the whole tactile graph (simulator, feature node, learner) as separate processes.
+
+The command-line twin of ``ros2 launch tactile_bringup tactile_graph.launch.py`` for machines
+without the ros2 CLI. Ctrl-C or SIGTERM stops every node cleanly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import signal
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from types import FrameType
+
+from tactile_bringup.supervisor import ProcessSpec, Supervisor
+
+NODES: tuple[tuple[str, str], ...] = (
+    ("biotac_driver_sim", "biotac_sim_node"),
+    ("texture_features", "texture_features_node"),
+    ("transfer_learner", "transfer_learner_node"),
+)
+
+
+def executable(package: str, name: str) -> str:
+    """Path of a node executable as `ros2 run` finds it (install/<pkg>/lib/<pkg>/<exe>)."""
+    for prefix in _ament_prefixes():
+        candidate = prefix / "lib" / package / name
+        if candidate.is_file():
+            return str(candidate)
+    found = shutil.which(name)
+    if found is None:
+        raise FileNotFoundError(
+            f"executable {name!r} of package {package!r} not found; source scripts/env.sh "
+            "after `make build`"
+        )
+    return found
+
+
+def _ament_prefixes() -> list[Path]:
+    import os
+
+    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+
+
+def graph_specs(params_file: str | None, extra: Sequence[str]) -> list[ProcessSpec]:
+    """The three node processes, each given the same parameters file and --ros-args."""
+    ros_args: list[str] = []
+    if params_file:
+        ros_args += ["--params-file", params_file]
+    ros_args += list(extra)
+    specs = []
+    for package, exe in NODES:
+        argv = [executable(package, exe)]
+        if ros_args:
+            argv += ["--ros-args", *ros_args]
+        specs.append(ProcessSpec(name=exe, argv=tuple(argv)))
+    return specs
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--params-file", help="ROS 2 parameters YAML given to every node")
+    parser.add_argument(
+        "ros_args", nargs=argparse.REMAINDER, help="further --ros-args for every node"
+    )
+    args = parser.parse_args(argv)
+    extra = [a for a in args.ros_args if a != "--ros-args"]
+    stopping = False
+
+    def _stop(_signum: int, _frame: FrameType | None) -> None:
+        nonlocal stopping
+        stopping = True
+
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
+    with Supervisor(graph_specs(args.params_file, extra)) as graph:
+        print(f"bringup: started {graph.pids()}; Ctrl-C stops the graph", flush=True)
+        while not stopping:
+            ended = graph.wait_any(timeout_s=0.2)
+            if ended is not None:
+                print(f"bringup: {ended} exited ({graph.poll()[ended]}); stopping", file=sys.stderr)
+                break
+        codes = graph.stop()
+    print(f"bringup: stopped {codes}", flush=True)
+    return 0 if stopping else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
