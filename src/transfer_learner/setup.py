@@ -25,6 +25,7 @@ setup(
         "console_scripts": [
             "transfer_learner_node = transfer_learner.node:main",
             "bag_replay = transfer_learner.replay:main",
+            "bag_recorder = transfer_learner.recorder:main",
         ],
     },
 )

@@ -50,3 +50,16 @@ def finger_index(name: str) -> int:
         return FINGERS.index(name)
     except ValueError:
         raise ValueError(f"unknown finger {name!r}; expected one of {', '.join(FINGERS)}") from None
+
+
+_FINGER_LIMITS_DEG: Final[tuple[tuple[float, float], ...]] = (
+    (0.0, 90.0), (0.0, 90.0), (-15.0, 90.0), (-20.0, 20.0)
+)
+JOINT_LIMITS_DEG: Final[tuple[tuple[float, float], ...]] = (
+    _FINGER_LIMITS_DEG * 3
+    + _FINGER_LIMITS_DEG + ((0.0, 45.0),)
+    + ((-15.0, 90.0), (-40.0, 40.0), (-12.0, 12.0), (0.0, 70.0), (-60.0, 60.0))
+    + ((-40.0, 28.0), (-28.0, 10.0))
+)
+"""Shadow Hand joint limits (lower, upper) in degrees, aligned with JOINTS."""
+N_JOINTS: Final[int] = len(JOINTS)

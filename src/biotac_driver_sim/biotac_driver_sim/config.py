@@ -1,0 +1,102 @@
+"""Settings of trial synthesis: what varies from trial to trial and by how much.
+
+Ranges are uniform sampling intervals of the per-trial exploration parameters. They are
+validated on construction so a bad value fails where it is set, with its name and range
+in the message, instead of producing NaN deep inside the synthesis.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, Final
+
+from biotac_driver_sim.errors import ConfigError
+from biotac_driver_sim.layout import FRAME_RATE_HZ
+
+_RANGE_LIMITS: Final[dict[str, tuple[float, float]]] = {
+    "speed_range_m_s": (0.002, 0.2),
+    "sliding_force_range_n": (0.05, 5.0),
+    "holding_force_range_n": (0.05, 5.0),
+    "stroke_length_range_m": (0.002, 0.05),
+}
+_SCALAR_LIMITS: Final[dict[str, tuple[float, float]]] = {
+    "sliding_duration_s": (0.2, 60.0),
+    "noise_scale": (0.0, 10.0),
+    "drift_scale": (0.0, 10.0),
+    "pac_gain": (0.0, 100.0),
+}
+
+
+@dataclass(frozen=True)
+class SynthesisConfig:
+    """How trials are generated.
+
+    ``sliding_duration_s`` is the trial window the features see (the paper: 3 s).
+    ``hand_seed`` picks the physical set of five BioTacs (their resting baselines and
+    electrode gains), fixed for a hand like real sensors; per-trial drift comes from the
+    trial's own random generator. ``noise_scale``, ``drift_scale`` and ``pac_gain`` scale
+    the sensor noise, the drift and the texture-vibration gain (1 = nominal).
+    """
+
+    sliding_duration_s: float = 3.0
+    speed_range_m_s: tuple[float, float] = (0.018, 0.026)
+    sliding_force_range_n: tuple[float, float] = (0.4, 0.7)
+    holding_force_range_n: tuple[float, float] = (0.8, 1.8)
+    stroke_length_range_m: tuple[float, float] = (0.008, 0.016)
+    n_sliding: int = 2
+    noise_scale: float = 1.0
+    drift_scale: float = 1.0
+    pac_gain: float = 1.0
+    hand_seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, (low, high) in _SCALAR_LIMITS.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value) or not low <= value <= high:
+                raise ConfigError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+        for name, (low, high) in _RANGE_LIMITS.items():
+            value = getattr(self, name)
+            if (
+                not isinstance(value, tuple | list)
+                or len(value) != 2
+                or any(isinstance(v, bool) or not isinstance(v, int | float) for v in value)
+            ):
+                raise ConfigError(f"{name} must be a pair (low, high) of numbers, got {value!r}")
+            lo, hi = float(value[0]), float(value[1])
+            if not (math.isfinite(lo) and math.isfinite(hi) and low <= lo <= hi <= high):
+                raise ConfigError(
+                    f"{name} must satisfy {low:g} <= low <= high <= {high:g}, got {value!r}"
+                )
+            object.__setattr__(self, name, (lo, hi))
+        for name, low, high in (("n_sliding", 1, 4), ("hand_seed", 0, 2**63 - 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+    @property
+    def n_frames(self) -> int:
+        """Frames in the sliding window at 100 Hz."""
+        return round(self.sliding_duration_s * FRAME_RATE_HZ)
+
+    def replace(self, **changes: Any) -> SynthesisConfig:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> SynthesisConfig:
+        """Build from a mapping (e.g. parsed YAML), refusing unknown keys by name."""
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"synthesis settings must be a mapping, got {type(data).__name__}")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(str(k) for k in data if k not in known)
+        if unknown:
+            raise ConfigError(
+                f"unknown synthesis setting(s) {unknown}; known: {', '.join(sorted(known))}"
+            )
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**values)

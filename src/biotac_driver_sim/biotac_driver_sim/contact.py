@@ -1,0 +1,165 @@
+"""Static contact mechanics of the fingertip: contact patch, electrodes and PDC.
+
+The skin is pressed onto the core under the contact patch; electrodes near the patch see
+the conductive fluid layer thin and their readings drop, far electrodes rise a little as
+fluid is pushed towards them, and the fluid pressure (PDC) rises with the normal force
+and saturates near 2 N. The patch size follows a Hertz-like law in force, effective
+curvature and compliance, so curvature and compliance shape the electrode pattern.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from biotac_driver_sim.objects import Geometry
+
+FINGERTIP_RADIUS_MM: Final[float] = 8.0
+CORE_RADIUS_MM: Final[float] = 6.0
+SKIN_COMPLIANCE_MM_PER_N: Final[float] = 1.0
+PATCH_RADIUS_AT_1N_MM: Final[float] = 4.0
+MAX_PATCH_RADIUS_MM: Final[float] = 9.0
+ELECTRODE_FOOTPRINT_MM: Final[float] = 3.0
+ELECTRODE_GAIN_COUNTS_PER_N: Final[float] = 1000.0
+ELECTRODE_MAX_DROP: Final[float] = 900.0
+ELECTRODE_FAR_RISE_PER_N: Final[float] = 12.0
+PDC_MAX_RISE: Final[float] = 450.0
+PDC_SATURATION_N: Final[float] = 0.7
+SHEAR_SHIFT_MM_PER_N: Final[float] = 3.0
+ROLL_MM_PER_MM: Final[float] = 0.15
+FORCE_CONTROL_RESIDUAL: Final[float] = 0.3
+"""Share of a path-induced indentation change the finger force control leaves in place."""
+MAX_PATH_INDENTATION_MM: Final[float] = 0.5
+
+# Approximate electrode sites on the core: (distance from the tip apex along the pad in
+# mm, lateral angle in degrees, 0 = pad centre). E1-E6 and E11-E16 are the two lateral
+# rows, E7-E10 the central pad group, E17-E19 the tip.
+_ELECTRODE_SITES: Final[tuple[tuple[float, float], ...]] = (
+    (22.0, -60.0), (19.0, -40.0), (16.0, -60.0), (13.0, -40.0), (10.0, -60.0), (6.0, -45.0),
+    (18.0, 0.0), (14.0, -15.0), (14.0, 15.0), (10.0, 0.0),
+    (22.0, 60.0), (19.0, 40.0), (16.0, 60.0), (13.0, 40.0), (10.0, 60.0), (6.0, 45.0),
+    (3.0, -25.0), (1.0, 0.0), (3.0, 25.0),
+)
+ELECTRODE_POSITIONS_MM: Final[NDArray[np.float64]] = np.array(
+    [(s, CORE_RADIUS_MM * math.radians(phi)) for s, phi in _ELECTRODE_SITES]
+)
+"""(19, 2) electrode sites on the unrolled core: (along the pad, lateral arc length)."""
+ELECTRODE_POSITIONS_MM.setflags(write=False)
+
+
+def contact_radii_mm(
+    geometry: Geometry, compliance_mm_per_n: float, force_n: float
+) -> tuple[float, float]:
+    """Contact patch half-widths (across, along the object's principal axes), in mm.
+
+    Hertz: a ∝ (F R_eff C)^(1/3) per principal direction, with R_eff combining the
+    fingertip and object curvatures and C the skin plus object compliance. Edges get a
+    longer footprint along the edge.
+    """
+    force = max(force_n, 1e-3)
+    compliance = 1.0 + compliance_mm_per_n / SKIN_COMPLIANCE_MM_PER_N
+    radii = []
+    for r_obj in geometry.principal_radii_mm():
+        r_eff = 1.0 / (1.0 / FINGERTIP_RADIUS_MM + 1.0 / r_obj)
+        a = PATCH_RADIUS_AT_1N_MM * (force * (r_eff / FINGERTIP_RADIUS_MM) * compliance) ** (
+            1.0 / 3.0
+        )
+        radii.append(min(a, MAX_PATCH_RADIUS_MM))
+    across, along = radii
+    if geometry.shape == "edged":
+        along = min(1.5 * along, MAX_PATCH_RADIUS_MM)
+    return across, along
+
+
+def contact_stiffness_n_per_mm(compliance_mm_per_n: float) -> float:
+    """Normal stiffness of skin and object in series (force per mm of surface height)."""
+    return 1.0 / (SKIN_COMPLIANCE_MM_PER_N + compliance_mm_per_n)
+
+
+def electrode_deltas(
+    force_n: NDArray[np.float64],
+    centre_mm: NDArray[np.float64],
+    radii_mm: tuple[float, float],
+    orientation_rad: float,
+    gains: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Change of the 19 electrode readings, (n_frames, 19) counts.
+
+    ``force_n`` (n,) is the normal force per frame, ``centre_mm`` (n, 2) the contact
+    centre on the unrolled core, ``radii_mm`` the patch half-widths whose first axis is
+    turned by ``orientation_rad`` from the pad's long axis, ``gains`` (19,) the
+    sensor's electrode gains.
+    """
+    c, s = math.cos(orientation_rad), math.sin(orientation_rad)
+    rot = np.array([[c, -s], [s, c]])
+    # Pressure under a Hertz patch of radius a has a standard deviation near a/2.
+    cov = rot @ np.diag([(radii_mm[0] / 2.0) ** 2, (radii_mm[1] / 2.0) ** 2]) @ rot.T
+    cov += np.eye(2) * ELECTRODE_FOOTPRINT_MM**2
+    inv = np.linalg.inv(cov)
+    norm = ELECTRODE_FOOTPRINT_MM**2 / math.sqrt(float(np.linalg.det(cov)))
+    d = ELECTRODE_POSITIONS_MM[None, :, :] - centre_mm[:, None, :]
+    quad = np.einsum("nei,ij,nej->ne", d, inv, d)
+    pressure = force_n[:, None] * norm * np.exp(-0.5 * quad)
+    drop = ELECTRODE_MAX_DROP * (
+        1.0 - np.exp(-(ELECTRODE_GAIN_COUNTS_PER_N / ELECTRODE_MAX_DROP) * gains * pressure)
+    )
+    out: NDArray[np.float64] = ELECTRODE_FAR_RISE_PER_N * force_n[:, None] - drop
+    return out
+
+
+def pdc_delta(force_n: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rise of the static fluid pressure: linear at low force, saturating near 2 N."""
+    out: NDArray[np.float64] = PDC_MAX_RISE * (
+        1.0 - np.exp(-np.maximum(force_n, 0.0) / PDC_SATURATION_N)
+    )
+    return out
+
+
+def contact_centre_track(
+    start_mm: NDArray[np.float64],
+    force_n: NDArray[np.float64],
+    velocity_m_s: NDArray[np.float64],
+    stroke_position_mm: NDArray[np.float64],
+    kinetic_friction: float,
+) -> NDArray[np.float64]:
+    """Contact centre per frame, (n, 2): the skin shears forward with the friction force
+    (flipping at each stroke reversal) and the contact rolls as the finger pitches."""
+    shear = SHEAR_SHIFT_MM_PER_N * kinetic_friction * force_n * np.tanh(velocity_m_s / 0.002)
+    centre = np.repeat(start_mm[None, :], force_n.size, axis=0)
+    centre[:, 0] += shear + ROLL_MM_PER_MM * (stroke_position_mm - stroke_position_mm.mean())
+    return centre
+
+
+def path_curvature_per_mm(geometry: Geometry, slide_angle_rad: float) -> float:
+    """Curvature of the object surface along the sliding direction (normal section).
+
+    ``slide_angle_rad`` is the angle between the slide direction and the object's first
+    principal axis (across a cylinder or edge); Euler's formula combines the two.
+    """
+    r_across, r_along = geometry.principal_radii_mm()
+    c = math.cos(slide_angle_rad) ** 2
+    return c / r_across + (1.0 - c) / r_along
+
+
+def path_force_change_n(
+    geometry: Geometry,
+    compliance_mm_per_n: float,
+    slide_angle_rad: float,
+    stroke_position_mm: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Normal-force change as a fingertip strokes over a curved surface.
+
+    The tip moves on a nearly straight path while a convex surface falls away by
+    x²/(2R) from the stroke centre; the force control removes most, not all, of the
+    resulting indentation change.
+    """
+    x = stroke_position_mm - 0.5 * (stroke_position_mm.max() + stroke_position_mm.min())
+    drop = np.minimum(0.5 * path_curvature_per_mm(geometry, slide_angle_rad) * x**2,
+                      MAX_PATH_INDENTATION_MM)
+    out: NDArray[np.float64] = (
+        -FORCE_CONTROL_RESIDUAL * contact_stiffness_n_per_mm(compliance_mm_per_n) * (drop - drop.mean())
+    )
+    return out

@@ -1,0 +1,26 @@
+"""The exception hierarchy of the simulator library.
+
+Every error a caller can provoke with bad input is a :class:`SimulatorError`, a
+``ValueError``, so the node can catch one type, refuse the request with the message and
+stay up.
+"""
+
+
+class SimulatorError(ValueError):
+    """Base class of every error raised for invalid input or state."""
+
+
+class ObjectLibraryError(SimulatorError):
+    """An object library file is missing, malformed or violates the schema."""
+
+
+class UnknownObjectError(SimulatorError):
+    """An object name is not in the library."""
+
+
+class ConfigError(SimulatorError):
+    """A synthesis or scheduler setting is out of range or of the wrong type."""
+
+
+class MessageLayoutError(SimulatorError):
+    """A message or frame does not have the BioTac layout."""

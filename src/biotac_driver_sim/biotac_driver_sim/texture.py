@@ -1,0 +1,137 @@
+"""Surface height under a sliding fingertip, from an object's spatial spectrum.
+
+The height is built in space, then read at the fingertip's position x(t); that is what
+makes the vibration frequency f = v/λ (and lets a finger that strokes back and forth
+retrace the same bumps). Two spatially filtered versions are returned: the fine one the
+skin picks up as vibration (PAC) and the coarse one averaged over the contact patch,
+which modulates the normal force (electrodes, PDC).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import fft
+
+from biotac_driver_sim.objects import Surface
+
+SKIN_RIDGE_MM: Final[float] = 0.03
+"""Length scale of the skin's spatial low-pass for vibration pickup (fingerprint-like)."""
+ROUGHNESS_BAND_PER_MM: Final[tuple[float, float]] = (1.0 / 20.0, 1.0 / 0.01)
+"""Spatial-frequency band over which ``roughness_um`` is the RMS height."""
+PATCH_CORRELATION_MM: Final[float] = 4.0
+MAX_GRID: Final[int] = 1 << 16
+MIN_PERIOD_SCALE: Final[float] = 0.1
+
+
+@dataclass(frozen=True)
+class PathTexture:
+    """Height along the path, in micrometres, at every sample of x(t)."""
+
+    fine_um: NDArray[np.float64]
+    coarse_um: NDArray[np.float64]
+
+
+def effective_periods_mm(surface: Surface, direction_cos: float) -> NDArray[np.float64]:
+    """Dominant periods seen along the slide direction.
+
+    An ideal grating (anisotropy 1) crossed at angle θ to its normal shows the period
+    λ/|cos θ|; an isotropic texture (anisotropy 0) shows λ whatever the direction.
+    """
+    a = surface.anisotropy
+    scale = max(1.0 - a + a * abs(direction_cos), MIN_PERIOD_SCALE)
+    return np.array([c.period_mm for c in surface.components]) / scale
+
+
+@lru_cache(maxsize=256)
+def _psd_norm(slope: float, corr_mm: float) -> float:
+    """1 / ∫ shape(k) dk over the roughness band, so the RMS height equals roughness_um."""
+    k = np.geomspace(*ROUGHNESS_BAND_PER_MM, 4000)
+    shape = (1.0 + (2.0 * np.pi * k * corr_mm) ** 2) ** (-slope / 2.0)
+    return float(1.0 / np.trapezoid(shape, k))
+
+
+def sample_texture(
+    surface: Surface,
+    x_mm: NDArray[np.float64],
+    rng: np.random.Generator,
+    *,
+    direction_cos: float,
+    contact_radius_mm: float,
+    dx_mm: float,
+) -> PathTexture:
+    """Height of one random patch of ``surface`` read along the path ``x_mm``.
+
+    ``dx_mm`` is the spatial grid step (choose about half the distance travelled per
+    sample at full speed, so the grid resolves everything the sampling rate can show).
+    """
+    lo, hi = float(x_mm.min()), float(x_mm.max())
+    n = int(np.ceil((hi - lo) / dx_mm)) + 4
+    if n > MAX_GRID:
+        dx_mm = (hi - lo) / (MAX_GRID - 4)
+        n = MAX_GRID
+    n = fft.next_fast_len(n, real=True)
+    grid = lo - 2.0 * dx_mm + dx_mm * np.arange(n)
+    k = np.fft.rfftfreq(n, d=dx_mm)
+    h_fine = 1.0 / np.sqrt(1.0 + (2.0 * np.pi * k * SKIN_RIDGE_MM) ** 2)
+    h_coarse = 1.0 / (1.0 + (k * contact_radius_mm) ** 2)
+
+    fine = np.zeros(n)
+    coarse = np.zeros(n)
+    if surface.roughness_um > 0.0:
+        shape = (1.0 + (2.0 * np.pi * k * surface.correlation_length_mm) ** 2) ** (
+            -surface.spectral_slope / 2.0
+        )
+        shape[0] = 0.0
+        density = surface.roughness_um**2 * _psd_norm(
+            surface.spectral_slope, surface.correlation_length_mm
+        ) * shape
+        dk = 1.0 / (n * dx_mm)
+        spectrum = (n / 2.0) * np.sqrt(density * dk) * (
+            rng.standard_normal(k.size) + 1j * rng.standard_normal(k.size)
+        )
+        fine = fft.irfft(spectrum * h_fine, n=n)
+        coarse = fft.irfft(spectrum * h_coarse, n=n)
+
+    if surface.patchiness > 0.0:
+        envelope = _patch_envelope(surface.patchiness, k, n, rng)
+        fine *= envelope
+        coarse *= envelope
+    else:
+        envelope = np.ones(n)
+
+    fine_path = np.interp(x_mm, grid, fine)
+    coarse_path = np.interp(x_mm, grid, coarse)
+    if surface.components:
+        periods = effective_periods_mm(surface, direction_cos)
+        amps = np.array([c.amplitude_um for c in surface.components])
+        phases = rng.uniform(0.0, 2.0 * np.pi, periods.size)
+        env_path = np.interp(x_mm, grid, envelope)
+        for period, amp, phase in zip(periods, amps, phases, strict=True):
+            wave = np.sin((2.0 * np.pi / period) * x_mm + phase) * (amp * env_path)
+            kc = 1.0 / period
+            fine_path += wave / np.sqrt(1.0 + (2.0 * np.pi * kc * SKIN_RIDGE_MM) ** 2)
+            coarse_path += wave / (1.0 + (kc * contact_radius_mm) ** 2)
+    return PathTexture(fine_um=fine_path, coarse_um=coarse_path)
+
+
+def _patch_envelope(
+    patchiness: float, k: NDArray[np.float64], n: int, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Log-normal amplitude envelope: which region is touched (per trial) and how the
+    texture amplitude changes along the path (correlation length PATCH_CORRELATION_MM)."""
+    spectrum = np.exp(-((k * PATCH_CORRELATION_MM) ** 2)) * (
+        rng.standard_normal(k.size) + 1j * rng.standard_normal(k.size)
+    )
+    spectrum[0] = 0.0
+    field = fft.irfft(spectrum, n=n)
+    std = float(field.std())
+    field = field / std if std > 0.0 else np.zeros(n)
+    region = rng.standard_normal()
+    z = 0.8 * region + 0.6 * field
+    envelope: NDArray[np.float64] = np.exp(patchiness * z - 0.5 * patchiness**2)
+    return envelope

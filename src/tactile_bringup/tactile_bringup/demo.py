@@ -1,0 +1,281 @@
+"""The paper's scenario end to end through the real graph, on the simulator.
+
+Starts the simulator (faster than real time), the feature node, the learner and a bag
+recorder as separate processes, then acts as the robot's application would:
+explores the prior objects (labelled) so the learner collects prior samples, trains the
+priors over the service, explores the new objects, and for the hybrid and the no-transfer
+learner streams the new objects' training descriptors one at a time through ``add_sample``,
+classifying the test descriptors after each step. Prints the accuracy table and where the
+bag, the models and the plot went.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tactile_bringup.bringup import executable
+from tactile_bringup.supervisor import ProcessSpec, Supervisor
+
+PRIOR_OBJECTS = (
+    "red ball", "yellow ball", "rough ball", "orange", "apple", "colorful ball",
+    "spongy ball", "pine-apple ball", "string ball", "mirror ball",
+)
+NEW_OBJECTS = (
+    "soft sponge", "memory sponge", "toothbrush", "floor brush", "rough star", "soap",
+    "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler",
+)
+METHODS = ("hybrid", "no_transfer")
+
+
+@dataclass
+class DemoConfig:
+    """Sizes of the demo run (the paper's protocol, reduced so it runs in minutes)."""
+
+    prior_trials: int = 12
+    new_train: int = 5
+    new_test: int = 5
+    time_scale: float = 8.0
+    sliding_duration_s: float = 3.0
+    seed: int = 0
+    out: Path = field(default_factory=lambda: Path("demo_output"))
+    storage: str = "sqlite3"
+
+
+def _log(text: str) -> None:
+    print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
+
+
+class GraphClient:
+    """The application side: service clients and a descriptor subscription."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
+        from tactile_interfaces.srv import (
+            AddSample,
+            Classify,
+            Explore,
+            GetStatus,
+            ResetTask,
+            SaveModels,
+            TrainPriors,
+        )
+
+        self._rclpy = rclpy
+        self.node: Node = rclpy.create_node("tactile_demo")
+        events = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.descriptors: dict[int, Any] = {}
+        self.recognitions: dict[int, Any] = {}
+        self.node.create_subscription(
+            TextureDescriptor, "/texture_features/descriptors",
+            lambda m: self.descriptors.__setitem__(int(m.trial_id), m), events)
+        self.node.create_subscription(
+            TextureRecognition, "/transfer_learner/recognition",
+            lambda m: self.recognitions.__setitem__(int(m.trial_id), m), events)
+        lt = "/transfer_learner/"
+        self.clients = {
+            "explore": self.node.create_client(Explore, "/biotac_sim/explore"),
+            "train_priors": self.node.create_client(TrainPriors, lt + "train_priors"),
+            "reset_task": self.node.create_client(ResetTask, lt + "reset_task"),
+            "add_sample": self.node.create_client(AddSample, lt + "add_sample"),
+            "classify": self.node.create_client(Classify, lt + "classify"),
+            "save_models": self.node.create_client(SaveModels, lt + "save_models"),
+            "get_status": self.node.create_client(GetStatus, lt + "get_status"),
+        }
+
+    def wait_for_services(self, timeout_s: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        for name, client in self.clients.items():
+            while not client.wait_for_service(timeout_sec=0.5):
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"service {client.srv_name} ({name}) did not appear")
+
+    def call(self, name: str, timeout_s: float = 120.0, **fields: Any) -> Any:
+        client = self.clients[name]
+        request = client.srv_type.Request(**fields)
+        future = client.call_async(request)
+        self._rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout_s)
+        if not future.done():
+            raise RuntimeError(f"{client.srv_name} timed out after {timeout_s} s")
+        response = future.result()
+        if not response.success:
+            raise RuntimeError(f"{client.srv_name} refused: {response.message}")
+        return response
+
+    def spin_until(self, condition: Any, timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"timed out waiting for {what}")
+            self._rclpy.spin_once(self.node, timeout_sec=0.05)
+
+    def explore(self, obj: str, n: int, label: bool, trial_s: float) -> list[int]:
+        ids = list(self.call("explore", object_name=obj, n_trials=n, publish_label=label).trial_ids)
+        self.spin_until(lambda: all(i in self.descriptors for i in ids), 60.0 + n * trial_s,
+                        f"{n} descriptors of {obj}")
+        return ids
+
+
+def run(config: DemoConfig) -> dict[str, Any]:
+    import rclpy
+
+    out = config.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    bag = out / f"demo-{stamp}.bag"
+    models = out / "models"
+    env = {
+        "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID", str(40 + os.getpid() % 50)),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_LOG_DIR": str(out / "ros_log"),
+    }
+    os.environ.update(env)
+    sim_time = ["-p", "use_sim_time:=true"]
+    specs = [
+        ProcessSpec("biotac_sim_node", (
+            executable("biotac_driver_sim", "biotac_sim_node"), "--ros-args",
+            "-p", f"time_scale:={config.time_scale}", "-p", f"seed:={config.seed}",
+            "-p", f"sliding_duration_s:={config.sliding_duration_s}"), env),
+        ProcessSpec("texture_features_node", (
+            executable("texture_features", "texture_features_node"), "--ros-args", *sim_time),
+            env),
+        ProcessSpec("transfer_learner_node", (
+            executable("transfer_learner", "transfer_learner_node"), "--ros-args", *sim_time),
+            env),
+        ProcessSpec("bag_recorder", (
+            executable("transfer_learner", "bag_recorder"), "--ros-args", *sim_time,
+            "-p", f"path:={bag}", "-p", f"storage:={config.storage}"), env),
+    ]
+    trial_s = (config.sliding_duration_s + 1.5) / config.time_scale
+    rng = np.random.default_rng(config.seed)
+    with Supervisor(specs, grace_s=10.0) as graph:
+        _log(f"graph started: {graph.pids()} (domain {env['ROS_DOMAIN_ID']})")
+        rclpy.init()
+        try:
+            client = GraphClient()
+            client.wait_for_services()
+            _log("services up; exploring the 10 prior objects (labelled)")
+            for obj in PRIOR_OBJECTS:
+                client.explore(obj, config.prior_trials, True, trial_s)
+                _log(f"  explored {obj}: {config.prior_trials} trials")
+            client.spin_until(
+                lambda: client.call("get_status").n_prior_samples
+                >= len(PRIOR_OBJECTS) * config.prior_trials, 30.0, "prior samples")
+            res = client.call("train_priors", timeout_s=600.0)
+            _log(f"train_priors: {res.message}")
+            client.call("reset_task", method="hybrid")
+            _log("exploring the 12 new objects (unlabelled: the application holds the labels)")
+            train: dict[str, list[int]] = {}
+            test: dict[str, list[int]] = {}
+            for obj in NEW_OBJECTS:
+                ids = client.explore(obj, config.new_train + config.new_test, False, trial_s)
+                train[obj], test[obj] = ids[: config.new_train], ids[config.new_train :]
+                _log(f"  explored {obj}")
+            table = _learn_and_evaluate(client, train, test, config, rng)
+            client.call("save_models", directory=str(models))
+            _log(f"models saved to {models}")
+            n_rec = sum(1 for i in client.recognitions if any(i in v for v in test.values()))
+        finally:
+            rclpy.try_shutdown()
+        graph.stop()
+    plot = out / "demo_accuracy.png"
+    _plot(table, plot)
+    result = {"table": table, "bag": str(bag), "models": str(models), "plot": str(plot),
+              "recognitions_on_topic": n_rec}
+    (out / "demo_result.json").write_text(json.dumps(result, indent=2))
+    _print_table(table)
+    print(f"bag:    {bag}\nmodels: {models}\nplot:   {plot}")
+    return result
+
+
+def _learn_and_evaluate(
+    client: GraphClient, train: dict[str, list[int]], test: dict[str, list[int]],
+    config: DemoConfig, rng: np.random.Generator,
+) -> dict[str, list[float]]:
+    table: dict[str, list[float]] = {"t": [], **{m: [] for m in METHODS}}
+    orders = [rng.permutation(len(NEW_OBJECTS)) for _ in range(config.new_train)]
+    tests = [(obj, client.descriptors[i]) for obj, ids in test.items() for i in ids]
+    for method in METHODS:
+        client.call("reset_task", method=method)
+        _log(f"{method}: learning the new objects one sample at a time")
+        for t in range(config.new_train):
+            for k in orders[t]:
+                obj = NEW_OBJECTS[int(k)]
+                d = client.descriptors[train[obj][t]]
+                client.call("add_sample", values=list(d.values), names=list(d.names), label=obj)
+            correct = sum(
+                client.call("classify", values=list(d.values), names=list(d.names)).label == obj
+                for obj, d in tests)
+            acc = correct / len(tests)
+            table[method].append(acc)
+            if method == METHODS[0]:
+                table["t"].append(float(t + 1))
+            _log(f"  {method} t={t + 1}: accuracy {acc:.3f} on {len(tests)} test trials")
+    return table
+
+
+def _print_table(table: dict[str, list[float]]) -> None:
+    print("\n   t   hybrid  no_transfer")
+    for i, t in enumerate(table["t"]):
+        print(f"{int(t):4d}   {table['hybrid'][i]:.3f}   {table['no_transfer'][i]:.3f}")
+
+
+def _plot(table: dict[str, list[float]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for method, style in zip(METHODS, ("o-", "s--"), strict=True):
+        ax.plot(table["t"], table[method], style, label=method.replace("_", "-"))
+    ax.set_xlabel("training samples per new object (t)")
+    ax.set_ylabel("recognition accuracy")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("Simulated demo: 12 new objects, 10 priors")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = DemoConfig()
+    parser.add_argument("--out", type=Path, default=d.out, help="output directory")
+    parser.add_argument("--prior-trials", type=int, default=d.prior_trials)
+    parser.add_argument("--new-train", type=int, default=d.new_train)
+    parser.add_argument("--new-test", type=int, default=d.new_test)
+    parser.add_argument("--time-scale", type=float, default=d.time_scale)
+    parser.add_argument("--seed", type=int, default=d.seed)
+    parser.add_argument("--storage", choices=("sqlite3", "mcap"), default=d.storage)
+    args = parser.parse_args(argv)
+    if min(args.prior_trials, args.new_train, args.new_test) < 1 or args.time_scale <= 0:
+        parser.error("trial counts must be ≥ 1 and --time-scale positive")
+    config = DemoConfig(args.prior_trials, args.new_train, args.new_test, args.time_scale,
+                        d.sliding_duration_s, args.seed, args.out, args.storage)
+    try:
+        run(config)
+    except RuntimeError as exc:
+        print(f"demo failed: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+

@@ -1,0 +1,61 @@
+"""Trial start/end events as plain data (what ExplorationTrial messages carry)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Final
+
+from biotac_driver_sim.layout import FINGERS
+
+from texture_features.errors import TrialEventError
+
+PHASE_START: Final[int] = 0
+PHASE_END: Final[int] = 1
+
+
+def canonical_fingers(fingers: tuple[str, ...] | list[str], context: str) -> tuple[str, ...]:
+    """Finger names checked and put in FINGERS order (ff, mf, rf, lf, th)."""
+    unknown = [f for f in fingers if f not in FINGERS]
+    if unknown:
+        raise TrialEventError(
+            f"{context}: unknown finger(s) {', '.join(map(repr, unknown))}; "
+            f"expected names from {', '.join(FINGERS)}"
+        )
+    if len(set(fingers)) != len(fingers):
+        raise TrialEventError(f"{context}: finger listed twice in {list(fingers)}")
+    return tuple(f for f in FINGERS if f in fingers)
+
+
+@dataclass(frozen=True)
+class TrialEvent:
+    """Start or end of one trial; fingers are validated and stored in FINGERS order.
+
+    On an end event, an empty label or finger list means "as at the start".
+    """
+
+    trial_id: int
+    phase: int
+    stamp_ns: int
+    label: str = ""
+    sliding_fingers: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        context = f"trial event (trial {self.trial_id})"
+        if self.phase not in (PHASE_START, PHASE_END):
+            raise TrialEventError(
+                f"{context}: phase must be {PHASE_START} (start) or {PHASE_END} (end), "
+                f"got {self.phase}"
+            )
+        if self.trial_id < 0:
+            raise TrialEventError(f"{context}: trial id must be >= 0")
+        if self.stamp_ns < 0:
+            raise TrialEventError(f"{context}: negative stamp {self.stamp_ns}")
+        fingers = canonical_fingers(tuple(self.sliding_fingers), context)
+        if self.phase == PHASE_START and not fingers:
+            raise TrialEventError(f"{context}: a start event needs at least one sliding finger")
+        object.__setattr__(self, "sliding_fingers", fingers)
+
+    @property
+    def is_start(self) -> bool:
+        """True for a start event."""
+        return self.phase == PHASE_START

@@ -1,0 +1,326 @@
+"""Multiclass LS-SVM (one-vs-all) with exact leave-one-out and a fast (γ, C) search.
+
+For class j the model solves
+
+    [ Ω + I/C   1 ] [α_j]   [y_j]
+    [ 1ᵀ        0 ] [b_j] = [ 0 ],     Ω_il = k(x_i, x_l),
+
+and all classes share the system matrix, so it is factored once. The factor is the
+eigendecomposition ``Ω = U diag(s) Uᵀ``: then ``(Ω + I/C)⁻¹ = U diag(1/(s + 1/C)) Uᵀ``
+for every C at O(n²) per C, which makes a (γ, C) grid cost one O(n³) decomposition
+per γ. The leave-one-out output of sample i is ``y_i - α_i / (H⁻¹)_ii`` (Cawley &
+Talbot 2004), exact and free once α is known.
+"""
+
+# ruff: noqa: N803, N806, RUF001, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from transfer_learner.errors import ClassCountError, ConfigError, ShapeError
+from transfer_learner.kernels import Kernel, KernelKind, median_heuristic_gamma
+from transfer_learner.validation import (
+    FloatArray,
+    IntArray,
+    as_matrix,
+    positive_float,
+    positive_grid,
+)
+
+Selection = Literal["loo", "kfold"]
+SELECTIONS: tuple[Selection, ...] = ("loo", "kfold")
+
+DEFAULT_GAMMA_FACTORS: tuple[float, ...] = tuple(2.0**p for p in range(-4, 4))
+"""Default γ grid as multiples of the median-distance heuristic ``1/median‖x - z‖²``."""
+DEFAULT_CS: tuple[float, ...] = (0.1, 1.0, 10.0, 100.0, 1000.0, 10000.0)
+
+
+def one_vs_all_targets(y_idx: IntArray, n_classes: int) -> FloatArray:
+    """±1 target matrix (n, K): +1 where sample i is of class j."""
+    Y = -np.ones((y_idx.shape[0], n_classes))
+    Y[np.arange(y_idx.shape[0]), y_idx] = 1.0
+    return Y
+
+
+class EigenSystem:
+    """The LS-SVM system of one kernel matrix, solvable for any C and many right-hand sides.
+
+    ``solve`` returns α (n, r), b (r,) and ``h = diag(H⁻¹)[:n]`` (n,), the LOO
+    denominators.
+    """
+
+    def __init__(self, omega: FloatArray) -> None:
+        if omega.ndim != 2 or omega.shape[0] != omega.shape[1] or omega.shape[0] == 0:
+            raise ShapeError(f"kernel matrix must be square and non-empty, got {omega.shape}")
+        s, U = np.linalg.eigh(omega)
+        self.s: FloatArray = np.maximum(s, 0.0)
+        self.U: FloatArray = U
+        self.Ut1: FloatArray = U.sum(axis=0)
+        self.U2: FloatArray = U * U
+
+    def solve(
+        self, C: float, Y: FloatArray, UtY: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """α, b and the LOO denominators for regularisation C and targets Y (n, r)."""
+        w = 1.0 / (self.s + 1.0 / C)
+        wUt1 = w * self.Ut1
+        v = self.U @ wUt1
+        d = float(self.Ut1 @ wUt1)
+        UtY = self.U.T @ Y if UtY is None else UtY
+        MinvY = self.U @ (w[:, None] * UtY)
+        b = (v @ Y) / d
+        alpha = MinvY - v[:, None] * b[None, :]
+        h = self.U2 @ w - v * v / d
+        return alpha, b, h
+
+
+def loo_outputs(Y: FloatArray, alpha: FloatArray, h: FloatArray) -> FloatArray:
+    """Exact leave-one-out outputs ``y_i - α_i / h_i``.
+
+    ``h_i`` is positive whenever n >= 2; for a lone sample (nothing left to train
+    on) the output is 0, i.e. undecided, rather than a division by zero.
+    """
+    scale = float(np.max(h)) if h.size else 0.0
+    ok = h > 1e-14 * max(scale, 1e-300)
+    safe = np.where(ok, h, 1.0)
+    out = Y - alpha / safe[:, None]
+    out[~ok] = 0.0
+    return out
+
+
+@dataclass(frozen=True)
+class LSSVMModel:
+    """A fitted one-vs-all LS-SVM: ``g_j(x) = Σ_i α_ij k(x_i, x) + b_j``."""
+
+    kernel: Kernel
+    C: float
+    support: FloatArray
+    alpha: FloatArray
+    bias: FloatArray
+    classes: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        if self.support.ndim != 2 or self.support.shape[0] == 0:
+            raise ShapeError(f"LS-SVM support must be a non-empty matrix, got {self.support.shape}")
+        n = self.support.shape[0]
+        if self.alpha.shape != (n, len(self.classes)) or self.bias.shape != (len(self.classes),):
+            raise ShapeError(
+                f"LS-SVM arrays disagree: support {self.support.shape}, alpha "
+                f"{self.alpha.shape}, bias {self.bias.shape}, {len(self.classes)} classes"
+            )
+        positive_float(self.C, "C")
+
+    @property
+    def n_features(self) -> int:
+        """Descriptor dimension."""
+        return int(self.support.shape[1])
+
+    @property
+    def n_classes(self) -> int:
+        """Number of one-vs-all models."""
+        return len(self.classes)
+
+    def decision_function(self, X: FloatArray) -> FloatArray:
+        """Outputs of every class model for every row of X, shape (m, K)."""
+        scores: FloatArray = self.kernel(X, self.support) @ self.alpha + self.bias
+        return scores
+
+    def predict_index(self, X: FloatArray) -> IntArray:
+        """Index of the highest-scoring class per row."""
+        out: IntArray = np.argmax(self.decision_function(X), axis=1).astype(np.int64)
+        return out
+
+
+def _encode(y: ArrayLike, n: int) -> tuple[NDArray[np.generic], IntArray]:
+    arr = np.asarray(y)
+    if arr.ndim != 1 or arr.shape[0] != n:
+        raise ShapeError(f"y must be a vector of {n} labels, got shape {arr.shape}")
+    classes, y_idx = np.unique(arr, return_inverse=True)
+    if classes.shape[0] < 2:
+        raise ClassCountError(f"need at least two classes, got {classes.shape[0]}")
+    return classes, y_idx.astype(np.int64)
+
+
+def _make_kernel(kind: KernelKind, gamma: float) -> Kernel:
+    return Kernel(kind=kind, gamma=gamma)
+
+
+class LSSVMClassifier:
+    """One-vs-all LS-SVM for fixed (γ, C); ``fit`` also gives the exact LOO outputs."""
+
+    def __init__(self, gamma: float = 1.0, C: float = 1.0, kernel: KernelKind = "rbf") -> None:
+        self.gamma = gamma
+        self.C = C
+        self.kernel = kernel
+
+    def fit(self, X: ArrayLike, y: ArrayLike) -> "LSSVMClassifier":
+        """Fit all one-vs-all models with one shared factorisation."""
+        Xa = as_matrix(X, "X")
+        classes, y_idx = _encode(y, Xa.shape[0])
+        C = positive_float(self.C, "C")
+        kernel = _make_kernel(self.kernel, self.gamma)
+        Y = one_vs_all_targets(y_idx, classes.shape[0])
+        system = EigenSystem(kernel(Xa))
+        alpha, b, h = system.solve(C, Y)
+        self.classes_ = classes
+        self.model_ = LSSVMModel(kernel, C, Xa.copy(), alpha, b, tuple(str(c) for c in classes))
+        self.loo_decision_: FloatArray = loo_outputs(Y, alpha, h)
+        self.loo_accuracy_ = float(np.mean(np.argmax(self.loo_decision_, axis=1) == y_idx))
+        return self
+
+    def decision_function(self, X: ArrayLike) -> FloatArray:
+        """One score per class and sample, shape (m, K)."""
+        return self.model_.decision_function(as_matrix(X, "X", self.model_.n_features))
+
+    def predict(self, X: ArrayLike) -> NDArray[np.generic]:
+        """Predicted labels (argmax of the one-vs-all scores)."""
+        out: NDArray[np.generic] = self.classes_[np.argmax(self.decision_function(X), axis=1)]
+        return out
+
+
+def stratified_folds(y_idx: IntArray, n_folds: int, seed: int) -> IntArray:
+    """Fold number per sample, each class spread evenly over the folds (shuffled)."""
+    rng = np.random.default_rng(seed)
+    folds = np.empty(y_idx.shape[0], dtype=np.int64)
+    offset = 0
+    for c in np.unique(y_idx):
+        members = rng.permutation(np.flatnonzero(y_idx == c))
+        folds[members] = (np.arange(members.shape[0]) + offset) % n_folds
+        offset += members.shape[0]
+    return folds
+
+
+@dataclass(frozen=True)
+class GridScores:
+    """Accuracy and squared error of every (γ, C) pair, shapes (n_gamma, n_C)."""
+
+    gammas: FloatArray
+    cs: FloatArray
+    accuracy: FloatArray
+    squared_error: FloatArray
+    selection: Selection
+    best: tuple[int, int] = field(default=(0, 0))
+
+
+def grid_scores(
+    X: FloatArray,
+    y_idx: IntArray,
+    n_classes: int,
+    gammas: FloatArray,
+    cs: FloatArray,
+    selection: Selection = "loo",
+    n_folds: int = 5,
+    seed: int = 0,
+    kernel: KernelKind = "rbf",
+) -> GridScores:
+    """Score the grid by exact LOO or stratified k-fold CV; best = max accuracy, then min error."""
+    Y = one_vs_all_targets(y_idx, n_classes)
+    n = X.shape[0]
+    acc = np.zeros((gammas.shape[0], cs.shape[0]))
+    err = np.zeros_like(acc)
+    if selection == "kfold":
+        folds = stratified_folds(y_idx, n_folds, seed)
+        fold_ids = [f for f in range(n_folds) if np.any(folds == f)]
+    for gi, gamma in enumerate(gammas):
+        omega = _make_kernel(kernel, float(gamma))(X)
+        if selection == "loo":
+            system = EigenSystem(omega)
+            UtY = system.U.T @ Y
+            for ci, C in enumerate(cs):
+                alpha, _, h = system.solve(float(C), Y, UtY)
+                loo = loo_outputs(Y, alpha, h)
+                acc[gi, ci] = np.mean(np.argmax(loo, axis=1) == y_idx)
+                err[gi, ci] = np.mean((loo - Y) ** 2)
+            continue
+        for f in fold_ids:
+            te = folds == f
+            tr = ~te
+            system = EigenSystem(omega[np.ix_(tr, tr)])
+            Ytr = Y[tr]
+            UtY = system.U.T @ Ytr
+            cross = omega[np.ix_(te, tr)]
+            for ci, C in enumerate(cs):
+                alpha, b, _ = system.solve(float(C), Ytr, UtY)
+                out = cross @ alpha + b
+                acc[gi, ci] += np.sum(np.argmax(out, axis=1) == y_idx[te])
+                err[gi, ci] += np.sum((out - Y[te]) ** 2)
+    if selection == "kfold":
+        acc /= n
+        err /= n
+    # Highest accuracy; among ties the lowest squared error (a smoother, better-calibrated fit).
+    order = np.lexsort((err.ravel(), -acc.ravel()))
+    best = np.unravel_index(int(order[0]), acc.shape)
+    return GridScores(gammas, cs, acc, err, selection, (int(best[0]), int(best[1])))
+
+
+class LSSVMGridSearch:
+    """LS-SVM with (γ, C) chosen on a grid by exact LOO (default) or k-fold CV, then refit.
+
+    ``gammas`` None uses :data:`DEFAULT_GAMMA_FACTORS` times the median heuristic;
+    ``cs`` None uses :data:`DEFAULT_CS`.
+    """
+
+    def __init__(
+        self,
+        gammas: Sequence[float] | None = None,
+        cs: Sequence[float] | None = None,
+        selection: Selection = "loo",
+        n_folds: int = 5,
+        random_state: int = 0,
+        kernel: KernelKind = "rbf",
+    ) -> None:
+        self.gammas = gammas
+        self.cs = cs
+        self.selection = selection
+        self.n_folds = n_folds
+        self.random_state = random_state
+        self.kernel = kernel
+
+    def fit(self, X: ArrayLike, y: ArrayLike) -> "LSSVMGridSearch":
+        """Search the grid, then refit on all of X with the best pair."""
+        Xa = as_matrix(X, "X")
+        classes, y_idx = _encode(y, Xa.shape[0])
+        if self.selection not in SELECTIONS:
+            raise ConfigError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
+        if self.selection == "kfold":
+            if not isinstance(self.n_folds, int) or self.n_folds < 2:
+                raise ConfigError(f"n_folds must be an integer >= 2, got {self.n_folds!r}")
+            if Xa.shape[0] < self.n_folds:
+                raise ClassCountError(
+                    f"{Xa.shape[0]} samples are too few for {self.n_folds}-fold CV"
+                )
+        elif Xa.shape[0] < 2:
+            raise ClassCountError("leave-one-out needs at least two samples")
+        if self.gammas is None:
+            base = median_heuristic_gamma(Xa) if self.kernel == "rbf" else 1.0
+            gammas = base * np.asarray(DEFAULT_GAMMA_FACTORS)
+        else:
+            gammas = positive_grid(self.gammas, "gammas")
+        cs = positive_grid(DEFAULT_CS if self.cs is None else self.cs, "cs")
+        scores = grid_scores(
+            Xa, y_idx, classes.shape[0], gammas, cs, self.selection, self.n_folds,
+            self.random_state, self.kernel,
+        )
+        gi, ci = scores.best
+        self.scores_ = scores
+        self.gamma_ = float(gammas[gi])
+        self.C_ = float(cs[ci])
+        self.score_ = float(scores.accuracy[gi, ci])
+        final = LSSVMClassifier(self.gamma_, self.C_, self.kernel).fit(Xa, y)
+        self.classes_ = final.classes_
+        self.model_ = final.model_
+        self.loo_accuracy_ = final.loo_accuracy_
+        return self
+
+    def decision_function(self, X: ArrayLike) -> FloatArray:
+        """One score per class and sample, shape (m, K)."""
+        return self.model_.decision_function(as_matrix(X, "X", self.model_.n_features))
+
+    def predict(self, X: ArrayLike) -> NDArray[np.generic]:
+        """Predicted labels."""
+        out: NDArray[np.generic] = self.classes_[np.argmax(self.decision_function(X), axis=1)]
+        return out

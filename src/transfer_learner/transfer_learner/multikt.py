@@ -1,0 +1,345 @@
+"""Multi-KT prior selection (Tommasi, Orabona & Caputo, CVPR 2010), batched over classes.
+
+For each new class c (one-vs-all, ``y = ±1``) the biased LS-SVM
+
+    min ½‖w - Σ_j λ_j ŵ_j‖² + (C/2) Σ_i ζ_i (y_i - w·φ(x_i) - b)²
+
+has the solution ``α = a - A λ`` with ``[a; b_a] = G⁻¹[y; 0]``,
+``[A; b_A] = G⁻¹[P; 0]``, ``G = [[Ω + diag(1/(Cζ)), 1], [1ᵀ, 0]]`` and
+``P_ij = ĝ_j(x_i)``. The LOO output is ``ỹ_i = y_i - (a_i - A_i λ)/(G⁻¹)_ii``, so the
+ζ-weighted LOO hinge loss is ``Σ_i ζ_i max(0, y_i (a_i - A_i λ)/(G⁻¹)_ii)``, convex
+and piecewise linear in λ; it is minimised under ``‖λ‖₂ ≤ 1`` by projected
+subgradient descent from λ = 0 (no transfer), keeping the best λ seen.
+
+Scale: all classes are solved in one batch (stacked inverses and matrix products),
+and with many priors a cheap pre-selection keeps, per class, the ``top_k`` priors
+whose outputs correlate most (in absolute value, class-balanced) with the labels;
+λ is optimised over those only. With at most ``top_k`` priors the search is
+exhaustive.
+"""
+
+# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.optimize import Bounds, LinearConstraint, NonlinearConstraint, minimize
+
+from transfer_learner.errors import ClassCountError, ConfigError, ShapeError
+from transfer_learner.kernels import Kernel
+from transfer_learner.lssvm import one_vs_all_targets
+from transfer_learner.priors import PriorBank
+from transfer_learner.validation import FloatArray, IntArray, as_matrix, positive_float
+
+LambdaSolver = Literal["subgradient", "slsqp"]
+LAMBDA_SOLVERS: tuple[LambdaSolver, ...] = ("subgradient", "slsqp")
+
+
+@dataclass(frozen=True)
+class MultiKTConfig:
+    """Options of the prior selection.
+
+    ``C`` None means "use the priors' C". ``top_k`` None disables pre-selection
+    (every prior is a candidate). ``optimize_lambda`` False fixes λ = 0, i.e. a plain
+    (class-balanced) LS-SVM with no transfer.
+    """
+
+    C: float | None = None
+    class_balance: bool = True
+    optimize_lambda: bool = True
+    solver: LambdaSolver = "subgradient"
+    max_iter: int = 100
+    step0: float = 0.5
+    radius: float = 1.0
+    top_k: int | None = 50
+
+    def __post_init__(self) -> None:
+        if self.C is not None:
+            positive_float(self.C, "C")
+        if self.solver not in LAMBDA_SOLVERS:
+            raise ConfigError(f"solver must be one of {LAMBDA_SOLVERS}, got {self.solver!r}")
+        if not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise ConfigError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
+        positive_float(self.step0, "step0")
+        positive_float(self.radius, "radius")
+        if self.top_k is not None and (not isinstance(self.top_k, int) or self.top_k < 1):
+            raise ConfigError(f"top_k must be None or an integer >= 1, got {self.top_k!r}")
+
+
+@dataclass(frozen=True)
+class MultiKTSolution:
+    """Per-class models ``f_c(x) = Σ_j λ_cj ĝ_j(x) + Σ_i α_ic k(x_i, x) + b_c``.
+
+    ``candidates[c]`` are the prior indices λ_c refers to (the same for every class
+    when the search is exhaustive); ``loo_loss`` and ``loo_loss_zero`` are the
+    weighted LOO hinge losses at the chosen λ and at λ = 0.
+    """
+
+    candidates: IntArray
+    lam: FloatArray
+    alpha: FloatArray
+    bias: FloatArray
+    loo_loss: FloatArray
+    loo_loss_zero: FloatArray
+
+    @property
+    def n_classes(self) -> int:
+        """Number of class models."""
+        return int(self.bias.shape[0])
+
+    def lambda_dense(self, n_priors: int) -> FloatArray:
+        """λ of every class over all priors, shape (M, n_priors), zero for non-candidates."""
+        out = np.zeros((self.n_classes, n_priors))
+        np.put_along_axis(out, self.candidates, self.lam, axis=1)
+        return out
+
+
+def balance_weights(Y: FloatArray, class_balance: bool = True) -> FloatArray:
+    """ζ (M, n): ``n/(2n₊)`` for positives and ``n/(2n₋)`` for negatives of each class.
+
+    A class with no negatives (or no positives) gets weight 1 everywhere, so the
+    weights stay finite in every degenerate case.
+    """
+    n = Y.shape[0]
+    Yt = Y.T
+    if not class_balance:
+        return np.ones_like(Yt)
+    n_pos = np.sum(Yt > 0, axis=1, keepdims=True).astype(np.float64)
+    n_neg = n - n_pos
+    both = (n_pos > 0) & (n_neg > 0)
+    w_pos = np.where(both, n / (2.0 * np.maximum(n_pos, 1.0)), 1.0)
+    w_neg = np.where(both, n / (2.0 * np.maximum(n_neg, 1.0)), 1.0)
+    zeta: FloatArray = np.where(Yt > 0, w_pos, w_neg)
+    return zeta
+
+
+def preselect(P: FloatArray, Y: FloatArray, zeta: FloatArray, top_k: int | None) -> IntArray:
+    """Candidate priors per class (M, k): highest |ζ-weighted correlation| with the labels.
+
+    Cost O(M·n·K): one matrix product, then a partial sort per class.
+    """
+    n_priors = P.shape[1]
+    M = Y.shape[1]
+    if top_k is None or n_priors <= top_k:
+        return np.broadcast_to(np.arange(n_priors, dtype=np.int64), (M, n_priors)).copy()
+    Pc = P - P.mean(axis=0)
+    spread = np.sqrt(np.mean(Pc * Pc, axis=0))
+    W = zeta * Y.T
+    W = W - W.mean(axis=1, keepdims=True)
+    score = np.abs(W @ Pc) / (spread + 1e-12 * (1.0 + float(spread.max())))
+    idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
+    return np.sort(idx, axis=1).astype(np.int64)
+
+
+def _hinge(r: FloatArray, R: FloatArray, w: FloatArray, lam: FloatArray) -> FloatArray:
+    margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
+    out: FloatArray = np.sum(w * np.maximum(margins, 0.0), axis=1)
+    return out
+
+
+def _solve_subgradient(
+    r: FloatArray, R: FloatArray, w: FloatArray, config: MultiKTConfig
+) -> FloatArray:
+    """Projected normalised subgradient descent from λ = 0, all classes at once; best kept."""
+    M, _, k = R.shape
+    lam = np.zeros((M, k))
+    best = lam.copy()
+    best_loss = _hinge(r, R, w, lam)
+    active_cls = best_loss > 0.0
+    for t in range(1, config.max_iter + 1):
+        if not np.any(active_cls):
+            break
+        margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
+        viol = margins > 0.0
+        loss = np.sum(w * np.where(viol, margins, 0.0), axis=1)
+        better = loss < best_loss
+        if np.any(better):
+            best[better] = lam[better]
+            best_loss = np.where(better, loss, best_loss)
+        active_cls &= best_loss > 0.0
+        g = -np.matmul((w * viol)[:, None, :], R)[:, 0, :]
+        gn = np.sqrt(np.sum(g * g, axis=1))
+        move = active_cls & (gn > 0.0)
+        if not np.any(move):
+            break
+        step = (config.step0 / np.sqrt(t)) / np.where(move, gn, 1.0)
+        lam = lam - np.where(move, step, 0.0)[:, None] * g
+        norm = np.sqrt(np.sum(lam * lam, axis=1))
+        lam /= np.maximum(1.0, norm / config.radius)[:, None]
+    final = _hinge(r, R, w, lam)
+    better = final < best_loss
+    best[better] = lam[better]
+    return best
+
+
+def _solve_slsqp(r: FloatArray, R: FloatArray, w: FloatArray, config: MultiKTConfig) -> FloatArray:
+    """The same problem as an LP over the ball (slacks s ≥ 0, s ≥ r - Rλ), per class.
+
+    Slower but precise; a reference for the subgradient solver.
+    """
+    M, n, k = R.shape
+    out = np.zeros((M, k))
+    rad2 = config.radius**2
+    for c in range(M):
+        rc, Rc, wc = r[c], R[c], w[c]
+        if float(np.sum(wc * np.maximum(rc, 0.0))) == 0.0:
+            continue
+        z0 = np.concatenate([np.zeros(k), np.maximum(rc, 0.0)])
+        cost = np.concatenate([np.zeros(k), wc])
+
+        def objective(z: FloatArray, cost: FloatArray = cost) -> float:
+            return float(cost @ z)
+
+        def gradient(z: FloatArray, cost: FloatArray = cost) -> FloatArray:
+            return cost
+
+        def ball(z: FloatArray) -> FloatArray:
+            return np.array([rad2 - float(z[:k] @ z[:k])])
+
+        slack = LinearConstraint(np.hstack([Rc, np.eye(n)]), rc, np.inf)
+        bounds = Bounds(
+            np.concatenate([np.full(k, -np.inf), np.zeros(n)]), np.full(k + n, np.inf)
+        )
+        res = minimize(
+            objective, z0, jac=gradient, method="SLSQP", bounds=bounds,
+            constraints=[slack, NonlinearConstraint(ball, 0.0, np.inf)],
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
+        lam = np.asarray(res.x[:k], dtype=np.float64)
+        lam /= max(1.0, float(np.linalg.norm(lam)) / config.radius)
+        start = _hinge(rc[None], Rc[None], wc[None], np.zeros((1, k)))[0]
+        if _hinge(rc[None], Rc[None], wc[None], lam[None])[0] <= start:
+            out[c] = lam
+    return out
+
+
+def fit_multikt(
+    omega: FloatArray,
+    Y: FloatArray,
+    P: FloatArray,
+    C: float,
+    config: MultiKTConfig | None = None,
+) -> MultiKTSolution:
+    """Multi-KT for all classes of Y (n, M, entries ±1) given Ω (n, n) and P (n, K).
+
+    Sound for every n >= 1: a sample whose LOO is undefined (n = 1) is left out of the
+    LOO loss, and a class with only positives or only negatives gets unit weights.
+    """
+    cfg = config or MultiKTConfig()
+    n, M = Y.shape
+    if omega.shape != (n, n):
+        raise ShapeError(f"kernel matrix shape {omega.shape} does not match {n} samples")
+    if P.ndim != 2 or P.shape[0] != n or P.shape[1] == 0:
+        raise ShapeError(f"prior outputs must have shape ({n}, n_priors), got {P.shape}")
+    if M == 0:
+        raise ClassCountError("Multi-KT needs at least one class")
+    C = positive_float(C, "C")
+    zeta = balance_weights(Y, cfg.class_balance)
+    cand = preselect(P, Y, zeta, cfg.top_k)
+    k = cand.shape[1]
+    Pc = np.transpose(P[:, cand], (1, 0, 2))  # (M, n, k)
+
+    if cfg.class_balance:
+        Mmat = np.broadcast_to(omega, (M, n, n)).copy()
+        diag = np.arange(n)
+        Mmat[:, diag, diag] += 1.0 / (C * zeta)
+        Minv = np.linalg.inv(Mmat)
+    else:
+        single = omega + np.eye(n) / C
+        Minv = np.broadcast_to(np.linalg.inv(single), (M, n, n))
+    v = Minv.sum(axis=2)
+    d = v.sum(axis=1)
+    h = np.diagonal(Minv, axis1=1, axis2=2) - v * v / d[:, None]
+
+    Yt = Y.T
+    rhs = np.concatenate([Yt[:, :, None], Pc], axis=2)  # (M, n, 1 + k)
+    MinvR = np.matmul(Minv, rhs)
+    bR = np.matmul(v[:, None, :], rhs)[:, 0, :] / d[:, None]
+    alphaR = MinvR - v[:, :, None] * bR[:, None, :]
+    a, A = alphaR[:, :, 0], alphaR[:, :, 1:]
+    b_a, b_A = bR[:, 0], bR[:, 1:]
+
+    hmax = np.max(h, axis=1, keepdims=True)
+    valid = h > 1e-14 * np.maximum(hmax, 1e-300)
+    hs = np.where(valid, h, 1.0)
+    r = Yt * a / hs
+    R = (Yt / hs)[:, :, None] * A
+    w = np.where(valid, zeta, 0.0)
+
+    if cfg.optimize_lambda:
+        lam = _solve_subgradient(r, R, w, cfg) if cfg.solver == "subgradient" else _solve_slsqp(
+            r, R, w, cfg
+        )
+    else:
+        lam = np.zeros((M, k))
+    alpha = a - np.matmul(A, lam[:, :, None])[:, :, 0]
+    bias = b_a - np.sum(b_A * lam, axis=1)
+    return MultiKTSolution(
+        candidates=cand,
+        lam=lam,
+        alpha=np.ascontiguousarray(alpha.T),
+        bias=bias,
+        loo_loss=_hinge(r, R, w, lam),
+        loo_loss_zero=_hinge(r, R, w, np.zeros_like(lam)),
+    )
+
+
+class MultiKTClassifier:
+    """Batch Multi-KT over a prior bank, estimator style (one model per new class).
+
+    ``gamma`` and ``C`` None take the kernel and C of the bank's first group.
+    """
+
+    def __init__(
+        self,
+        priors: PriorBank,
+        gamma: float | None = None,
+        C: float | None = None,
+        config: MultiKTConfig | None = None,
+    ) -> None:
+        self.priors = priors
+        self.gamma = gamma
+        self.C = C
+        self.config = config or MultiKTConfig()
+
+    def fit(self, X: ArrayLike, y: ArrayLike) -> "MultiKTClassifier":
+        """Select priors and fit one biased LS-SVM per class of y."""
+        Xa = as_matrix(X, "X", self.priors.n_features)
+        arr = np.asarray(y)
+        if arr.ndim != 1 or arr.shape[0] != Xa.shape[0]:
+            raise ShapeError(f"y must be a vector of {Xa.shape[0]} labels, got {arr.shape}")
+        classes, y_idx = np.unique(arr, return_inverse=True)
+        if classes.shape[0] < 2:
+            raise ClassCountError(f"need at least two classes, got {classes.shape[0]}")
+        base = self.priors.groups[0]
+        self.kernel_ = base.kernel if self.gamma is None else Kernel(base.kernel.kind, self.gamma)
+        C = self.C if self.C is not None else (self.config.C or base.C)
+        self.C_ = positive_float(C, "C")
+        Y = one_vs_all_targets(y_idx.astype(np.int64), classes.shape[0])
+        P = self.priors.decision_function(Xa)
+        self.solution_ = fit_multikt(self.kernel_(Xa), Y, P, self.C_, self.config)
+        self.classes_ = classes
+        self.support_ = Xa.copy()
+        return self
+
+    @property
+    def lambda_(self) -> FloatArray:
+        """λ per class over all priors, shape (M, n_priors)."""
+        return self.solution_.lambda_dense(self.priors.n_priors)
+
+    def decision_function(self, X: ArrayLike) -> FloatArray:
+        """``f_c(x)`` for every class and row of X, shape (m, M)."""
+        Xa = as_matrix(X, "X", self.priors.n_features)
+        prior_part = self.priors.decision_function(Xa) @ self.lambda_.T
+        out: FloatArray = (
+            prior_part + self.kernel_(Xa, self.support_) @ self.solution_.alpha
+            + self.solution_.bias
+        )
+        return out
+
+    def predict(self, X: ArrayLike) -> FloatArray:
+        """Predicted labels."""
+        out: FloatArray = self.classes_[np.argmax(self.decision_function(X), axis=1)]
+        return out

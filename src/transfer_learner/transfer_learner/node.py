@@ -1,0 +1,347 @@
+"""ROS 2 node hosting the TransferLearner: services, topic-driven learning, diagnostics.
+
+The node adds no learning logic of its own: it converts messages to arrays, calls the
+library under one lock, and turns every LearnerError into ``success: false`` with the
+library's message, so a bad request never changes the model or stops the node. With
+``model_dir`` set, each acknowledged change is on disk (atomically) before the response.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
+from tactile_interfaces.srv import (
+    AddSample,
+    Classify,
+    GetStatus,
+    LoadModels,
+    ResetTask,
+    SaveModels,
+    TrainPriors,
+)
+from transfer_learner.descriptor_file import load_descriptor_table
+from transfer_learner.errors import LearnerError
+from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.store import MANIFEST
+
+TOPIC_LEARNING = ("auto", "priors", "task", "off")
+Req = TypeVar("Req")
+Resp = TypeVar("Resp")
+
+
+def _descriptor(
+    name: str, description: str, *, read_only: bool = False, choices: tuple[str, ...] = ()
+) -> ParameterDescriptor:
+    text = description + (f" One of: {', '.join(choices)}." if choices else "")
+    return ParameterDescriptor(name=name, description=text, read_only=read_only)
+
+
+class TransferLearnerNode(Node):
+    """Serves /transfer_learner/* and learns from /texture_features/descriptors."""
+
+    def __init__(self) -> None:
+        super().__init__("transfer_learner")
+        self._lock = threading.Lock()
+        self._declare_parameters()
+        self._model_dir = str(self.get_parameter("model_dir").value)
+        config = LearnerConfig(
+            method=str(self.get_parameter("method").value),  # type: ignore[arg-type]
+            unknown_threshold=float(self.get_parameter("unknown_threshold").value),
+            max_features=int(self.get_parameter("max_descriptor_dim").value),
+        )
+        self._learner = TransferLearner(config)
+        if self._model_dir and (Path(self._model_dir) / MANIFEST).is_file():
+            self._learner.load(self._model_dir)
+            self.get_logger().info(
+                f"resumed from {self._model_dir}: phase {self._learner.phase}, "
+                f"model version {self._learner.model_version}"
+            )
+        self._training = False
+        self._status: dict[str, Any] = self._learner.status()
+        self._requests: deque[float] = deque(maxlen=1000)
+        self._last_error = ""
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        mutating = MutuallyExclusiveCallbackGroup()
+        reading = ReentrantCallbackGroup()
+        ns = "~/"
+        self.create_service(TrainPriors, ns + "train_priors", self._guard(self._train_priors,
+                            TrainPriors.Response), callback_group=reading)
+        self.create_service(ResetTask, ns + "reset_task", self._guard(self._reset_task,
+                            ResetTask.Response), callback_group=mutating)
+        self.create_service(AddSample, ns + "add_sample", self._guard(self._add_sample,
+                            AddSample.Response), callback_group=mutating)
+        self.create_service(Classify, ns + "classify", self._guard(self._classify,
+                            Classify.Response), callback_group=reading)
+        self.create_service(SaveModels, ns + "save_models", self._guard(self._save_models,
+                            SaveModels.Response), callback_group=mutating)
+        self.create_service(LoadModels, ns + "load_models", self._guard(self._load_models,
+                            LoadModels.Response), callback_group=mutating)
+        self.create_service(GetStatus, ns + "get_status", self._get_status, callback_group=reading)
+
+        events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self._recognition_pub = self.create_publisher(TextureRecognition, ns + "recognition", events)
+        self.create_subscription(
+            TextureDescriptor, "/texture_features/descriptors", self._on_descriptor, events,
+            callback_group=mutating,
+        )
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        period = float(self.get_parameter("diagnostics_period_s").value)
+        self.create_timer(period, self._publish_diagnostics, callback_group=reading)
+        self.get_logger().info(f"ready: phase {self._learner.phase}")
+
+    # -- parameters ------------------------------------------------------------------
+    def _declare_parameters(self) -> None:
+        self.declare_parameter(
+            "model_dir", "", _descriptor("model_dir", "Directory the learner state persists "
+                                         "in; empty keeps it in memory only.", read_only=True))
+        self.declare_parameter(
+            "method", "hybrid", _descriptor("method", "Task learner of the next reset_task.",
+                                            choices=("hybrid", "no_transfer"), read_only=True))
+        self.declare_parameter(
+            "topic_learning", "auto",
+            _descriptor("topic_learning", "What labelled descriptors on "
+                        "/texture_features/descriptors train: auto = prior samples until the "
+                        "priors are trained, then the current task.", choices=TOPIC_LEARNING))
+        self.declare_parameter(
+            "unknown_threshold", 0.0,
+            _descriptor("unknown_threshold", "A winning score below this marks the texture "
+                        "unknown.", read_only=True))
+        max_dim = ParameterDescriptor(
+            name="max_descriptor_dim", description="Largest descriptor accepted.",
+            read_only=True)
+        max_dim.integer_range = [IntegerRange(from_value=1, to_value=65536, step=1)]
+        self.declare_parameter("max_descriptor_dim", 4096, max_dim)
+        diag = ParameterDescriptor(
+            name="diagnostics_period_s", description="Period of /diagnostics.", read_only=True)
+        diag.floating_point_range = [FloatingPointRange(from_value=0.1, to_value=60.0, step=0.0)]
+        self.declare_parameter("diagnostics_period_s", 1.0, diag)
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            if p.name == "topic_learning" and p.value not in TOPIC_LEARNING:
+                return SetParametersResult(
+                    successful=False,
+                    reason=f"topic_learning must be one of {TOPIC_LEARNING}, got {p.value!r}")
+        return SetParametersResult(successful=True)
+
+    # -- request plumbing ------------------------------------------------------------
+    def _guard(
+        self, handler: Callable[[Req, Resp], None], response_cls: type[Resp]
+    ) -> Callable[[Req, Resp], Resp]:
+        """Run a handler; any LearnerError (or bug) becomes success=false, never a crash."""
+
+        def _serve(request: Req, response: Resp) -> Resp:
+            self._requests.append(time.monotonic())
+            try:
+                handler(request, response)
+                response.success = True  # type: ignore[attr-defined]
+            except LearnerError as exc:
+                self._fail(response, str(exc))
+            except (OSError, ValueError) as exc:
+                self._fail(response, f"{type(exc).__name__}: {exc}")
+            except Exception as exc:
+                self.get_logger().error(f"internal error serving a request: {exc!r}")
+                self._fail(response, f"internal error: {type(exc).__name__}: {exc}")
+            return response
+
+        return _serve
+
+    def _fail(self, response: Any, message: str) -> None:
+        response.success = False
+        response.message = message
+        self._last_error = message
+        self.get_logger().warning(f"request refused: {message}")
+
+    def _commit(self) -> None:
+        """After a state change (lock held): persist if configured, refresh the status."""
+        if self._model_dir:
+            self._learner.save(self._model_dir)
+        self._status = self._learner.status()
+
+    # -- services ----------------------------------------------------------------------
+    def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
+        X = labels = names = None
+        if req.descriptor_file:
+            X, labels, names = load_descriptor_table(req.descriptor_file)
+        with self._lock:
+            if self._training:
+                raise LearnerError("prior training is already in progress")
+            self._training = True
+        try:
+            # Training runs outside the lock: classify and get_status stay responsive.
+            prepared = self._learner.prepare_priors(
+                X, labels, list(req.gammas) or None, list(req.cs) or None,
+                req.selection or None, names)
+            with self._lock:
+                result = self._learner.commit_priors(prepared)
+                self._commit()
+        finally:
+            self._training = False
+        res.priors = list(result.priors)
+        res.gamma = float(result.gamma)
+        res.c = float(result.C)
+        res.selection_accuracy = float(result.selection_accuracy)
+        res.n_samples = int(result.n_samples)
+        res.message = (f"trained {len(result.priors)} priors on {result.n_samples} samples: "
+                       f"gamma={result.gamma:.4g}, C={result.C:.4g}, {result.selection} "
+                       f"accuracy {result.selection_accuracy:.3f}")
+
+    def _reset_task(self, req: ResetTask.Request, res: ResetTask.Response) -> None:
+        with self._lock:
+            self._learner.reset_task(req.method or None)
+            self._commit()
+        res.message = f"new {self._learner.method} task on {len(self._status['priors'])} priors"
+
+    def _add_sample(self, req: AddSample.Request, res: AddSample.Response) -> None:
+        with self._lock:
+            out = self._learner.add_sample(np.asarray(req.values), req.label, list(req.names))
+            self._commit()
+        res.predicted_label = out.predicted_label
+        res.was_correct = out.was_correct
+        res.new_class = out.new_class
+        res.n_samples = out.n_samples
+        res.message = f"learned sample {out.n_samples} ({req.label})"
+
+    def _classify(self, req: Classify.Request, res: Classify.Response) -> None:
+        with self._lock:
+            out = self._learner.classify(np.asarray(req.values), list(req.names))
+        res.label = out.label
+        res.classes = list(out.classes)
+        res.scores = list(out.scores)
+        res.confidence = out.confidence
+        res.unknown = out.unknown
+        res.priors = list(out.priors)
+        res.prior_weights = list(out.prior_weights)
+        res.message = "unknown texture" if out.unknown else f"recognised {out.label}"
+
+    def _save_models(self, req: SaveModels.Request, res: SaveModels.Response) -> None:
+        if not req.directory:
+            raise LearnerError("directory is empty")
+        with self._lock:
+            path = self._learner.save(req.directory)
+        res.path = str(path)
+        res.message = f"saved model version {self._status['model_version']} to {path}"
+
+    def _load_models(self, req: LoadModels.Request, res: LoadModels.Response) -> None:
+        if not req.directory:
+            raise LearnerError("directory is empty")
+        if not (Path(req.directory) / MANIFEST).is_file():
+            raise LearnerError(f"no model in {req.directory!r} ({MANIFEST} missing)")
+        with self._lock:
+            self._learner.load(req.directory)
+            self._commit()
+        res.message = f"loaded {req.directory}: phase {self._status['phase']}"
+
+    def _get_status(self, _req: GetStatus.Request, res: GetStatus.Response) -> GetStatus.Response:
+        s = self._status  # a snapshot replaced whole after each change: no lock needed
+        res.success = True
+        res.phase = s["phase"]
+        res.method = s["method"]
+        res.priors = list(s["priors"])
+        res.classes = list(s["classes"])
+        res.samples_per_class = [int(n) for n in s["samples_per_class"]]
+        res.n_prior_samples = int(s["n_prior_samples"])
+        res.descriptor_dim = int(s["descriptor_dim"])
+        res.model_version = int(s["model_version"])
+        res.training = self._training
+        res.message = f"phase {s['phase']}"
+        return res
+
+    # -- topics ------------------------------------------------------------------------
+    def _on_descriptor(self, msg: TextureDescriptor) -> None:
+        mode = str(self.get_parameter("topic_learning").value)
+        values = np.asarray(msg.values)
+        names = list(msg.names)
+        try:
+            with self._lock:
+                phase = self._learner.phase
+                if phase == "task" and self._status["classes"]:
+                    self._publish_recognition(msg, values, names)
+                if msg.label and mode in ("auto", "priors") and phase != "task":
+                    self._learner.add_prior_samples(values[None, :], [msg.label], names)
+                    self._commit()
+                elif msg.label and mode in ("auto", "task") and phase == "task":
+                    self._learner.add_sample(values, msg.label, names)
+                    self._commit()
+        except LearnerError as exc:
+            self._last_error = f"descriptor {msg.trial_id}: {exc}"
+            self.get_logger().warning(f"descriptor {msg.trial_id} refused: {exc}")
+
+    def _publish_recognition(self, msg: TextureDescriptor, values: Any, names: list[str]) -> None:
+        out = self._learner.classify(values, names)
+        rec = TextureRecognition()
+        rec.header = msg.header
+        rec.trial_id = msg.trial_id
+        rec.label = out.label
+        rec.classes = list(out.classes)
+        rec.scores = list(out.scores)
+        rec.confidence = out.confidence
+        rec.unknown = out.unknown
+        rec.true_label = msg.label
+        self._recognition_pub.publish(rec)
+
+    def _publish_diagnostics(self) -> None:
+        s = self._status
+        now = time.monotonic()
+        rate = sum(1 for t in self._requests if now - t <= 10.0) / 10.0
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK,
+            name="transfer_learner", hardware_id="transfer_learner",
+            message=self._last_error or f"phase {s['phase']}")
+        pairs = {
+            "phase": s["phase"], "method": s["method"], "priors": len(s["priors"]),
+            "classes": len(s["classes"]), "prior_samples": s["n_prior_samples"],
+            "task_samples": s["n_task_samples"], "model_version": s["model_version"],
+            "request_rate_hz": f"{rate:.2f}", "training": self._training,
+            "last_error": self._last_error,
+        }
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [status]
+        self._diag_pub.publish(array)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node: TransferLearnerNode | None = None
+    try:
+        node = TransferLearnerNode()
+    except LearnerError as exc:
+        # A model_dir that cannot be loaded is refused at start-up rather than overwritten.
+        print(f"transfer_learner: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(1) from None
+    try:
+        executor = MultiThreadedExecutor(num_threads=4)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

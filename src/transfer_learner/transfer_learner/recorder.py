@@ -1,0 +1,81 @@
+"""ROS 2 node recording the tactile graph's topics into a rosbag2 bag.
+
+Subscribes raw (CDR bytes, no deserialisation) and stores each message under its receive
+time on the node's clock (sim time with use_sim_time), as rosbag2 does. The bag is closed,
+with its metadata.yaml, on a clean shutdown (Ctrl-C / SIGTERM / SIGINT).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from types import FrameType
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from transfer_learner.bags import GRAPH_TOPICS, STORAGES, BagError, BagRecorder
+from transfer_learner.ros_types import message_class, qos_for
+
+
+class BagRecorderNode(Node):
+    """Records the configured topics until shutdown."""
+
+    def __init__(self) -> None:
+        super().__init__("bag_recorder")
+        self.declare_parameter("path", "", ParameterDescriptor(
+            description="Bag directory to create (must not exist).", read_only=True))
+        self.declare_parameter("storage", "sqlite3", ParameterDescriptor(
+            description=f"Storage plugin, one of: {', '.join(STORAGES)}.", read_only=True))
+        self.declare_parameter("topics", list(GRAPH_TOPICS), ParameterDescriptor(
+            description="Topics to record (of the graph's topics).", read_only=True))
+        path = str(self.get_parameter("path").value)
+        if not path:
+            raise BagError("parameter 'path' is required")
+        names = [str(t) for t in self.get_parameter("topics").value]
+        unknown = [t for t in names if t not in GRAPH_TOPICS]
+        if unknown:
+            raise BagError(f"cannot record unknown topics {unknown}; known: {list(GRAPH_TOPICS)}")
+        topics = {t: GRAPH_TOPICS[t] for t in names}
+        self.recorder = BagRecorder(path, topics, str(self.get_parameter("storage").value))
+        for topic, spec in topics.items():
+            self.create_subscription(
+                message_class(spec.msgtype), topic, self._writer_for(topic), qos_for(spec),
+                raw=True)
+        self.get_logger().info(f"recording {names} into {path}")
+
+    def _writer_for(self, topic: str):  # type: ignore[no-untyped-def]
+        def _write(data: bytes) -> None:
+            self.recorder.write(topic, self.get_clock().now().nanoseconds, data)
+
+        return _write
+
+    def close(self) -> None:
+        """Finish the bag."""
+        self.recorder.close()
+        self.get_logger().info(f"bag closed: {self.recorder.counts}")
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+
+    def _term(_signum: int, _frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _term)
+    try:
+        node = BagRecorderNode()
+    except BagError as exc:
+        print(f"bag_recorder: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(1) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.try_shutdown()

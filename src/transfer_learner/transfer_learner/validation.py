@@ -1,0 +1,100 @@
+"""Input checks shared by the estimators, so every boundary fails the same clear way."""
+
+# ruff: noqa: N803 -- X is the sample matrix, as in docs/method.md
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from transfer_learner.errors import ConfigError, LabelError, NonFiniteError, ShapeError
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+def as_matrix(X: ArrayLike, name: str = "X", n_features: int | None = None) -> FloatArray:
+    """Return X as a finite float64 matrix (n, d), with a clear error otherwise."""
+    try:
+        arr = np.asarray(X, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name} must be a numeric matrix: {exc}") from None
+    if arr.ndim != 2:
+        raise ShapeError(f"{name} must be 2-D (n_samples, n_features), got shape {arr.shape}")
+    if arr.shape[1] == 0:
+        raise ShapeError(f"{name} has no features")
+    if n_features is not None and arr.shape[1] != n_features:
+        raise ShapeError(f"{name} has {arr.shape[1]} features, expected {n_features}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.count_nonzero(~np.isfinite(arr)))
+        raise NonFiniteError(f"{name} contains {bad} non-finite value(s) (NaN or inf)")
+    return arr
+
+
+def as_vector(x: ArrayLike, name: str = "x", n_features: int | None = None) -> FloatArray:
+    """Return x as a finite float64 vector (d,), with a clear error otherwise."""
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name} must be a numeric vector: {exc}") from None
+    if arr.ndim != 1:
+        raise ShapeError(f"{name} must be 1-D, got shape {arr.shape}")
+    if arr.shape[0] == 0:
+        raise ShapeError(f"{name} is empty")
+    if n_features is not None and arr.shape[0] != n_features:
+        raise ShapeError(f"{name} has {arr.shape[0]} values, expected {n_features}")
+    if not np.all(np.isfinite(arr)):
+        raise NonFiniteError(f"{name} contains non-finite value(s) (NaN or inf)")
+    return arr
+
+
+def as_labels(labels: Sequence[object], n: int, name: str = "labels") -> list[str]:
+    """Return labels as a list of n valid label strings (see :func:`check_label`)."""
+    if isinstance(labels, str | bytes):
+        raise LabelError(f"{name} must be a sequence of strings, not a single string")
+    try:
+        seq = list(labels)
+    except TypeError:
+        raise LabelError(f"{name} must be a sequence of strings") from None
+    if len(seq) != n:
+        raise ShapeError(f"{name} has {len(seq)} entries, expected {n} (one per sample)")
+    return [check_label(v, name) for v in seq]
+
+
+def check_label(value: object, name: str = "label", max_length: int = 256) -> str:
+    """Return a label as a non-empty, printable string of bounded length."""
+    if isinstance(value, np.str_):
+        value = str(value)
+    if not isinstance(value, str):
+        raise LabelError(f"{name} must be a string, got {type(value).__name__}")
+    if not value.strip():
+        raise LabelError(f"{name} must not be empty")
+    if len(value) > max_length:
+        raise LabelError(f"{name} is {len(value)} characters long, limit {max_length}")
+    if not value.isprintable():
+        raise LabelError(f"{name} {value!r} contains non-printable characters")
+    return value
+
+
+def positive_float(value: float, name: str) -> float:
+    """Return value as a finite float > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v) or v <= 0.0:
+        raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
+    return v
+
+
+def positive_grid(values: Sequence[float] | ArrayLike, name: str) -> FloatArray:
+    """Return a non-empty 1-D grid of finite positive floats."""
+    try:
+        arr = np.asarray(values, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a sequence of numbers") from None
+    if arr.size == 0:
+        raise ConfigError(f"{name} must not be empty")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ConfigError(f"{name} must contain finite values > 0, got {arr.tolist()}")
+    return arr
