@@ -13,5 +13,12 @@ export MPLBACKEND="${MPLBACKEND:-Agg}"
 if [ -f "$_tt_root/ros2_ws/install/setup.bash" ]; then
   # shellcheck disable=SC1091
   . "$_tt_root/ros2_ws/install/setup.bash"
+  # Without the ros2 CLI, put each package's executables (install/<pkg>/lib/<pkg>, where
+  # `ros2 run` looks) on PATH so every node starts with its own name.
+  for _tt_bin in "$_tt_root"/ros2_ws/install/*/lib/*/; do
+    case ":$PATH:" in *":${_tt_bin%/}:"*) ;; *) PATH="${_tt_bin%/}:$PATH" ;; esac
+  done
+  export PATH
+  unset _tt_bin
 fi
 unset _tt_root

@@ -30,9 +30,9 @@ PDC_MAX_RISE: Final[float] = 450.0
 PDC_SATURATION_N: Final[float] = 0.7
 SHEAR_SHIFT_MM_PER_N: Final[float] = 3.0
 ROLL_MM_PER_MM: Final[float] = 0.15
-FORCE_CONTROL_RESIDUAL: Final[float] = 0.3
+FORCE_CONTROL_RESIDUAL: Final[float] = 0.15
 """Share of a path-induced indentation change the finger force control leaves in place."""
-MAX_PATH_INDENTATION_MM: Final[float] = 0.5
+MAX_PATH_INDENTATION_MM: Final[float] = 0.3
 
 # Approximate electrode sites on the core: (distance from the tip apex along the pad in
 # mm, lateral angle in degrees, 0 = pad centre). E1-E6 and E11-E16 are the two lateral

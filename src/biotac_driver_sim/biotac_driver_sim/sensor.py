@@ -52,6 +52,7 @@ NOISE_STD: Final[NDArray[np.float64]] = _column_vector(_NOISE_STD)
 """White-noise standard deviation per column, in counts (noise_scale = 1)."""
 
 
+
 @dataclass(frozen=True)
 class HandSensors:
     """The five physical BioTacs of one hand: what differs from sensor to sensor.
@@ -114,6 +115,34 @@ class Drift:
         ramp = np.linspace(0.0, 1.0, n_frames)[:, None, None]
         out: NDArray[np.float64] = self.offset[None] + ramp * self.change[None]
         return out
+
+
+DRIFT_TIME_CONSTANT_S: Final[float] = 120.0
+
+
+class DriftProcess:
+    """Continuous drift of a running hand: a mean-reverting random walk per channel.
+
+    Its stationary spread equals the per-trial drift of :class:`Drift`, so streamed and
+    directly generated trials drift alike. ``shift`` carries a trial's drift change over.
+    """
+
+    def __init__(self, rng: np.random.Generator, scale: float) -> None:
+        self._scale = scale
+        self.offset = self._innovation(rng)
+
+    def _innovation(self, rng: np.random.Generator) -> NDArray[np.float64]:
+        draw = Drift.draw(rng, self._scale)
+        return draw.offset
+
+    def step(self, rng: np.random.Generator, dt_s: float) -> None:
+        """Advance by ``dt_s`` seconds."""
+        a = float(np.exp(-dt_s / DRIFT_TIME_CONSTANT_S))
+        self.offset = a * self.offset + np.sqrt(1.0 - a * a) * self._innovation(rng)
+
+    def shift(self, change: NDArray[np.float64]) -> None:
+        """Add a change that happened during a trial."""
+        self.offset = self.offset + change
 
 
 def add_noise(frames: NDArray[np.float64], rng: np.random.Generator, scale: float) -> None:

@@ -214,6 +214,7 @@ def generate_trial(
             rng,
             direction_cos=float(direction_cos[f]),
             contact_radius_mm=0.5 * (radii[f][0] + radii[f][1]),
+            compliance_mm_per_n=compliance,
             dx_mm=speed[f] * 1000.0 / (2.0 * PAC_RATE_HZ),
         )
         texture_force = stiffness * texture.coarse_um * 1e-3 + path_force_change_n(

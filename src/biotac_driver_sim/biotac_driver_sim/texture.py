@@ -23,6 +23,9 @@ SKIN_RIDGE_MM: Final[float] = 0.03
 """Length scale of the skin's spatial low-pass for vibration pickup (fingerprint-like)."""
 ROUGHNESS_BAND_PER_MM: Final[tuple[float, float]] = (1.0 / 20.0, 1.0 / 0.01)
 """Spatial-frequency band over which ``roughness_um`` is the RMS height."""
+CONFORM_MM_PER_COMPLIANCE: Final[float] = 0.05
+"""A compliant surface conforms to the skin and smooths asperities shorter than about
+this length per mm/N of compliance, before they can deflect the skin."""
 PATCH_CORRELATION_MM: Final[float] = 4.0
 MAX_GRID: Final[int] = 1 << 16
 MIN_PERIOD_SCALE: Final[float] = 0.1
@@ -62,6 +65,7 @@ def sample_texture(
     *,
     direction_cos: float,
     contact_radius_mm: float,
+    compliance_mm_per_n: float,
     dx_mm: float,
 ) -> PathTexture:
     """Height of one random patch of ``surface`` read along the path ``x_mm``.
@@ -77,7 +81,8 @@ def sample_texture(
     n = fft.next_fast_len(n, real=True)
     grid = lo - 2.0 * dx_mm + dx_mm * np.arange(n)
     k = np.fft.rfftfreq(n, d=dx_mm)
-    h_fine = 1.0 / np.sqrt(1.0 + (2.0 * np.pi * k * SKIN_RIDGE_MM) ** 2)
+    conform_mm = CONFORM_MM_PER_COMPLIANCE * compliance_mm_per_n
+    h_fine = _fine_filter(k, conform_mm)
     h_coarse = 1.0 / (1.0 + (k * contact_radius_mm) ** 2)
 
     fine = np.zeros(n)
@@ -114,9 +119,17 @@ def sample_texture(
         for period, amp, phase in zip(periods, amps, phases, strict=True):
             wave = np.sin((2.0 * np.pi / period) * x_mm + phase) * (amp * env_path)
             kc = 1.0 / period
-            fine_path += wave / np.sqrt(1.0 + (2.0 * np.pi * kc * SKIN_RIDGE_MM) ** 2)
+            fine_path += wave * float(_fine_filter(np.array(kc), conform_mm))
             coarse_path += wave / (1.0 + (kc * contact_radius_mm) ** 2)
     return PathTexture(fine_um=fine_path, coarse_um=coarse_path)
+
+
+def _fine_filter(k: NDArray[np.float64], conform_mm: float) -> NDArray[np.float64]:
+    """Spatial low-pass of vibration pickup: skin ridges and surface conformation."""
+    out: NDArray[np.float64] = 1.0 / np.sqrt(
+        (1.0 + (2.0 * np.pi * k * SKIN_RIDGE_MM) ** 2) * (1.0 + (2.0 * np.pi * k * conform_mm) ** 2)
+    )
+    return out
 
 
 def _patch_envelope(

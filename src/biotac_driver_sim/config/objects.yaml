@@ -30,16 +30,16 @@ objects:
     role: prior
     description: smooth rubber ball
     geometry: {shape: sphere, radius_mm: 35}
-    surface: {roughness_um: 1.6, spectral_slope: 2.6, correlation_length_mm: 1.0}
-    friction: {static: 1.0, kinetic: 0.75, stick_slip: 0.5}
+    surface: {roughness_um: 1.5, spectral_slope: 2.6, correlation_length_mm: 1.0}
+    friction: {static: 1.0, kinetic: 0.75, stick_slip: 0.6}
     compliance_mm_per_n: 0.5
     thermal_effusivity: 500
   - name: yellow ball
     role: prior
     description: smooth rubber ball, almost the same surface as the red one
     geometry: {shape: sphere, radius_mm: 35}
-    surface: {roughness_um: 2.1, spectral_slope: 2.6, correlation_length_mm: 1.0}
-    friction: {static: 1.0, kinetic: 0.7, stick_slip: 0.5}
+    surface: {roughness_um: 2.6, spectral_slope: 2.6, correlation_length_mm: 1.0}
+    friction: {static: 0.95, kinetic: 0.68, stick_slip: 0.35}
     compliance_mm_per_n: 0.5
     thermal_effusivity: 500
   - name: rough ball
@@ -85,11 +85,11 @@ objects:
     geometry: {shape: sphere, radius_mm: 36}
     surface:
       components: [{period_mm: 4.0, amplitude_um: 5}]
-      roughness_um: 4.0
+      roughness_um: 6.0
       spectral_slope: 2.3
       correlation_length_mm: 0.7
       patchiness: 0.6
-    friction: {static: 0.7, kinetic: 0.6, stick_slip: 0.15}
+    friction: {static: 0.65, kinetic: 0.45, stick_slip: 0.3}
     compliance_mm_per_n: 0.4
     thermal_effusivity: 500
   - name: spongy ball
@@ -97,12 +97,12 @@ objects:
     description: rough spherical sponge
     geometry: {shape: sphere, radius_mm: 40}
     surface:
-      components: [{period_mm: 0.7, amplitude_um: 15}]
-      roughness_um: 30
+      components: [{period_mm: 1.6, amplitude_um: 60}]
+      roughness_um: 20
       spectral_slope: 2.2
       correlation_length_mm: 0.5
-    friction: {static: 1.0, kinetic: 0.8, stick_slip: 0.4}
-    compliance_mm_per_n: 2.5
+    friction: {static: 1.2, kinetic: 0.9, stick_slip: 0.4}
+    compliance_mm_per_n: 4.0
     thermal_effusivity: 100
   - name: pine-apple ball
     role: prior
@@ -173,7 +173,7 @@ objects:
     description: toothbrush; tufts of bristles in rows
     geometry: {shape: edged, edge_radius_mm: 4, grasp_width_mm: 20}
     surface:
-      components: [{period_mm: 1.2, amplitude_um: 30}]
+      components: [{period_mm: 1.0, amplitude_um: 30}]
       roughness_um: 20
       spectral_slope: 2.0
       correlation_length_mm: 0.5
@@ -187,25 +187,25 @@ objects:
     description: floor brush; dense coarse bristles
     geometry: {shape: flat, grasp_width_mm: 60}
     surface:
-      components: [{period_mm: 2.0, amplitude_um: 40}]
-      roughness_um: 25
-      spectral_slope: 2.0
+      components: [{period_mm: 2.5, amplitude_um: 60}]
+      roughness_um: 30
+      spectral_slope: 1.8
       correlation_length_mm: 0.6
       anisotropy: 0.4
     friction: {static: 0.7, kinetic: 0.5, stick_slip: 0.6}
-    compliance_mm_per_n: 2.0
+    compliance_mm_per_n: 2.5
     thermal_effusivity: 200
   - name: rough star
     role: new
     description: star-shaped rubber toy with a rough non-uniform surface
     geometry: {shape: edged, edge_radius_mm: 3, grasp_width_mm: 70}
     surface:
-      components: [{period_mm: 0.9, amplitude_um: 15}]
+      components: [{period_mm: 1.2, amplitude_um: 25}]
       roughness_um: 25
       spectral_slope: 2.2
       correlation_length_mm: 0.6
       patchiness: 0.4
-    friction: {static: 1.0, kinetic: 0.8, stick_slip: 0.4}
+    friction: {static: 0.9, kinetic: 0.7, stick_slip: 0.3}
     compliance_mm_per_n: 0.8
     thermal_effusivity: 500
   - name: soap
@@ -235,13 +235,13 @@ objects:
   - name: coffee capsule
     role: new
     description: ribbed aluminium coffee capsule
-    geometry: {shape: edged, edge_radius_mm: 1.0, grasp_width_mm: 37}
+    geometry: {shape: cylinder, radius_mm: 18, grasp_width_mm: 37}
     surface:
-      components: [{period_mm: 3.0, amplitude_um: 15}]
+      components: [{period_mm: 2.0, amplitude_um: 25}]
       roughness_um: 1.0
       spectral_slope: 2.5
       correlation_length_mm: 1.0
-      anisotropy: 0.8
+      anisotropy: 0.5
     friction: {static: 0.35, kinetic: 0.25, stick_slip: 0.5}
     compliance_mm_per_n: 0.05
     thermal_effusivity: 9000
@@ -250,10 +250,10 @@ objects:
     description: cardboard box; fibrous paper surface
     geometry: {shape: flat, grasp_width_mm: 70}
     surface:
-      roughness_um: 6
+      roughness_um: 10
       spectral_slope: 1.2
       correlation_length_mm: 0.05
-    friction: {static: 0.6, kinetic: 0.5, stick_slip: 0.0}
+    friction: {static: 0.7, kinetic: 0.55, stick_slip: 0.0}
     compliance_mm_per_n: 0.1
     thermal_effusivity: 300
   - name: cream tube
@@ -261,19 +261,19 @@ objects:
     description: squeezable plastic cream tube
     geometry: {shape: cylinder, radius_mm: 18}
     surface: {roughness_um: 2.0, spectral_slope: 2.5, correlation_length_mm: 1.0}
-    friction: {static: 0.7, kinetic: 0.55, stick_slip: 0.2}
-    compliance_mm_per_n: 0.8
+    friction: {static: 0.8, kinetic: 0.6, stick_slip: 0.3}
+    compliance_mm_per_n: 1.5
     thermal_effusivity: 500
   - name: baby feeder
     role: new
     description: plastic baby bottle
     geometry: {shape: cylinder, radius_mm: 30}
     surface:
-      components: [{period_mm: 6.0, amplitude_um: 4}]
+      components: [{period_mm: 5.0, amplitude_um: 6}]
       roughness_um: 2.2
       spectral_slope: 2.5
       correlation_length_mm: 1.0
-    friction: {static: 0.6, kinetic: 0.5, stick_slip: 0.2}
+    friction: {static: 0.6, kinetic: 0.45, stick_slip: 0.4}
     compliance_mm_per_n: 0.3
     thermal_effusivity: 500
   - name: metal ruler

@@ -38,7 +38,11 @@ _KEYS: Final[tuple[str, ...]] = (
 
 
 def default_dataset_path() -> Path | None:
-    """Where the real dataset is, or None: $BIOTAC_SLIDE_20_50, else ../shared next to the project."""
+    """Where the real dataset is, or None.
+
+    $BIOTAC_SLIDE_20_50 (file or directory) wins; otherwise the first ancestor
+    directory whose sibling ``shared/datasets/biotac_slide_20_50`` holds the npz.
+    """
     env = os.environ.get(DATASET_ENV)
     if env:
         p = Path(env)
@@ -94,9 +98,7 @@ class RealDataset:
             )
         frames = a["frames"]
         if frames.ndim != 2 or frames.shape[1] != N_COLUMNS:
-            raise SourceFormatError(
-                f"{path}: frames must be (N, {N_COLUMNS}), got {frames.shape}"
-            )
+            raise SourceFormatError(f"{path}: frames must be (N, {N_COLUMNS}), got {frames.shape}")
         n = frames.shape[0]
         timestamp = np.asarray(a["timestamp"], dtype=np.float64)
         if timestamp.shape != (n,):
@@ -105,9 +107,7 @@ class RealDataset:
         if offsets.ndim != 1 or offsets.size < 2:
             raise SourceFormatError(f"{path}: offsets must be 1-D with at least 2 entries")
         if offsets[0] != 0 or offsets[-1] != n or np.any(np.diff(offsets) < 0):
-            raise SourceFormatError(
-                f"{path}: offsets must rise from 0 to {n} (number of frames)"
-            )
+            raise SourceFormatError(f"{path}: offsets must rise from 0 to {n} (number of frames)")
         n_trials = offsets.size - 1
         material = np.asarray(a["material"]).astype(np.int64)
         trial = np.asarray(a["trial"]).astype(np.int64)
@@ -124,7 +124,9 @@ class RealDataset:
             )
         if not np.isfinite(frames).all():
             raise SourceFormatError(f"{path}: frames hold NaN or infinite values")
-        return cls(path, frames, timestamp, offsets, material, trial, names, finger)
+        return cls(
+            path, frames.astype(np.int16), timestamp, offsets, material, trial, names, finger
+        )
 
     @property
     def n_trials(self) -> int:

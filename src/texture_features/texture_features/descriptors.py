@@ -133,7 +133,12 @@ class DescriptorConfig:
     @property
     def pac_band_edges_hz(self) -> FloatArray:
         """Log-spaced PAC band edges, pac_bands + 1 values."""
-        return np.geomspace(self.pac_band_low_hz, self.pac_band_high_hz, self.pac_bands + 1)
+        return np.array(_band_edges(self.pac_band_low_hz, self.pac_band_high_hz, self.pac_bands))
+
+
+@lru_cache(maxsize=16)
+def _band_edges(low_hz: float, high_hz: float, n_bands: int) -> tuple[float, ...]:
+    return tuple(float(e) for e in np.geomspace(low_hz, high_hz, n_bands + 1))
 
 
 DEFAULT_CONFIG: Final[DescriptorConfig] = DescriptorConfig()
@@ -171,11 +176,30 @@ def hjorth_rows(x: FloatArray, rate_hz: float) -> tuple[FloatArray, FloatArray, 
     return v0, mobility, complexity
 
 
+def _variance(x: FloatArray) -> float:
+    """Two-pass population variance of a 1-D array (0 for an empty one)."""
+    if x.size == 0:
+        return 0.0
+    d = x - x.mean()
+    return float(d @ d) / x.size
+
+
 def hjorth(signal: npt.ArrayLike, rate_hz: float) -> tuple[float, float, float]:
-    """Hjorth activity (variance), mobility (Hz) and complexity of one signal."""
-    s = np.asarray(signal, dtype=np.float64).reshape(1, -1)
-    a, m, c = hjorth_rows(s, rate_hz)
-    return float(a[0]), float(m[0]), float(c[0])
+    """Hjorth activity (variance), mobility (Hz) and complexity of one signal.
+
+    Same definitions and guards as hjorth_rows, on a single signal.
+    """
+    s = np.asarray(signal, dtype=np.float64).reshape(-1)
+    v0 = _variance(s)
+    d1 = (s[1:] - s[:-1]) * rate_hz
+    v1 = _variance(d1)
+    v2 = _variance((d1[1:] - d1[:-1]) * rate_hz) if d1.size >= 2 else 0.0
+    v0 = v0 if v0 > _FLAT_VARIANCE else 0.0
+    v1 = v1 if v1 > _FLAT_VARIANCE else 0.0
+    mobility = math.sqrt(v1 / v0) if v0 > 0 else 0.0
+    mobility_d1 = math.sqrt(v2 / v1) if v1 > 0 else 0.0
+    complexity = mobility_d1 / mobility if mobility > 0 else 0.0
+    return v0, mobility, complexity
 
 
 def percentiles(x: FloatArray, qs: tuple[float, ...]) -> FloatArray:
@@ -214,42 +238,44 @@ def _hann(n: int) -> tuple[FloatArray, float]:
 
 
 @lru_cache(maxsize=64)
-def _band_bins(n: int, rate_hz: float, edges: tuple[float, ...]) -> IntArray:
-    """Band index of each rfft bin for n samples (-1 outside every band).
+def _band_weights(n: int, rate_hz: float, edges: tuple[float, ...]) -> tuple[IntArray, FloatArray]:
+    """Per rfft bin of n samples: its band index and the factor turning |X|^2 into power.
 
-    Band b holds bins with edges[b] <= f < edges[b+1]; the last band also
-    holds f == edges[-1].
+    Band b holds bins with edges[b] <= f < edges[b+1]; the last band also holds
+    f == edges[-1]. The factor is the one-sided periodogram density scaling
+    times df (0 for bins outside every band, which then count for band 0).
     """
+    window, wss = _hann(n)
     freqs = np.fft.rfftfreq(n, 1.0 / rate_hz)
     e = np.asarray(edges)
     idx = (np.searchsorted(e, freqs, side="right") - 1).astype(np.int64)
     idx[freqs == e[-1]] = len(e) - 2
-    idx[(freqs < e[0]) | (freqs > e[-1])] = -1
+    outside = (freqs < e[0]) | (freqs > e[-1])
+    factor = np.full(freqs.size, 2.0)
+    factor[0] = 1.0
+    if n % 2 == 0:
+        factor[-1] = 1.0
+    factor *= 1.0 / (wss * n) if wss > 0 else 0.0
+    factor[outside] = 0.0
+    idx[outside] = 0
     idx.setflags(write=False)
-    return idx
+    factor.setflags(write=False)
+    return idx, factor
 
 
-def band_powers(x: FloatArray, rate_hz: float, edges: FloatArray) -> FloatArray:
+def band_powers(x: FloatArray, rate_hz: float, edges: FloatArray | tuple[float, ...]) -> FloatArray:
     """Power of x in each band: periodic-Hann periodogram density summed times df.
 
     Equals scipy.signal.periodogram(x, fs, window="hann", detrend="constant",
     scaling="density") integrated over each band, in counts squared.
     """
+    key = tuple(float(v) for v in edges)
     n = x.size
-    nb = edges.size - 1
-    window, wss = _hann(n)
-    if wss <= 0.0:
-        return np.zeros(nb)
+    window, _ = _hann(n)
+    idx, factor = _band_weights(n, float(rate_hz), key)
     spec = np.fft.rfft((x - x.mean()) * window)
-    psd = (spec.real**2 + spec.imag**2) / (rate_hz * wss)
-    if n % 2 == 0:
-        psd[1:-1] *= 2.0
-    else:
-        psd[1:] *= 2.0
-    idx = _band_bins(n, rate_hz, tuple(float(v) for v in edges))
-    inside = idx >= 0
-    powers = np.bincount(idx[inside], weights=psd[inside], minlength=nb)[:nb]
-    return np.asarray(powers * (rate_hz / n), dtype=np.float64)
+    power = (spec.real**2 + spec.imag**2) * factor
+    return np.bincount(idx, weights=power, minlength=len(key) - 1).astype(np.float64)
 
 
 def edge_level(x: FloatArray, edge_frames: int) -> float:
@@ -266,14 +292,36 @@ class _Finger:
 
     def __init__(self, frames: FloatArray, config: DescriptorConfig) -> None:
         self.config = config
+        self.frames = frames
         self.n = frames.shape[0]
-        pac = frames[:, PAC].reshape(-1)
-        self.pac = pac - pac.mean()
-        ele = np.ascontiguousarray(frames[:, ELECTRODES].T)
-        self.ele = ele - ele.mean(axis=1, keepdims=True)
-        self.pdc = frames[:, PDC] - frames[:, PDC].mean()
-        self.tdc = frames[:, TDC] - frames[:, TDC].mean()
-        self.tac = frames[:, TAC] - frames[:, TAC].mean()
+
+    def _centred(self, column: int) -> FloatArray:
+        x = self.frames[:, column]
+        return np.asarray(x - x.mean(), dtype=np.float64)
+
+    @cached_property
+    def pac(self) -> FloatArray:
+        """PAC as one signal at 2.2 kHz, mean removed."""
+        pac = self.frames[:, PAC].reshape(-1)
+        return np.asarray(pac - pac.mean(), dtype=np.float64)
+
+    @cached_property
+    def ele(self) -> FloatArray:
+        """Electrodes as (19, n_frames), each mean removed."""
+        ele = np.ascontiguousarray(self.frames[:, ELECTRODES].T)
+        return np.asarray(ele - ele.mean(axis=1, keepdims=True), dtype=np.float64)
+
+    @cached_property
+    def pdc(self) -> FloatArray:
+        return self._centred(PDC)
+
+    @cached_property
+    def tdc(self) -> FloatArray:
+        return self._centred(TDC)
+
+    @cached_property
+    def tac(self) -> FloatArray:
+        return self._centred(TAC)
 
     def log(self, x: FloatArray | float) -> FloatArray:
         return np.log(np.asarray(x, dtype=np.float64) + self.config.log_floor)
@@ -289,11 +337,12 @@ class _Finger:
     @cached_property
     def pac_envelope(self) -> FloatArray:
         """Per-frame RMS of PAC about its window mean (100 Hz)."""
-        return np.sqrt((self.pac.reshape(self.n, N_PAC) ** 2).mean(axis=1))
+        ms = (self.pac.reshape(self.n, N_PAC) ** 2).mean(axis=1)
+        return np.asarray(np.sqrt(ms), dtype=np.float64)
 
     def hjorth_block(self, x: FloatArray, rate_hz: float) -> FloatArray:
-        a, m, c = hjorth_rows(x.reshape(1, -1), rate_hz)
-        return np.array([self.log(a[0]), m[0], c[0]])
+        a, m, c = hjorth(x, rate_hz)
+        return np.array([math.log(a + self.config.log_floor), m, c])
 
 
 def _spread_levels(x: FloatArray) -> FloatArray:

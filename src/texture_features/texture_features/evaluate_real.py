@@ -105,6 +105,7 @@ def columns_for(extractor: DescriptorExtractor, blocks: Sequence[str]) -> npt.ND
 
 def ablation_sets(default: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
     """Named block sets: default, minus each default block, plus each other block, references."""
+
     def ordered(bs: Sequence[str]) -> tuple[str, ...]:
         return tuple(b for b in BLOCKS if b in bs)
 
@@ -152,7 +153,8 @@ def evaluate(
     sets = ablation_sets(base_config.blocks) if ablation else [("default", base_config.blocks)]
     results: list[tuple[str, CvResult]] = []
     print(
-        f"| block set | values | 5-fold CV accuracy, {repeats} repetition(s) (mean ± sd over folds) |",
+        f"| block set | values | 5-fold CV accuracy, {repeats} repetition(s) "
+        "(mean ± sd over folds) |",
         file=stream,
     )
     print("|---|---:|---|", file=stream)
@@ -205,9 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="N",
         help="also score the default set with N PAC bands (e.g. 4 8 24)",
     )
-    parser.add_argument(
-        "--jobs", type=int, default=-1, help="parallel outer folds (-1: all cores)"
-    )
+    parser.add_argument("--jobs", type=int, default=-1, help="parallel outer folds (-1: all cores)")
     args = parser.parse_args(argv)
     path = args.dataset if args.dataset is not None else default_dataset_path()
     if path is None:

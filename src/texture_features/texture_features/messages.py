@@ -54,8 +54,7 @@ def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
             )
         if ele.size != N_ELECTRODES:
             raise SourceFormatError(
-                f"BiotacAll finger {FINGERS[i]}: expected {N_ELECTRODES} electrodes, "
-                f"got {ele.size}"
+                f"BiotacAll finger {FINGERS[i]}: expected {N_ELECTRODES} electrodes, got {ele.size}"
             )
         frame[i, TDC] = t.tdc
         frame[i, TAC] = t.tac

@@ -27,9 +27,7 @@ class TrialWindow:
     fingers: tuple[str, ...]
     missing_fraction: float = 0.0
     source: str = ""
-    stamps_ns: npt.NDArray[np.int64] = field(
-        default_factory=lambda: np.zeros(0, dtype=np.int64)
-    )
+    stamps_ns: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     @property
     def context(self) -> str:

@@ -24,7 +24,7 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.typesys.store import Typestore
-from texture_features.bag_source import tactile_typestore
+from texture_features.typestore import tactile_typestore
 
 Storage = Literal["sqlite3", "mcap"]
 STORAGES: Final[tuple[str, ...]] = ("sqlite3", "mcap")

@@ -20,9 +20,10 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.stats import rankdata
 
 from transfer_learner.errors import ClassCountError, ConfigError, ShapeError
-from transfer_learner.kernels import Kernel, KernelKind, median_heuristic_gamma
+from transfer_learner.kernels import Kernel, KernelKind, median_heuristic_gamma, squared_norms
 from transfer_learner.validation import (
     FloatArray,
     IntArray,
@@ -78,6 +79,27 @@ class EigenSystem:
         return alpha, b, h
 
 
+def loo_auc(scores: FloatArray, Y: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Per column: AUC of scores against ±1 labels, and its z-score under the no-skill null.
+
+    ``z = (AUC - 0.5) / sqrt((n₊ + n₋ + 1) / (12 n₊ n₋))`` (Mann-Whitney). A column
+    with no positives or no negatives gets AUC 0.5, z 0. Applied to a model's own
+    exact LOO outputs it says whether the model generalises at all.
+    """
+    auc = np.full(scores.shape[1], 0.5)
+    z = np.zeros(scores.shape[1])
+    for j in range(scores.shape[1]):
+        pos = Y[:, j] > 0
+        n1 = int(pos.sum())
+        n0 = pos.shape[0] - n1
+        if n1 == 0 or n0 == 0:
+            continue
+        ranks = rankdata(scores[:, j])
+        auc[j] = (float(ranks[pos].sum()) - n1 * (n1 + 1) / 2.0) / (n1 * n0)
+        z[j] = (auc[j] - 0.5) / float(np.sqrt((n1 + n0 + 1) / (12.0 * n1 * n0)))
+    return auc, z
+
+
 def loo_outputs(Y: FloatArray, alpha: FloatArray, h: FloatArray) -> FloatArray:
     """Exact leave-one-out outputs ``y_i - α_i / h_i``.
 
@@ -102,6 +124,8 @@ class LSSVMModel:
     alpha: FloatArray
     bias: FloatArray
     classes: tuple[str, ...]
+    loo_auc: FloatArray | None = None
+    loo_auc_z: FloatArray | None = None
 
     def __post_init__(self) -> None:
         if self.support.ndim != 2 or self.support.shape[0] == 0:
@@ -112,7 +136,12 @@ class LSSVMModel:
                 f"LS-SVM arrays disagree: support {self.support.shape}, alpha "
                 f"{self.alpha.shape}, bias {self.bias.shape}, {len(self.classes)} classes"
             )
+        for extra in (self.loo_auc, self.loo_auc_z):
+            if extra is not None and extra.shape != (len(self.classes),):
+                raise ShapeError("LS-SVM LOO AUC statistics need one value per class")
         positive_float(self.C, "C")
+        # Cached once: the support's squared norms make one-sample evaluation cheap.
+        object.__setattr__(self, "_support_sq", squared_norms(self.support))
 
     @property
     def n_features(self) -> int:
@@ -128,6 +157,12 @@ class LSSVMModel:
         """Outputs of every class model for every row of X, shape (m, K)."""
         scores: FloatArray = self.kernel(X, self.support) @ self.alpha + self.bias
         return scores
+
+    def decision_row(self, x: FloatArray, x_sq: float) -> FloatArray:
+        """Outputs of every class model for one sample (hot path of the online learner)."""
+        k = self.kernel.row(x, self.support, x_sq, self._support_sq)  # type: ignore[attr-defined]
+        out: FloatArray = k @ self.alpha + self.bias
+        return out
 
     def predict_index(self, X: FloatArray) -> IntArray:
         """Index of the highest-scoring class per row."""
@@ -167,8 +202,11 @@ class LSSVMClassifier:
         system = EigenSystem(kernel(Xa))
         alpha, b, h = system.solve(C, Y)
         self.classes_ = classes
-        self.model_ = LSSVMModel(kernel, C, Xa.copy(), alpha, b, tuple(str(c) for c in classes))
         self.loo_decision_: FloatArray = loo_outputs(Y, alpha, h)
+        auc, z = loo_auc(self.loo_decision_, Y)
+        self.model_ = LSSVMModel(
+            kernel, C, Xa.copy(), alpha, b, tuple(str(c) for c in classes), auc, z
+        )
         self.loo_accuracy_ = float(np.mean(np.argmax(self.loo_decision_, axis=1) == y_idx))
         return self
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import Bounds, LinearConstraint, NonlinearConstraint, minimize
 
 from transfer_learner.errors import ClassCountError, ConfigError, ShapeError
@@ -50,10 +50,15 @@ class MultiKTConfig:
     class_balance: bool = True
     optimize_lambda: bool = True
     solver: LambdaSolver = "subgradient"
-    max_iter: int = 100
+    max_iter: int = 50
+    patience: int = 10
     step0: float = 0.5
     radius: float = 1.0
     top_k: int | None = 50
+    min_relevance: float | None = None
+    min_prior_auc: float | None = 0.8
+    min_prior_z: float | None = 3.0
+    clip_prior_outputs: bool = False
 
     def __post_init__(self) -> None:
         if self.C is not None:
@@ -62,10 +67,22 @@ class MultiKTConfig:
             raise ConfigError(f"solver must be one of {LAMBDA_SOLVERS}, got {self.solver!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 1:
             raise ConfigError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if not isinstance(self.patience, int) or self.patience < 1:
+            raise ConfigError(f"patience must be an integer >= 1, got {self.patience!r}")
         positive_float(self.step0, "step0")
         positive_float(self.radius, "radius")
         if self.top_k is not None and (not isinstance(self.top_k, int) or self.top_k < 1):
             raise ConfigError(f"top_k must be None or an integer >= 1, got {self.top_k!r}")
+        if self.min_relevance is not None and not 0.0 <= self.min_relevance <= 2.0:
+            raise ConfigError(
+                f"min_relevance must be None or in [0, 2], got {self.min_relevance!r}"
+            )
+        if self.min_prior_z is not None and not np.isfinite(self.min_prior_z):
+            raise ConfigError("min_prior_z must be None or finite")
+        if self.min_prior_auc is not None and not 0.0 <= self.min_prior_auc <= 1.0:
+            raise ConfigError(
+                f"min_prior_auc must be None or in [0, 1], got {self.min_prior_auc!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -73,11 +90,13 @@ class MultiKTSolution:
     """Per-class models ``f_c(x) = Σ_j λ_cj ĝ_j(x) + Σ_i α_ic k(x_i, x) + b_c``.
 
     ``candidates[c]`` are the prior indices λ_c refers to (the same for every class
-    when the search is exhaustive); ``loo_loss`` and ``loo_loss_zero`` are the
+    when the search is exhaustive), ``usable[c]`` marks those allowed a non-zero
+    weight (reliable and relevant enough); ``loo_loss`` and ``loo_loss_zero`` are the
     weighted LOO hinge losses at the chosen λ and at λ = 0.
     """
 
     candidates: IntArray
+    usable: NDArray[np.bool_]
     lam: FloatArray
     alpha: FloatArray
     bias: FloatArray
@@ -115,22 +134,53 @@ def balance_weights(Y: FloatArray, class_balance: bool = True) -> FloatArray:
     return zeta
 
 
-def preselect(P: FloatArray, Y: FloatArray, zeta: FloatArray, top_k: int | None) -> IntArray:
-    """Candidate priors per class (M, k): highest |ζ-weighted correlation| with the labels.
+def relevance(P: FloatArray, Y: FloatArray, zeta: FloatArray) -> FloatArray:
+    """|class-balanced mean of σ_j over positives − over negatives| (M, K), in [0, 2].
 
-    Cost O(M·n·K): one matrix product, then a partial sort per class.
+    The covariance of the clipped prior outputs σ = clip(ĝ, −1, 1) with the
+    balanced labels: a prior that rejects positives and negatives alike scores 0.
+    """
+    S = np.clip(P, -1.0, 1.0)
+    Yt = Y.T
+    wp = np.where(Yt > 0, zeta, 0.0)
+    wn = np.where(Yt > 0, 0.0, zeta)
+    sp = wp.sum(axis=1, keepdims=True)
+    sn = wn.sum(axis=1, keepdims=True)
+    both = (sp > 0) & (sn > 0)
+    diff = (wp / np.where(sp > 0, sp, 1.0)) @ S - (wn / np.where(sn > 0, sn, 1.0)) @ S
+    out: FloatArray = np.where(both, np.abs(diff), 0.0)
+    return out
+
+
+def preselect(
+    P: FloatArray,
+    Y: FloatArray,
+    zeta: FloatArray,
+    top_k: int | None,
+    min_relevance: float | None = None,
+    eligible: NDArray[np.bool_] | None = None,
+) -> tuple[IntArray, NDArray[np.bool_]]:
+    """Candidate priors per class (M, k) and which of them may get a weight (M, k).
+
+    Candidates are the ``top_k`` most relevant priors (see :func:`relevance`; all
+    priors when there are at most ``top_k``). A candidate is usable when it is
+    ``eligible`` (reliable on its own data) and its relevance reaches
+    ``min_relevance``. Cost O(M·n·K): two matrix products and a partial sort.
     """
     n_priors = P.shape[1]
     M = Y.shape[1]
+    need_scores = min_relevance is not None or (top_k is not None and n_priors > top_k)
+    score = relevance(P, Y, zeta) if need_scores else np.ones((M, n_priors))
+    if eligible is not None:
+        score = np.where(eligible[None, :], score, -1.0)
     if top_k is None or n_priors <= top_k:
-        return np.broadcast_to(np.arange(n_priors, dtype=np.int64), (M, n_priors)).copy()
-    Pc = P - P.mean(axis=0)
-    spread = np.sqrt(np.mean(Pc * Pc, axis=0))
-    W = zeta * Y.T
-    W = W - W.mean(axis=1, keepdims=True)
-    score = np.abs(W @ Pc) / (spread + 1e-12 * (1.0 + float(spread.max())))
-    idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
-    return np.sort(idx, axis=1).astype(np.int64)
+        cand = np.broadcast_to(np.arange(n_priors, dtype=np.int64), (M, n_priors)).copy()
+    else:
+        idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
+        cand = np.sort(idx, axis=1).astype(np.int64)
+    picked = np.take_along_axis(score, cand, axis=1)
+    usable: NDArray[np.bool_] = picked >= (0.0 if min_relevance is None else min_relevance)
+    return cand, usable
 
 
 def _hinge(r: FloatArray, R: FloatArray, w: FloatArray, lam: FloatArray) -> FloatArray:
@@ -142,31 +192,38 @@ def _hinge(r: FloatArray, R: FloatArray, w: FloatArray, lam: FloatArray) -> Floa
 def _solve_subgradient(
     r: FloatArray, R: FloatArray, w: FloatArray, config: MultiKTConfig
 ) -> FloatArray:
-    """Projected normalised subgradient descent from λ = 0, all classes at once; best kept."""
+    """Projected normalised subgradient descent from λ = 0, all classes at once; best kept.
+
+    Step ``step0/sqrt(t)`` along the unit subgradient, projection onto the ball of
+    radius ``radius``. Stops early when every class has zero loss or no class has
+    improved its best loss for ``patience`` steps.
+    """
     M, _, k = R.shape
+    wR = w[:, None, :] * np.transpose(R, (0, 2, 1))  # (M, k, n): gradient weights
     lam = np.zeros((M, k))
     best = lam.copy()
-    best_loss = _hinge(r, R, w, lam)
-    active_cls = best_loss > 0.0
+    best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
+    stall = 0
+    patience = config.patience
     for t in range(1, config.max_iter + 1):
-        if not np.any(active_cls):
-            break
         margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
         viol = margins > 0.0
-        loss = np.sum(w * np.where(viol, margins, 0.0), axis=1)
-        better = loss < best_loss
-        if np.any(better):
+        loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
+        better = loss < best_loss - 1e-12 * (1.0 + best_loss)
+        if better.any():
             best[better] = lam[better]
             best_loss = np.where(better, loss, best_loss)
-        active_cls &= best_loss > 0.0
-        g = -np.matmul((w * viol)[:, None, :], R)[:, 0, :]
-        gn = np.sqrt(np.sum(g * g, axis=1))
-        move = active_cls & (gn > 0.0)
-        if not np.any(move):
+            stall = 0
+        else:
+            stall += 1
+            if stall >= patience:
+                break
+        if not best_loss.any():
             break
-        step = (config.step0 / np.sqrt(t)) / np.where(move, gn, 1.0)
-        lam = lam - np.where(move, step, 0.0)[:, None] * g
-        norm = np.sqrt(np.sum(lam * lam, axis=1))
+        g = -np.matmul(wR, viol[:, :, None].astype(np.float64))[:, :, 0]
+        gn = np.sqrt(np.einsum("mk,mk->m", g, g))
+        lam -= ((config.step0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
+        norm = np.sqrt(np.einsum("mk,mk->m", lam, lam))
         lam /= np.maximum(1.0, norm / config.radius)[:, None]
     final = _hinge(r, R, w, lam)
     better = final < best_loss
@@ -221,8 +278,12 @@ def fit_multikt(
     P: FloatArray,
     C: float,
     config: MultiKTConfig | None = None,
+    eligible: NDArray[np.bool_] | None = None,
 ) -> MultiKTSolution:
     """Multi-KT for all classes of Y (n, M, entries ±1) given Ω (n, n) and P (n, K).
+
+    ``eligible`` (K,) excludes priors from any weight (e.g. those that failed their
+    own LOO, see :meth:`PriorBank.eligible`).
 
     Sound for every n >= 1: a sample whose LOO is undefined (n = 1) is left out of the
     LOO loss, and a class with only positives or only negatives gets unit weights.
@@ -236,10 +297,15 @@ def fit_multikt(
     if M == 0:
         raise ClassCountError("Multi-KT needs at least one class")
     C = positive_float(C, "C")
+    if cfg.clip_prior_outputs:
+        P = np.clip(P, -1.0, 1.0)
     zeta = balance_weights(Y, cfg.class_balance)
-    cand = preselect(P, Y, zeta, cfg.top_k)
+    if eligible is not None and eligible.shape != (P.shape[1],):
+        raise ShapeError(f"eligible must have shape ({P.shape[1]},), got {eligible.shape}")
+    cand, usable = preselect(P, Y, zeta, cfg.top_k, cfg.min_relevance, eligible)
     k = cand.shape[1]
-    Pc = np.transpose(P[:, cand], (1, 0, 2))  # (M, n, k)
+    # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
+    Pc = np.transpose(P[:, cand], (1, 0, 2)) * usable[:, None, :]  # (M, n, k)
 
     if cfg.class_balance:
         Mmat = np.broadcast_to(omega, (M, n, n)).copy()
@@ -274,10 +340,12 @@ def fit_multikt(
         )
     else:
         lam = np.zeros((M, k))
+    lam = np.where(usable, lam, 0.0)
     alpha = a - np.matmul(A, lam[:, :, None])[:, :, 0]
     bias = b_a - np.sum(b_A * lam, axis=1)
     return MultiKTSolution(
         candidates=cand,
+        usable=usable,
         lam=lam,
         alpha=np.ascontiguousarray(alpha.T),
         bias=bias,
@@ -319,7 +387,10 @@ class MultiKTClassifier:
         self.C_ = positive_float(C, "C")
         Y = one_vs_all_targets(y_idx.astype(np.int64), classes.shape[0])
         P = self.priors.decision_function(Xa)
-        self.solution_ = fit_multikt(self.kernel_(Xa), Y, P, self.C_, self.config)
+        self.solution_ = fit_multikt(
+            self.kernel_(Xa), Y, P, self.C_, self.config,
+            self.priors.eligible(self.config.min_prior_auc, self.config.min_prior_z),
+        )
         self.classes_ = classes
         self.support_ = Xa.copy()
         return self
@@ -332,7 +403,10 @@ class MultiKTClassifier:
     def decision_function(self, X: ArrayLike) -> FloatArray:
         """``f_c(x)`` for every class and row of X, shape (m, M)."""
         Xa = as_matrix(X, "X", self.priors.n_features)
-        prior_part = self.priors.decision_function(Xa) @ self.lambda_.T
+        G = self.priors.decision_function(Xa)
+        if self.config.clip_prior_outputs:
+            G = np.clip(G, -1.0, 1.0)
+        prior_part = G @ self.lambda_.T
         out: FloatArray = (
             prior_part + self.kernel_(Xa, self.support_) @ self.solution_.alpha
             + self.solution_.bias

@@ -237,17 +237,21 @@ class _OnlineBase:
     ) -> FloatArray:
         """Coefficients θ_c y_c of one PA-I step from the margin scores fm (M,)."""
         M = fm.shape[0]
-        coef = np.zeros(M)
         if norm2 <= 0.0:
-            return coef
+            return np.zeros(M)
         if mode == "ova":
-            ys = -np.ones(M)
-            ys[c] = 1.0
-            loss = np.maximum(0.0, 1.0 - ys * fm)
-            coef = np.minimum(self.eta, loss / norm2) * ys
+            # θ_c y_c = y_c min(η, max(0, 1 − y_c f_c) / ‖x'‖²), written for few array calls.
+            coef = fm + 1.0
+            coef[c] = 1.0 - fm[c]
+            np.maximum(coef, 0.0, out=coef)
+            coef *= 1.0 / norm2
+            np.minimum(coef, self.eta, out=coef)
+            coef[c] = -coef[c]
+            coef *= -1.0
             if skip >= 0:
                 coef[skip] = 0.0
             return coef
+        coef = np.zeros(M)
         if M < 2:
             return coef
         wrong = fm.copy()
@@ -518,8 +522,10 @@ class HybridLearner(_OnlineBase):
         Y = -np.ones((n, len(cls_idx)))
         for j, c in enumerate(cls_idx):
             Y[self._y[:n] == c, j] = 1.0
-        sol = fit_multikt(self.kernel(Xs), Y, P, self.C, self.config.multikt)
-        union = np.unique(sol.candidates)
+        mk = self.config.multikt
+        eligible = self.priors.eligible(mk.min_prior_auc, mk.min_prior_z)
+        sol = fit_multikt(self.kernel(Xs), Y, P, self.C, mk, eligible)
+        union = np.unique(sol.candidates[sol.usable])
         active = union if reset else np.union1d(self._active, union)
         if reset:
             self._active = np.zeros(0, dtype=np.int64)
@@ -530,9 +536,10 @@ class HybridLearner(_OnlineBase):
         self._G[:n] = P[:, self._active]
         cfg = self.config
         for j, c in enumerate(cls_idx):
-            pos = np.searchsorted(self._active, sol.candidates[j])
+            own = sol.candidates[j][sol.usable[j]]
+            pos = np.searchsorted(self._active, own)
             lam = np.zeros(self._active.shape[0])
-            lam[pos] = sol.lam[j]
+            lam[pos] = sol.lam[j][sol.usable[j]]
             self._lam[c] = lam
             self._L[c] = lam if cfg.init_phi == "multikt" else 0.0
             use_kernel = cfg.init_phi != "none"
@@ -559,18 +566,16 @@ class HybridLearner(_OnlineBase):
         self._dirty = False
 
     # -- scores -----------------------------------------------------------------------
-    def _prior_row(self, x: FloatArray) -> FloatArray:
+    def _prior_row(self, x: FloatArray, xsq: float) -> FloatArray:
         if self._sub is None:
             return np.zeros(0)
-        g: FloatArray = self._sub.decision_function(x[None, :])[0]
-        return g
+        return self._sub.decision_row(x, xsq)
 
     def _scores_one(
-        self, krow: FloatArray, g: FloatArray, n_rows: int
+        self, krow: FloatArray, g: FloatArray, sig: FloatArray, n_rows: int
     ) -> tuple[FloatArray, FloatArray]:
         """(full scores f, margin scores m) of one sample, over the first n_rows samples."""
         M = len(self._classes)
-        sig = np.clip(g, -1.0, 1.0)
         kern = krow @ self._A[:n_rows, :M]
         prior = self._L[:M] @ g
         f = kern + self._b[:M] + prior + self._U[:M] @ sig
@@ -629,13 +634,13 @@ class HybridLearner(_OnlineBase):
             g = self._G[i].copy()
             skip = c
         else:
-            g = self._prior_row(xv)
+            g = self._prior_row(xv, xsq)
             i = self._store(xv, xsq, c)
             self._G[i] = g
         krow = self._krow(xv, xsq)
-        _, fm = self._scores_one(krow, g, self._n)
+        sig = np.minimum(np.maximum(g, -1.0), 1.0)
+        _, fm = self._scores_one(krow, g, sig, self._n)
         s = self.sigma_scale()
-        sig = np.clip(g, -1.0, 1.0)
         norm2 = self.kernel.self_value(xsq) + s * s * float(sig @ sig)
         if cfg.multiclass != "ova":
             skip = -1

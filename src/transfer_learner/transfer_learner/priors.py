@@ -12,6 +12,7 @@ on m samples is one kernel block and one matrix product:
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from transfer_learner.errors import LabelError, ShapeError
 from transfer_learner.lssvm import LSSVMModel
@@ -48,6 +49,32 @@ class PriorBank:
         """Descriptor dimension the priors expect."""
         return self.groups[0].n_features
 
+    def loo_auc(self) -> tuple[FloatArray, FloatArray]:
+        """(AUC, z) of every prior's exact LOO outputs on its own training data.
+
+        Priors built without these statistics count as fully reliable (1, +inf).
+        """
+        aucs = [g.loo_auc if g.loo_auc is not None else np.ones(g.n_classes) for g in self.groups]
+        zs = [
+            g.loo_auc_z if g.loo_auc_z is not None else np.full(g.n_classes, np.inf)
+            for g in self.groups
+        ]
+        return np.concatenate(aucs), np.concatenate(zs)
+
+    def eligible(
+        self, min_auc: float | None, min_z: float | None
+    ) -> NDArray[np.bool_] | None:
+        """Priors whose own LOO AUC reaches ``min_auc`` and z-score ``min_z`` (None: no test)."""
+        if min_auc is None and min_z is None:
+            return None
+        auc, z = self.loo_auc()
+        ok = np.ones(self.n_priors, dtype=bool)
+        if min_auc is not None:
+            ok &= auc >= min_auc
+        if min_z is not None:
+            ok &= z >= min_z
+        return ok
+
     def decision_function(self, X: FloatArray) -> FloatArray:
         """Outputs of every prior on every row of X, shape (m, n_priors)."""
         if len(self.groups) == 1:
@@ -56,6 +83,12 @@ class PriorBank:
         for gi, g in enumerate(self.groups):
             out[:, self._offsets[gi] : self._offsets[gi + 1]] = g.decision_function(X)
         return out
+
+    def decision_row(self, x: FloatArray, x_sq: float) -> FloatArray:
+        """Outputs of every prior on one sample with squared norm ``x_sq``, shape (n_priors,)."""
+        if len(self.groups) == 1:
+            return self.groups[0].decision_row(x, x_sq)
+        return np.concatenate([g.decision_row(x, x_sq) for g in self.groups])
 
     def subset(self, columns: IntArray) -> "PriorBank":
         """A bank of the given priors only, in the given order (cheap to evaluate often)."""
@@ -79,6 +112,8 @@ class PriorBank:
                 LSSVMModel(
                     g.kernel, g.C, g.support, g.alpha[:, local], g.bias[local],
                     tuple(g.classes[int(i)] for i in local),
+                    None if g.loo_auc is None else g.loo_auc[local],
+                    None if g.loo_auc_z is None else g.loo_auc_z[local],
                 )
             )
             start = stop

@@ -67,7 +67,8 @@ class Standardizer:
         arr = np.asarray(X, dtype=np.float64)
         if arr.shape[-1:] != (self.n_features,):
             raise ShapeError(f"expected {self.n_features} features, got shape {arr.shape}")
-        out: FloatArray = (arr - self.mean) / self.scale
+        with np.errstate(over="ignore", invalid="ignore"):
+            out: FloatArray = (arr - self.mean) / self.scale
         if not np.all(np.isfinite(out)):
             raise NonFiniteError("standardised values are not finite (input too large)")
         return out

@@ -1,0 +1,185 @@
+"""ROS 2 node of the simulated Shadow Hand: streams what the real drivers stream.
+
+Publishes ``/<hand>/tactile`` (BiotacAll, 100 Hz of simulated time, sensor-data QoS, frame
+``<hand>_distal``), ``/joint_states`` and ``/exploration/trial`` from the library's
+ExplorationScheduler, and serves ``~/explore``. With ``time_scale`` ≠ 1 it runs faster
+(or slower) than real time and publishes ``/clock`` for ``use_sim_time`` consumers. The
+node only converts ticks to messages; all behaviour lives in the library.
+"""
+
+from __future__ import annotations
+
+import array
+import sys
+import time
+from typing import Any
+
+import rclpy
+import rclpy.exceptions
+import rclpy.time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from tactile_interfaces.msg import BiotacAll, ExplorationTrial
+from tactile_interfaces.srv import Explore
+
+from biotac_driver_sim.config import SynthesisConfig
+from biotac_driver_sim.errors import SimulatorError
+from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC, joint_names
+from biotac_driver_sim.objects import load_library
+from biotac_driver_sim.stream import ExplorationScheduler, Tick
+
+MAX_BURST = 50
+"""Most ticks published in one timer callback when catching up after a stall."""
+
+
+def _float(lo: float, hi: float, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        description=text, read_only=True,
+        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+
+
+def _int(lo: int, hi: int, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        description=text, read_only=True,
+        integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
+
+
+class BiotacSimNode(Node):
+    """Simulated hand; explorations are queued by parameters or the explore service."""
+
+    def __init__(self) -> None:
+        super().__init__("biotac_sim")
+        p = self._declare()
+        library = load_library(p["objects_file"] or None)
+        config = SynthesisConfig(
+            sliding_duration_s=p["sliding_duration_s"], noise_scale=p["noise_scale"],
+            drift_scale=p["drift_scale"], hand_seed=p["hand_seed"])
+        self._scheduler = ExplorationScheduler(library, config, seed=p["seed"], rest_s=p["rest_s"])
+        for name in p["explore_objects"]:
+            self._scheduler.request(name, p["trials_per_object"], p["publish_labels"])
+        prefix = p["hand_prefix"]
+        self._frame_id = f"{prefix}_distal"
+        self._joint_names = list(joint_names(prefix))
+        self._scale = p["time_scale"]
+        self._tactile_pub = self.create_publisher(
+            BiotacAll, f"/{prefix}/tactile", qos_profile_sensor_data)
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
+        self._trial_pub = self.create_publisher(
+            ExplorationTrial, "/exploration/trial",
+            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+        self._clock_pub = (self.create_publisher(Clock, "/clock", 10)
+                           if self._scale != 1.0 else None)
+        self.create_service(Explore, "~/explore", self._explore)
+        self._t0_wall = time.monotonic()
+        self._epoch_ns = time.time_ns()
+        self._published = 0
+        self.create_timer(1.0 / (FRAME_RATE_HZ * self._scale), self._on_timer)
+        self.get_logger().info(
+            f"{len(library)} objects, time_scale {self._scale}, publishing /{prefix}/tactile")
+
+    def _declare(self) -> dict[str, Any]:
+        specs: list[tuple[str, Any, ParameterDescriptor]] = [
+            ("objects_file", "", ParameterDescriptor(
+                description="Object library YAML; empty uses the shipped 22 objects.",
+                read_only=True)),
+            ("seed", 0, _int(0, 2**31 - 1, "Seed of the exploration stream.")),
+            ("hand_seed", 0, _int(0, 2**31 - 1, "Seed of the physical BioTac set.")),
+            ("sliding_duration_s", 3.0, _float(0.5, 30.0, "Sliding time per trial.")),
+            ("rest_s", 1.0, _float(0.05, 60.0, "Fingers lifted before each trial.")),
+            ("time_scale", 1.0, _float(0.1, 100.0,
+                                       "Simulated seconds per wall second; ≠ 1 publishes /clock.")),
+            ("noise_scale", 1.0, _float(0.0, 10.0, "Sensor noise, 1 = nominal.")),
+            ("drift_scale", 1.0, _float(0.0, 10.0, "Sensor drift, 1 = nominal.")),
+            ("hand_prefix", "rh", ParameterDescriptor(
+                description="Hand prefix of topics, joints and frame (rh or lh).",
+                read_only=True)),
+            ("explore_objects", [""], ParameterDescriptor(
+                description="Objects to explore at start-up, in order.", read_only=True)),
+            ("trials_per_object", 1, _int(1, 10000, "Start-up trials per object.")),
+            ("publish_labels", True, ParameterDescriptor(
+                description="Put object names into start-up trials' events.", read_only=True)),
+        ]
+        for name, default, desc in specs:
+            desc.name = name
+            self.declare_parameter(name, default, desc)
+        values = {name: self.get_parameter(name).value for name, _, _ in specs}
+        values["explore_objects"] = [o for o in values["explore_objects"] if o]
+        if values["hand_prefix"] not in ("rh", "lh"):
+            raise SimulatorError(f"hand_prefix must be 'rh' or 'lh', got {values['hand_prefix']!r}")
+        return values
+
+    def _explore(self, req: Explore.Request, res: Explore.Response) -> Explore.Response:
+        try:
+            ids = self._scheduler.request(req.object_name, int(req.n_trials), bool(req.publish_label))
+        except SimulatorError as exc:  # unknown object, bad count, full queue: nothing queued
+            res.success = False
+            res.message = str(exc)
+            return res
+        res.success = True
+        res.trial_ids = list(ids)
+        res.message = (f"queued {len(ids)} trial(s) of {req.object_name}; "
+                       f"{self._scheduler.pending_trials} pending")
+        return res
+
+    def _on_timer(self) -> None:
+        due = int((time.monotonic() - self._t0_wall) * FRAME_RATE_HZ * self._scale)
+        for _ in range(min(MAX_BURST, due - self._published)):
+            self._publish(self._scheduler.tick())
+            self._published += 1
+
+    def _publish(self, tick: Tick) -> None:
+        stamp_ns = self._epoch_ns + round(tick.time_s * 1e9)
+        stamp = rclpy.time.Time(nanoseconds=stamp_ns).to_msg()
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=stamp))
+        for event in tick.events:
+            trial = ExplorationTrial()
+            trial.header.stamp = stamp
+            trial.header.frame_id = self._frame_id
+            trial.trial_id = event.trial_id
+            trial.phase = (ExplorationTrial.PHASE_START if event.phase == "start"
+                           else ExplorationTrial.PHASE_END)
+            trial.object_name = event.object_name
+            trial.sliding_fingers = list(event.sliding_fingers)
+            trial.holding_fingers = list(event.holding_fingers)
+            self._trial_pub.publish(trial)
+        msg = BiotacAll()
+        msg.header.stamp = stamp
+        msg.header.frame_id = self._frame_id
+        frame = tick.frame
+        for tactile, row in zip(msg.tactiles, frame, strict=True):
+            pac = row[PAC]
+            tactile.pac = array.array("h", pac.tobytes())
+            tactile.pac0 = int(pac[0])
+            tactile.pac1 = int(pac[1])
+            tactile.pdc = int(row[PDC])
+            tactile.tac = int(row[TAC])
+            tactile.tdc = int(row[TDC])
+            tactile.electrodes = array.array("h", row[ELECTRODES].tobytes())
+        self._tactile_pub.publish(msg)
+        joints = JointState()
+        joints.header.stamp = stamp
+        joints.name = self._joint_names
+        joints.position = array.array("d", tick.joint_positions.tobytes())
+        self._joint_pub.publish(joints)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = BiotacSimNode()
+    except (SimulatorError, rclpy.exceptions.InvalidParameterValueException) as exc:
+        print(f"biotac_sim_node: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(1) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

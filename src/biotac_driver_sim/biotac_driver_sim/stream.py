@@ -1,0 +1,257 @@
+"""The exploration protocol as a 100 Hz stream: what the ROS node publishes, tick by tick.
+
+Requests (object, number of trials, whether to publish the label) are queued; each trial
+runs rest -> approach -> slide -> release: the fingers are lifted and the sensors rest
+(with noise and drift), the hand closes on the object, two fingers slide for the
+configured time while three hold, and the hand opens again. Between requests the hand
+keeps streaming resting frames. Everything is deterministic from the seed: trial ``i``
+uses its own generator derived from ``(seed, i)``, so it does not depend on timing.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Final, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from biotac_driver_sim.config import SynthesisConfig
+from biotac_driver_sim.errors import ConfigError, SimulatorError
+from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture
+from biotac_driver_sim.layout import FRAME_RATE_HZ, N_PAC, PAC, PAC_RATE_HZ
+from biotac_driver_sim.objects import ObjectLibrary
+from biotac_driver_sim.sensor import DriftProcess, HandSensors, add_noise, quantise
+from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial
+
+MAX_TRIALS_PER_REQUEST: Final[int] = 10000
+MAX_PENDING_TRIALS: Final[int] = 100000
+CONTACT_TRANSIENT_COUNTS: Final[float] = 400.0
+"""PAC burst when a fingertip lands on (or leaves) the object."""
+
+Phase = Literal["idle", "rest", "approach", "slide", "release"]
+
+
+@dataclass(frozen=True)
+class TrialEvent:
+    """Start or end of a trial's sliding window; ``object_name`` is "" when withheld."""
+
+    trial_id: int
+    phase: Literal["start", "end"]
+    object_name: str
+    sliding_fingers: tuple[str, ...]
+    holding_fingers: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Tick:
+    """One 100 Hz step: the (5, 44) int16 frame, 24 joint angles and any trial events."""
+
+    index: int
+    time_s: float
+    frame: NDArray[np.int16]
+    joint_positions: NDArray[np.float64]
+    events: tuple[TrialEvent, ...]
+    phase: Phase
+    trial_id: int | None
+
+
+@dataclass(frozen=True)
+class _Job:
+    trial_id: int
+    object_name: str
+    publish_label: bool
+
+
+class ExplorationScheduler:
+    """Queues exploration requests and produces the sensor stream one tick at a time.
+
+    ``rest_s`` is how long the fingers stay lifted before each trial, ``approach_s`` and
+    ``release_s`` how long closing and opening the hand take.
+    """
+
+    def __init__(
+        self,
+        library: ObjectLibrary,
+        config: SynthesisConfig = DEFAULT_CONFIG,
+        seed: int = 0,
+        *,
+        rest_s: float = 1.0,
+        approach_s: float = 0.3,
+        release_s: float = 0.3,
+    ) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ConfigError(f"seed must be a non-negative integer, got {seed!r}")
+        for name, value in (("rest_s", rest_s), ("approach_s", approach_s),
+                            ("release_s", release_s)):
+            if not (isinstance(value, int | float) and math.isfinite(value)
+                    and 0.01 <= value <= 60.0):
+                raise ConfigError(f"{name} must be in [0.01, 60] s, got {value!r}")
+        self.library = library
+        self.config = config
+        self.seed = seed
+        self._rest_frames = max(1, round(rest_s * FRAME_RATE_HZ))
+        self._approach_frames = max(1, round(approach_s * FRAME_RATE_HZ))
+        self._release_frames = max(1, round(release_s * FRAME_RATE_HZ))
+        self._hand = HandSensors.from_seed(config.hand_seed)
+        self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x57EA4]))
+        self._drift = DriftProcess(self._rng, config.drift_scale)
+        self._queue: deque[_Job] = deque()
+        self._next_id = 0
+        self._index = 0
+        self._rest_q = rest_posture()
+        self._gen = self._run()
+
+    # ---- requests ----------------------------------------------------------------------
+    def request(self, object_name: str, n_trials: int, publish_label: bool = True) -> tuple[int, ...]:
+        """Queue ``n_trials`` explorations of ``object_name``; returns their trial ids.
+
+        Raises a ValueError subclass, leaving the queue unchanged, for an unknown object,
+        a count outside [1, MAX_TRIALS_PER_REQUEST] or a full queue.
+        """
+        if not isinstance(object_name, str):
+            raise SimulatorError(f"object_name must be a string, got {type(object_name).__name__}")
+        spec = self.library[object_name]  # raises UnknownObjectError
+        if isinstance(n_trials, bool) or not isinstance(n_trials, int | np.integer):
+            raise SimulatorError(f"n_trials must be an integer, got {n_trials!r}")
+        if not 1 <= int(n_trials) <= MAX_TRIALS_PER_REQUEST:
+            raise SimulatorError(
+                f"n_trials must be in [1, {MAX_TRIALS_PER_REQUEST}], got {int(n_trials)}"
+            )
+        if not isinstance(publish_label, bool | np.bool_):
+            raise SimulatorError(f"publish_label must be a bool, got {publish_label!r}")
+        if len(self._queue) + int(n_trials) > MAX_PENDING_TRIALS:
+            raise SimulatorError(
+                f"queue full: {len(self._queue)} trials pending, limit {MAX_PENDING_TRIALS}"
+            )
+        ids = tuple(range(self._next_id, self._next_id + int(n_trials)))
+        self._queue.extend(_Job(i, spec.name, bool(publish_label)) for i in ids)
+        self._next_id += int(n_trials)
+        return ids
+
+    @property
+    def pending_trials(self) -> int:
+        """Trials queued and not yet started."""
+        return len(self._queue)
+
+    def clear(self) -> int:
+        """Drop every queued trial that has not started; returns how many were dropped."""
+        dropped = len(self._queue)
+        self._queue.clear()
+        return dropped
+
+    # ---- streaming ---------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the next tick."""
+        return self._index / FRAME_RATE_HZ
+
+    def tick(self) -> Tick:
+        """Produce the next 100 Hz tick."""
+        return next(self._gen)
+
+    def __iter__(self) -> Iterator[Tick]:
+        return self._gen
+
+    def _emit(
+        self,
+        frame: NDArray[np.int16],
+        joints: NDArray[np.float64],
+        phase: Phase,
+        trial_id: int | None,
+        events: tuple[TrialEvent, ...] = (),
+    ) -> Tick:
+        tick = Tick(
+            index=self._index,
+            time_s=self._index / FRAME_RATE_HZ,
+            frame=frame,
+            joint_positions=joints,
+            events=events,
+            phase=phase,
+            trial_id=trial_id,
+        )
+        self._index += 1
+        self._drift.step(self._rng, 1.0 / FRAME_RATE_HZ)
+        return tick
+
+    def _resting_levels(self) -> NDArray[np.float64]:
+        levels: NDArray[np.float64] = self._hand.resting + self._drift.offset
+        return levels
+
+    def _resting_frame(self) -> NDArray[np.int16]:
+        levels = self._resting_levels()[None].copy()
+        add_noise(levels, self._rng, self.config.noise_scale)
+        return quantise(levels)[0]
+
+    def _joint_noise(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        out: NDArray[np.float64] = np.clip(
+            q + self._rng.normal(0.0, 0.002, q.shape), JOINT_LOWER, JOINT_UPPER
+        )
+        return out
+
+    def _run(self) -> Iterator[Tick]:
+        while True:
+            if not self._queue:
+                yield self._emit(self._resting_frame(), self._joint_noise(self._rest_q), "idle", None)
+                continue
+            job = self._queue.popleft()
+            for _ in range(self._rest_frames):
+                yield self._emit(
+                    self._resting_frame(), self._joint_noise(self._rest_q), "rest", job.trial_id
+                )
+            trial_rng = np.random.default_rng(np.random.SeedSequence([self.seed, job.trial_id]))
+            trial = generate_trial(
+                self.library[job.object_name], trial_rng, self.config,
+                resting=self._resting_levels(),
+            )
+            yield from self._transition(trial, job.trial_id, closing=True)
+            label = job.object_name if job.publish_label else ""
+            for i in range(trial.n_frames):
+                events: tuple[TrialEvent, ...] = ()
+                if i == 0:
+                    events += (self._event(job.trial_id, "start", label, trial),)
+                if i == trial.n_frames - 1:
+                    events += (self._event(job.trial_id, "end", label, trial),)
+                yield self._emit(
+                    trial.frames[i], trial.joint_positions[i], "slide", job.trial_id, events
+                )
+            self._drift.shift(trial.parameters.drift.change)
+            yield from self._transition(trial, job.trial_id, closing=False)
+
+    @staticmethod
+    def _event(
+        trial_id: int, phase: Literal["start", "end"], label: str, trial: Trial
+    ) -> TrialEvent:
+        return TrialEvent(trial_id, phase, label, trial.sliding_fingers, trial.holding_fingers)
+
+    def _transition(self, trial: Trial, trial_id: int, *, closing: bool) -> Iterator[Tick]:
+        """Approach (closing) or release: contact levels and joints blend between rest and
+        the trial's first/last frame; the PAC rings once when the skin lands or lifts."""
+        n = self._approach_frames if closing else self._release_frames
+        contact = trial.frames[0 if closing else -1].astype(np.float64)
+        q_contact = trial.joint_positions[0 if closing else -1]
+        contact_at = n // 2
+        t = np.arange(N_PAC) / PAC_RATE_HZ
+        burst = CONTACT_TRANSIENT_COUNTS * np.exp(-t / 0.004) * np.sin(2 * np.pi * 250.0 * t)
+        for i in range(n):
+            s = (i + 1) / n if closing else 1.0 - (i + 1) / n
+            blend = s * s * (3.0 - 2.0 * s)
+            rest = self._resting_levels()
+            in_contact = (i >= contact_at) if closing else (i < contact_at)
+            levels = rest.copy()
+            if in_contact:
+                levels[:, :PAC.start] += blend * (contact[:, :PAC.start] - rest[:, :PAC.start])
+                levels[:, PAC.stop :] += blend * (contact[:, PAC.stop :] - rest[:, PAC.stop :])
+            if i == contact_at:
+                levels[:, PAC] += (burst if closing else -burst)[None, :]
+            frame = levels[None]
+            add_noise(frame, self._rng, self.config.noise_scale)
+            joints = self._rest_q + blend * (q_contact - self._rest_q)
+            yield self._emit(
+                quantise(frame)[0], self._joint_noise(joints),
+                "approach" if closing else "release", trial_id,
+            )
+

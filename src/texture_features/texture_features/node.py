@@ -1,0 +1,155 @@
+"""ROS 2 node computing one TextureDescriptor per exploration trial from /rh/tactile.
+
+Frames (sensor-data QoS) and trial events go into the library's TrialAssembler, which
+tolerates dropped, duplicated and out-of-order frames; each ended trial's window of
+sliding fingers goes through the same descriptor function as the offline readers, so
+live and offline descriptors are identical on the same frames.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
+
+from texture_features.assembler import AssemblerConfig, TrialAssembler
+from texture_features.descriptors import DEFAULT_BLOCKS, DescriptorConfig, descriptor_names
+from texture_features.errors import TextureFeaturesError
+from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
+from texture_features.trial import TrialWindow
+
+
+def _seconds(lo: float, hi: float, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        description=text, read_only=True,
+        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
+
+
+class TextureFeaturesNode(Node):
+    """Subscribes the tactile stream and trial events, publishes descriptors."""
+
+    def __init__(self) -> None:
+        super().__init__("texture_features")
+        self.declare_parameter("blocks", list(DEFAULT_BLOCKS), ParameterDescriptor(
+            description="Descriptor blocks, in the library's order (docs/features.md).",
+            read_only=True))
+        self.declare_parameter("tactile_topic", "/rh/tactile", ParameterDescriptor(
+            description="BiotacAll stream to read.", read_only=True))
+        self.declare_parameter("grace_s", 0.05, _seconds(
+            0.0, 5.0, "How long after a trial's end late frames are still waited for."))
+        self.declare_parameter("max_trial_s", 60.0, _seconds(
+            1.0, 600.0, "A trial open longer than this is abandoned."))
+        self._config = DescriptorConfig(
+            blocks=tuple(str(b) for b in self.get_parameter("blocks").value))
+        self._names = list(descriptor_names(self._config))
+        self._assembler = TrialAssembler(AssemblerConfig(
+            grace_s=float(self.get_parameter("grace_s").value),
+            max_trial_s=float(self.get_parameter("max_trial_s").value)), source="live")
+        events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self._pub = self.create_publisher(TextureDescriptor, "~/descriptors", events)
+        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(
+            BiotacAll, str(self.get_parameter("tactile_topic").value), self._on_frame,
+            qos_profile_sensor_data)
+        self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
+        self.create_timer(0.05, self._on_timer)
+        self._last_error = ""
+        self._published = 0
+        self._latency_ms: list[float] = []
+        self._last_diag = time.monotonic()
+        self.get_logger().info(f"{len(self._names)} descriptor values per trial")
+
+    def _on_frame(self, msg: BiotacAll) -> None:
+        try:
+            stamp, frame = frame_from_biotac_all(msg)
+            self._emit(self._assembler.add_frame(stamp, frame))
+        except TextureFeaturesError as exc:
+            self._error(f"frame refused: {exc}")
+
+    def _on_event(self, msg: ExplorationTrial) -> None:
+        try:
+            self._emit(self._assembler.add_event(event_from_exploration_trial(msg)))
+        except TextureFeaturesError as exc:
+            self._error(f"trial event refused: {exc}")
+
+    def _on_timer(self) -> None:
+        self._emit(self._assembler.poll(self.get_clock().now().nanoseconds))
+        if time.monotonic() - self._last_diag >= 1.0:
+            self._publish_diagnostics()
+
+    def _emit(self, trials: list[TrialWindow]) -> None:
+        for trial in trials:
+            t0 = time.perf_counter()
+            try:
+                values = trial.descriptor(self._config)
+            except TextureFeaturesError as exc:
+                self._error(f"no descriptor: {exc}")
+                continue
+            msg = TextureDescriptor()
+            if trial.stamps_ns.size:
+                end = int(trial.stamps_ns[-1])
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(end, 1_000_000_000)
+            msg.header.frame_id = "rh_distal"
+            msg.trial_id = trial.trial_id
+            msg.values = np.asarray(values, dtype=np.float64).tolist()
+            msg.names = self._names
+            msg.fingers = list(trial.fingers)
+            msg.label = trial.label
+            msg.missing_fraction = float(trial.missing_fraction)
+            self._pub.publish(msg)
+            self._published += 1
+            self._latency_ms.append((time.perf_counter() - t0) * 1e3)
+            if trial.missing_fraction > 0.05:
+                self.get_logger().warning(
+                    f"trial {trial.trial_id}: {trial.missing_fraction:.1%} of frames missing")
+
+    def _error(self, text: str) -> None:
+        self._last_error = text
+        self.get_logger().warning(text)
+
+    def _publish_diagnostics(self) -> None:
+        self._last_diag = time.monotonic()
+        stats = self._assembler.stats
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK,
+            name="texture_features", hardware_id="texture_features",
+            message=self._last_error or "ok")
+        lat = self._latency_ms[-100:]
+        pairs = {
+            "descriptors_published": self._published,
+            "frames_received": stats.frames_received,
+            "duplicate_frames": stats.duplicate_frames,
+            "late_frames_dropped": stats.late_frames_dropped,
+            "abandoned_trials": stats.abandoned_trials,
+            "buffered_frames": self._assembler.buffered_frames,
+            "compute_ms_median": f"{float(np.median(lat)):.3f}" if lat else "",
+        }
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diag.publish(array)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = TextureFeaturesNode()
+    except TextureFeaturesError as exc:
+        print(f"texture_features_node: cannot start: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        raise SystemExit(1) from None
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

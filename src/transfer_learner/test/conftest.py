@@ -1,0 +1,26 @@
+"""Shared synthetic problems for the transfer_learner tests."""
+
+import numpy as np
+import pytest
+
+from transfer_learner.lssvm import LSSVMGridSearch
+from transfer_learner.priors import PriorBank
+
+
+def blobs(centres, n_per, rng, spread=1.0, prefix="c"):
+    """Gaussian blobs around the given centres, labelled prefix+index."""
+    X = np.vstack([c + spread * rng.normal(size=(n_per, centres.shape[1])) for c in centres])
+    y = np.repeat([f"{prefix}{i}" for i in range(len(centres))], n_per)
+    return X, y
+
+
+@pytest.fixture(scope="session")
+def prior_world():
+    """Ten prior textures and six new ones in 6-D; new textures 0..2 equal priors 1, 3, 5."""
+    rng = np.random.default_rng(42)
+    centres = rng.normal(size=(16, 6)) * 2.5
+    Xp, yp = blobs(centres[:10], 30, rng, prefix="p")
+    search = LSSVMGridSearch(gammas=[0.05, 0.1, 0.2], cs=[1.0, 10.0, 100.0]).fit(Xp, yp)
+    bank = PriorBank([search.model_])
+    new_centres = np.vstack([centres[[1, 3, 5]], centres[10:13]])
+    return {"centres": centres, "new_centres": new_centres, "bank": bank, "search": search}
