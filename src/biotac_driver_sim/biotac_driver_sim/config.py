@@ -98,5 +98,7 @@ class SynthesisConfig:
             raise ConfigError(
                 f"unknown synthesis setting(s) {unknown}; known: {', '.join(sorted(known))}"
             )
-        values = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        values: dict[str, Any] = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in data.items()
+        }
         return cls(**values)

@@ -157,9 +157,8 @@ def path_force_change_n(
     resulting indentation change.
     """
     x = stroke_position_mm - 0.5 * (stroke_position_mm.max() + stroke_position_mm.min())
-    drop = np.minimum(0.5 * path_curvature_per_mm(geometry, slide_angle_rad) * x**2,
-                      MAX_PATH_INDENTATION_MM)
-    out: NDArray[np.float64] = (
-        -FORCE_CONTROL_RESIDUAL * contact_stiffness_n_per_mm(compliance_mm_per_n) * (drop - drop.mean())
-    )
+    curvature = path_curvature_per_mm(geometry, slide_angle_rad)
+    drop = np.minimum(0.5 * curvature * x**2, MAX_PATH_INDENTATION_MM)
+    stiffness = contact_stiffness_n_per_mm(compliance_mm_per_n)
+    out: NDArray[np.float64] = -FORCE_CONTROL_RESIDUAL * stiffness * (drop - drop.mean())
     return out

@@ -50,12 +50,16 @@ _WR: Final[tuple[int, int]] = (_joint("WRJ1"), _joint("WRJ2"))
 def smooth_noise(
     rng: np.random.Generator, n: int, rate_hz: float, knot_hz: float
 ) -> NDArray[np.float64]:
-    """Unit-variance-ish slow random signal: Gaussian knots at ``knot_hz``, interpolated."""
-    duration = n / rate_hz
-    n_knots = int(math.ceil(duration * knot_hz)) + 2
+    """Slow random signal of roughly unit variance with content below about ``knot_hz``:
+    Gaussian knots, linearly interpolated, then smoothed over one knot interval so it
+    has no corners (corners would leak broadband energy into the PAC band)."""
+    width = max(1, round(rate_hz / knot_hz))
+    n_knots = math.ceil((n + width) * knot_hz / rate_hz) + 2
     knots = rng.standard_normal(n_knots)
-    t = np.arange(n) * (knot_hz / rate_hz)
-    out: NDArray[np.float64] = np.interp(t, np.arange(n_knots), knots)
+    t = np.arange(n + width) * (knot_hz / rate_hz)
+    line = np.interp(t, np.arange(n_knots), knots)
+    csum = np.concatenate(([0.0], np.cumsum(line)))
+    out: NDArray[np.float64] = (csum[width : width + n] - csum[:n]) * (1.2 / width)
     return out
 
 

@@ -36,9 +36,10 @@ def _as_int16(values: ArrayLike, what: str) -> NDArray[np.int16]:
         np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)
     ):
         raise MessageLayoutError(f"{what} must be numeric, got dtype {arr.dtype}")
-    if np.issubdtype(arr.dtype, np.floating):
-        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
-            raise MessageLayoutError(f"{what} must hold whole numbers")
+    if np.issubdtype(arr.dtype, np.floating) and not (
+        np.all(np.isfinite(arr)) and np.all(arr == np.round(arr))
+    ):
+        raise MessageLayoutError(f"{what} must hold whole numbers")
     if arr.size and (arr.min() < _INT16.min or arr.max() > _INT16.max):
         raise MessageLayoutError(f"{what} out of int16 range [{_INT16.min}, {_INT16.max}]")
     out: NDArray[np.int16] = arr.astype(np.int16)
@@ -69,7 +70,9 @@ def frame_to_biotac_all_fields(frame: ArrayLike) -> list[dict[str, Any]]:
     """Field values of the five Biotac messages of a BiotacAll for a (5, 44) frame."""
     arr = _as_int16(frame, "frame")
     if arr.shape != (N_FINGERS, N_COLUMNS):
-        raise MessageLayoutError(f"frame must have shape ({N_FINGERS}, {N_COLUMNS}), got {arr.shape}")
+        raise MessageLayoutError(
+            f"frame must have shape ({N_FINGERS}, {N_COLUMNS}), got {arr.shape}"
+        )
     return [frame_to_biotac_fields(row) for row in arr]
 
 

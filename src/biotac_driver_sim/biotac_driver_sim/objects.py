@@ -44,7 +44,7 @@ class Surface:
     """Surface height statistics: dominant periods plus a broadband (fractal) part.
 
     The broadband part has the power spectral density
-    ``S(k) ∝ (1 + (k·ℓ)²)^(-slope/2)`` (ℓ the correlation length) scaled to an RMS height
+    ``S(k) ∝ (1 + (2π·k·L)²)^(-slope/2)`` (L the correlation length) scaled to an RMS height
     of ``roughness_um``. ``anisotropy`` (0 isotropic, 1 ideal grating) says how much the
     dominant periods depend on the sliding direction; ``patchiness`` (0 uniform) how much
     the texture amplitude varies from one region of the object to another.
@@ -187,7 +187,7 @@ def load_library(path: str | Path | None = None) -> ObjectLibrary:
 def parse_library(text: str, source: str = "<string>") -> ObjectLibrary:
     """Parse and validate library YAML text; ``source`` names it in error messages."""
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - SafeLoader subclass
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
     except yaml.YAMLError as exc:
         raise ObjectLibraryError(f"{source}: malformed YAML: {exc}") from exc
     return library_from_mapping(data, source=source)
@@ -220,7 +220,7 @@ _shipped: ObjectLibrary | None = None
 
 def shipped_library() -> ObjectLibrary:
     """The shipped library, loaded once and cached (it is immutable)."""
-    global _shipped  # noqa: PLW0603 - module-level cache of an immutable value
+    global _shipped
     if _shipped is None:
         _shipped = load_library()
     return _shipped
@@ -254,7 +254,7 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode) 
 
 _UniqueKeyLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
-    _construct_unique_mapping,  # type: ignore[arg-type]
+    _construct_unique_mapping,
 )
 
 

@@ -106,7 +106,9 @@ class ExplorationScheduler:
         self._gen = self._run()
 
     # ---- requests ----------------------------------------------------------------------
-    def request(self, object_name: str, n_trials: int, publish_label: bool = True) -> tuple[int, ...]:
+    def request(
+        self, object_name: str, n_trials: int, publish_label: bool = True
+    ) -> tuple[int, ...]:
         """Queue ``n_trials`` explorations of ``object_name``; returns their trial ids.
 
         Raises a ValueError subclass, leaving the queue unchanged, for an unknown object,
@@ -184,7 +186,8 @@ class ExplorationScheduler:
     def _resting_frame(self) -> NDArray[np.int16]:
         levels = self._resting_levels()[None].copy()
         add_noise(levels, self._rng, self.config.noise_scale)
-        return quantise(levels)[0]
+        frame: NDArray[np.int16] = quantise(levels)[0]
+        return frame
 
     def _joint_noise(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         out: NDArray[np.float64] = np.clip(
@@ -195,7 +198,8 @@ class ExplorationScheduler:
     def _run(self) -> Iterator[Tick]:
         while True:
             if not self._queue:
-                yield self._emit(self._resting_frame(), self._joint_noise(self._rest_q), "idle", None)
+                rest_q = self._joint_noise(self._rest_q)
+                yield self._emit(self._resting_frame(), rest_q, "idle", None)
                 continue
             job = self._queue.popleft()
             for _ in range(self._rest_frames):

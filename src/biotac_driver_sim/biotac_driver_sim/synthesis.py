@@ -63,9 +63,9 @@ PRE_ROLL_S: Final[float] = 0.1
 """Static contact simulated before the window so the PAC filter starts settled."""
 SLIDING_CONTACT_LEAD_S: Final[tuple[float, float]] = (0.1, 0.3)
 HOLDING_CONTACT_LEAD_S: Final[tuple[float, float]] = (0.6, 1.5)
-GRIP_RIPPLE: Final[float] = 0.015
+GRIP_RIPPLE: Final[float] = 0.01
 """Relative normal-force ripple of the finger force control (a few Hz)."""
-GRIP_REACTION: Final[float] = 0.03
+GRIP_REACTION: Final[float] = 0.02
 """Share of the sliding fingers' friction force that reaches the holding fingers as a
 change of their normal force (the object is pushed a little along the stroke)."""
 TEMPERATURE_DIFFERENCE_K: Final[tuple[float, float]] = (10.0, 1.5)
@@ -189,7 +189,9 @@ def generate_trial(
     else:
         start_levels = np.asarray(resting, dtype=np.float64)
         if start_levels.shape != (N_FINGERS, N_COLUMNS) or not np.all(np.isfinite(start_levels)):
-            raise ConfigError(f"resting must be finite with shape (5, 44), got {start_levels.shape}")
+            raise ConfigError(
+                f"resting must be finite with shape (5, 44), got shape {start_levels.shape}"
+            )
         drift = Drift(offset=start_levels - hand.resting, change=drift.change)
 
     compliance = obj.compliance_mm_per_n
@@ -201,7 +203,7 @@ def generate_trial(
     velocity = np.zeros((N_FINGERS, n_all))
     vibration_sum = np.zeros(n_all)
     for f in range(N_FINGERS):
-        ripple = force[f] * GRIP_RIPPLE * smooth_noise(rng, n_all, PAC_RATE_HZ, 8.0)
+        ripple = force[f] * GRIP_RIPPLE * smooth_noise(rng, n_all, PAC_RATE_HZ, 5.0)
         force_t[f] += ripple
         raw_pac[f] += PRESSURE_COUNTS_PER_N * ripple
     for f in sliding:
@@ -230,9 +232,7 @@ def generate_trial(
         surface_pac = config.pac_gain * (vib + slips)
         vibration_sum += surface_pac
         raw_pac[f] += surface_pac + PRESSURE_COUNTS_PER_N * texture_force
-    friction_force = sum(
-        obj.friction.kinetic * force[f] * np.tanh(velocity[f] / (0.3 * speed[f])) for f in sliding
-    )
+    friction_force = sum(obj.friction.kinetic * force[f] * velocity[f] / speed[f] for f in sliding)
     transmitted = TRANSMISSION_RIGID * compliance_transmission(compliance) ** 2
     for f in holding:
         reaction = GRIP_REACTION * friction_force / len(holding)

@@ -80,7 +80,7 @@ def sample_texture(
         n = MAX_GRID
     n = fft.next_fast_len(n, real=True)
     grid = lo - 2.0 * dx_mm + dx_mm * np.arange(n)
-    k = np.fft.rfftfreq(n, d=dx_mm)
+    k: NDArray[np.float64] = np.fft.rfftfreq(n, d=dx_mm).astype(np.float64)
     conform_mm = CONFORM_MM_PER_COMPLIANCE * compliance_mm_per_n
     h_fine = _fine_filter(k, conform_mm)
     h_coarse = 1.0 / (1.0 + (k * contact_radius_mm) ** 2)

@@ -161,12 +161,12 @@ objects:
     geometry: {shape: flat, grasp_width_mm: 60}
     surface:
       components: [{period_mm: 1.5, amplitude_um: 25}]
-      roughness_um: 12
+      roughness_um: 6
       spectral_slope: 3.0
       correlation_length_mm: 0.8
       patchiness: 0.4
-    friction: {static: 0.9, kinetic: 0.7, stick_slip: 0.2}
-    compliance_mm_per_n: 3.0
+    friction: {static: 0.9, kinetic: 0.75, stick_slip: 0.1}
+    compliance_mm_per_n: 2.0
     thermal_effusivity: 60
   - name: toothbrush
     role: new
@@ -187,8 +187,8 @@ objects:
     description: floor brush; dense coarse bristles
     geometry: {shape: flat, grasp_width_mm: 60}
     surface:
-      components: [{period_mm: 2.5, amplitude_um: 60}]
-      roughness_um: 30
+      components: [{period_mm: 3.0, amplitude_um: 100}]
+      roughness_um: 20
       spectral_slope: 1.8
       correlation_length_mm: 0.6
       anisotropy: 0.4
@@ -269,11 +269,11 @@ objects:
     description: plastic baby bottle
     geometry: {shape: cylinder, radius_mm: 30}
     surface:
-      components: [{period_mm: 5.0, amplitude_um: 6}]
+      components: [{period_mm: 5.0, amplitude_um: 10}]
       roughness_um: 2.2
       spectral_slope: 2.5
       correlation_length_mm: 1.0
-    friction: {static: 0.6, kinetic: 0.45, stick_slip: 0.4}
+    friction: {static: 0.45, kinetic: 0.38, stick_slip: 0.2}
     compliance_mm_per_n: 0.3
     thermal_effusivity: 500
   - name: metal ruler

@@ -6,8 +6,12 @@ import copy
 from typing import Any
 
 import pytest
-
-from biotac_driver_sim.objects import ObjectLibrary, ObjectSpec, library_from_mapping, shipped_library
+from biotac_driver_sim.objects import (
+    ObjectLibrary,
+    ObjectSpec,
+    library_from_mapping,
+    shipped_library,
+)
 
 BASE_OBJECT: dict[str, Any] = {
     "name": "test grating",

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from biotac_driver_sim.errors import ObjectLibraryError, UnknownObjectError
 from biotac_driver_sim.objects import (
     default_library_path,
@@ -42,7 +41,7 @@ def test_shipped_library_has_the_papers_22_objects(library):
 
 def test_shipped_objects_are_physical_descriptions(library):
     for obj in library.values():
-        assert 0 < obj.thermal_effusivity
+        assert obj.thermal_effusivity > 0
         assert obj.friction.kinetic <= obj.friction.static
         radii = obj.geometry.principal_radii_mm()
         assert all(r > 0 for r in radii)
@@ -79,12 +78,15 @@ def test_user_objects_load_from_yaml_and_merge(tmp_path, library, base_object):
         (lambda o: o["friction"].update(static=True), "friction.static", "must be a number"),
         (lambda o: o.update(thermal_effusivity=-5), "thermal_effusivity", "must be in"),
         (lambda o: o["surface"].update(anisotropy=1.5), "surface.anisotropy", "must be in"),
-        (lambda o: o["surface"]["components"][0].update(period_mm=0), "surface.components[0].period_mm",
-         "must be in"),
+        (
+            lambda o: o["surface"]["components"][0].update(period_mm=0),
+            "surface.components[0].period_mm",
+            "must be in",
+        ),
         (lambda o: o["friction"].update(kinetic=0.9), "friction.kinetic", "must not exceed"),
         (lambda o: o.update(role="old"), "role", "must be one of"),
         (lambda o: o["geometry"].update(shape="cube"), "geometry.shape", "must be one of"),
-        (lambda o: o.update(geometry={"shape": "sphere"}), "geometry.radius_mm", "missing required"),
+        (lambda o: o.update(geometry={"shape": "sphere"}), "geometry.radius_mm", "missing"),
         (lambda o: o["geometry"].update(radius_mm=30), "geometry.radius_mm", "unknown field"),
         (lambda o: o.update(surface=[1, 2]), "surface", "must be a mapping"),
         (lambda o: o.update(name=""), "name", "characters"),

@@ -245,7 +245,7 @@ def _band_weights(n: int, rate_hz: float, edges: tuple[float, ...]) -> tuple[Int
     f == edges[-1]. The factor is the one-sided periodogram density scaling
     times df (0 for bins outside every band, which then count for band 0).
     """
-    window, wss = _hann(n)
+    _, wss = _hann(n)
     freqs = np.fft.rfftfreq(n, 1.0 / rate_hz)
     e = np.asarray(edges)
     idx = (np.searchsorted(e, freqs, side="right") - 1).astype(np.int64)

@@ -123,6 +123,51 @@ def ablation_sets(default: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
     return sets
 
 
+def score_sets(
+    x_all: npt.NDArray[np.float64],
+    extractor: DescriptorExtractor,
+    y: npt.NDArray[np.int64],
+    sets: Sequence[tuple[str, tuple[str, ...]]],
+    *,
+    seed: int = 0,
+    repeats: int = 3,
+    n_jobs: int = 1,
+    out: TextIO | None = None,
+) -> list[tuple[str, CvResult]]:
+    """Nested CV of each named block set on columns of an all-block matrix; prints a table.
+
+    Each set is scored by ``repeats`` repetitions of 5-fold CV with shuffling
+    seeds seed, seed+1, ...; the spread is over all folds of all repetitions.
+    """
+    stream = sys.stdout if out is None else out
+    print(
+        f"| block set | values | 5-fold CV accuracy, {repeats} repetition(s) "
+        "(mean ± sd over folds) |",
+        file=stream,
+    )
+    print("|---|---:|---|", file=stream)
+    results: list[tuple[str, CvResult]] = []
+    for name, blocks in sets:
+        cols = columns_for(extractor, blocks)
+        acc = tuple(
+            a
+            for r in range(repeats)
+            for a in nested_cv(x_all[:, cols], y, seed=seed + r, n_jobs=n_jobs)
+        )
+        res = CvResult(blocks, int(cols.size), acc)
+        results.append((name, res))
+        _print_row(stream, name, res)
+    return results
+
+
+def _print_row(stream: TextIO, name: str, res: CvResult) -> None:
+    print(
+        f"| {name} | {res.dim} | {100 * res.mean:.1f}% ± {100 * res.std:.1f} |",
+        file=stream,
+        flush=True,
+    )
+
+
 def evaluate(
     dataset: RealDataset,
     *,
@@ -134,16 +179,13 @@ def evaluate(
     n_jobs: int = 1,
     out: TextIO | None = None,
 ) -> list[tuple[str, CvResult]]:
-    """Descriptors once with every block, then nested CV on each block set.
+    """Descriptors once with every block, then nested CV on each block set (see score_sets).
 
-    Each set is scored by ``repeats`` repetitions of 5-fold CV with shuffling
-    seeds seed, seed+1, ...; the reported spread is over all folds of all
-    repetitions. ``band_sweep`` adds the default set with other PAC band counts.
+    ``band_sweep`` adds the default set with other PAC band counts.
     """
     stream = sys.stdout if out is None else out
     t0 = time.perf_counter()
-    full = replace(base_config, blocks=BLOCKS)
-    x_all, extractor = descriptor_matrix(dataset, full)
+    x_all, extractor = descriptor_matrix(dataset, replace(base_config, blocks=BLOCKS))
     y = np.asarray(dataset.material, dtype=np.int64)
     print(
         f"descriptors: {x_all.shape[0]} trials x {x_all.shape[1]} values (all blocks) "
@@ -151,27 +193,9 @@ def evaluate(
         file=stream,
     )
     sets = ablation_sets(base_config.blocks) if ablation else [("default", base_config.blocks)]
-    results: list[tuple[str, CvResult]] = []
-    print(
-        f"| block set | values | 5-fold CV accuracy, {repeats} repetition(s) "
-        "(mean ± sd over folds) |",
-        file=stream,
+    results = score_sets(
+        x_all, extractor, y, sets, seed=seed, repeats=repeats, n_jobs=n_jobs, out=stream
     )
-    print("|---|---:|---|", file=stream)
-    for name, blocks in sets:
-        cols = columns_for(extractor, blocks)
-        acc = tuple(
-            a
-            for r in range(repeats)
-            for a in nested_cv(x_all[:, cols], y, seed=seed + r, n_jobs=n_jobs)
-        )
-        res = CvResult(blocks, int(cols.size), acc)
-        results.append((name, res))
-        print(
-            f"| {name} | {res.dim} | {100 * res.mean:.1f}% ± {100 * res.std:.1f} |",
-            file=stream,
-            flush=True,
-        )
     for n_bands in band_sweep:
         config = replace(base_config, pac_bands=n_bands)
         x, ext = descriptor_matrix(dataset, config)
@@ -179,13 +203,8 @@ def evaluate(
             a for r in range(repeats) for a in nested_cv(x, y, seed=seed + r, n_jobs=n_jobs)
         )
         res = CvResult(config.blocks, ext.dim, acc)
-        name = f"default, pac_bands={n_bands}"
-        results.append((name, res))
-        print(
-            f"| {name} | {res.dim} | {100 * res.mean:.1f}% ± {100 * res.std:.1f} |",
-            file=stream,
-            flush=True,
-        )
+        results.append((f"default, pac_bands={n_bands}", res))
+        _print_row(stream, f"default, pac_bands={n_bands}", res)
     print(f"total time {time.perf_counter() - t0:.1f} s", file=stream)
     return results
 

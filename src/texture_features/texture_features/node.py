@@ -26,6 +26,13 @@ from texture_features.errors import TextureFeaturesError
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
 from texture_features.trial import TrialWindow
 
+SENSOR_BURST_QOS = QoSProfile(
+    history=qos_profile_sensor_data.history, depth=200,
+    reliability=qos_profile_sensor_data.reliability,
+    durability=qos_profile_sensor_data.durability)
+"""Sensor-data QoS (best effort, volatile) with a deeper queue: a simulator running faster
+than real time, or a replayed bag, delivers frames in bursts that depth 5 would drop."""
+
 
 def _seconds(lo: float, hi: float, text: str) -> ParameterDescriptor:
     return ParameterDescriptor(
@@ -58,7 +65,7 @@ class TextureFeaturesNode(Node):
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(
             BiotacAll, str(self.get_parameter("tactile_topic").value), self._on_frame,
-            qos_profile_sensor_data)
+            SENSOR_BURST_QOS)
         self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
         self.create_timer(0.05, self._on_timer)
         self._last_error = ""

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from threadpoolctl import threadpool_limits
 
 from transfer_learner.lssvm import LSSVMGridSearch
 from transfer_learner.priors import PriorBank
@@ -12,6 +13,19 @@ def blobs(centres, n_per, rng, spread=1.0, prefix="c"):
     X = np.vstack([c + spread * rng.normal(size=(n_per, centres.shape[1])) for c in centres])
     y = np.repeat([f"{prefix}{i}" for i in range(len(centres))], n_per)
     return X, y
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _single_threaded_blas():
+    """Small matrices: BLAS threads only contend for the cores (10x slower on 2 busy cores)."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
+
+
+@pytest.fixture(name="blobs")
+def blobs_fixture():
+    """The blob generator, for tests that draw their own samples."""
+    return blobs
 
 
 @pytest.fixture(scope="session")

@@ -92,7 +92,8 @@ class MultiKTSolution:
     ``candidates[c]`` are the prior indices λ_c refers to (the same for every class
     when the search is exhaustive), ``usable[c]`` marks those allowed a non-zero
     weight (reliable and relevant enough); ``loo_loss`` and ``loo_loss_zero`` are the
-    weighted LOO hinge losses at the chosen λ and at λ = 0.
+    weighted LOO hinge losses at the chosen λ and at λ = 0; ``loo`` (n, M) are the
+    LOO outputs ``ỹ`` at the chosen λ (0 where undefined, n = 1).
     """
 
     candidates: IntArray
@@ -102,6 +103,7 @@ class MultiKTSolution:
     bias: FloatArray
     loo_loss: FloatArray
     loo_loss_zero: FloatArray
+    loo: FloatArray
 
     @property
     def n_classes(self) -> int:
@@ -279,11 +281,13 @@ def fit_multikt(
     C: float,
     config: MultiKTConfig | None = None,
     eligible: NDArray[np.bool_] | None = None,
+    fixed_lambda: FloatArray | None = None,
 ) -> MultiKTSolution:
     """Multi-KT for all classes of Y (n, M, entries ±1) given Ω (n, n) and P (n, K).
 
     ``eligible`` (K,) excludes priors from any weight (e.g. those that failed their
-    own LOO, see :meth:`PriorBank.eligible`).
+    own LOO, see :meth:`PriorBank.eligible`). ``fixed_lambda`` (M, K) skips the
+    selection and evaluates the models and LOO outputs at that λ.
 
     Sound for every n >= 1: a sample whose LOO is undefined (n = 1) is left out of the
     LOO loss, and a class with only positives or only negatives gets unit weights.
@@ -302,7 +306,13 @@ def fit_multikt(
     zeta = balance_weights(Y, cfg.class_balance)
     if eligible is not None and eligible.shape != (P.shape[1],):
         raise ShapeError(f"eligible must have shape ({P.shape[1]},), got {eligible.shape}")
-    cand, usable = preselect(P, Y, zeta, cfg.top_k, cfg.min_relevance, eligible)
+    if fixed_lambda is not None:
+        if fixed_lambda.shape != (M, P.shape[1]):
+            raise ShapeError(f"fixed_lambda must have shape {(M, P.shape[1])}")
+        cand = np.broadcast_to(np.arange(P.shape[1], dtype=np.int64), fixed_lambda.shape).copy()
+        usable = np.ones(fixed_lambda.shape, dtype=bool)
+    else:
+        cand, usable = preselect(P, Y, zeta, cfg.top_k, cfg.min_relevance, eligible)
     k = cand.shape[1]
     # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
     Pc = np.transpose(P[:, cand], (1, 0, 2)) * usable[:, None, :]  # (M, n, k)
@@ -334,7 +344,9 @@ def fit_multikt(
     R = (Yt / hs)[:, :, None] * A
     w = np.where(valid, zeta, 0.0)
 
-    if cfg.optimize_lambda:
+    if fixed_lambda is not None:
+        lam = np.asarray(fixed_lambda, dtype=np.float64)
+    elif cfg.optimize_lambda:
         lam = _solve_subgradient(r, R, w, cfg) if cfg.solver == "subgradient" else _solve_slsqp(
             r, R, w, cfg
         )
@@ -343,6 +355,7 @@ def fit_multikt(
     lam = np.where(usable, lam, 0.0)
     alpha = a - np.matmul(A, lam[:, :, None])[:, :, 0]
     bias = b_a - np.sum(b_A * lam, axis=1)
+    loo = np.where(valid, Yt - alpha / hs, 0.0)
     return MultiKTSolution(
         candidates=cand,
         usable=usable,
@@ -351,6 +364,7 @@ def fit_multikt(
         bias=bias,
         loo_loss=_hinge(r, R, w, lam),
         loo_loss_zero=_hinge(r, R, w, np.zeros_like(lam)),
+        loo=np.ascontiguousarray(loo.T),
     )
 
 

@@ -32,6 +32,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
+from texture_features.errors import TextureFeaturesError
+from texture_features.table import DescriptorTable
 from tactile_interfaces.srv import (
     AddSample,
     Classify,
@@ -41,7 +43,6 @@ from tactile_interfaces.srv import (
     SaveModels,
     TrainPriors,
 )
-from transfer_learner.descriptor_file import load_descriptor_table
 from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.store import MANIFEST
@@ -185,7 +186,11 @@ class TransferLearnerNode(Node):
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
         X = labels = names = None
         if req.descriptor_file:
-            X, labels, names = load_descriptor_table(req.descriptor_file)
+            try:
+                table = DescriptorTable.load(req.descriptor_file)
+            except TextureFeaturesError as exc:
+                raise LearnerError(f"descriptor_file: {exc}") from None
+            X, labels, names = table.values, list(table.labels), list(table.names)
         with self._lock:
             if self._training:
                 raise LearnerError("prior training is already in progress")

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from transfer_learner.errors import ConfigError, LabelError, ModelFileError, ShapeError
-from transfer_learner.kernels import Kernel, squared_norms
+from transfer_learner.kernels import Kernel
 from transfer_learner.multikt import MultiKTConfig, fit_multikt
 from transfer_learner.priors import PriorBank
 from transfer_learner.validation import (
@@ -324,7 +324,8 @@ class _OnlineBase:
         self._grow_rows(max(n, 1))
         self._grow_cols(max(M, 1))
         self._X[:n] = X
-        self._xsq[:n] = squared_norms(X)
+        # Same operation as in learn_one, so a reloaded learner is bit-identical.
+        self._xsq[:n] = [float(row @ row) for row in X]
         self._y[:n] = y
         self._A[:n, :M] = A
         self._n = n

@@ -24,5 +24,9 @@ def message_class(msgtype: str) -> Any:
 def qos_for(spec: TopicSpec) -> QoSProfile:
     """Sensor streams are best effort (qos_profile_sensor_data); events are reliable."""
     if spec.sensor:
-        return qos_profile_sensor_data
+        # Best effort like qos_profile_sensor_data, but deep enough for bursts.
+        return QoSProfile(
+            history=qos_profile_sensor_data.history, depth=200,
+            reliability=qos_profile_sensor_data.reliability,
+            durability=qos_profile_sensor_data.durability)
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

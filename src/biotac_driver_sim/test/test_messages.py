@@ -1,0 +1,95 @@
+"""Frame <-> message conversion, checked against the interface definitions."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from biotac_driver_sim.errors import MessageLayoutError
+from biotac_driver_sim.layout import ELECTRODES, N_ELECTRODES, N_PAC, PAC, PDC, TAC, TDC
+from biotac_driver_sim.messages import (
+    biotac_all_to_frame,
+    biotac_to_row,
+    frame_to_biotac_all_fields,
+    frame_to_biotac_fields,
+)
+from biotac_driver_sim.synthesis import generate_trial
+
+MSG_DIR = Path(__file__).resolve().parents[2] / "tactile_interfaces" / "msg"
+
+
+def msg_fields(name: str) -> dict[str, str]:
+    """Field name -> type of a .msg file (constants and comments skipped)."""
+    fields = {}
+    for line in (MSG_DIR / f"{name}.msg").read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line and "=" not in line:
+            ftype, fname = line.split()[:2]
+            fields[fname] = ftype
+    return fields
+
+
+@pytest.mark.skipif(not MSG_DIR.is_dir(), reason="tactile_interfaces/msg not in this checkout")
+def test_fields_match_the_interface_definitions():
+    biotac = msg_fields("Biotac")
+    fields = frame_to_biotac_fields(np.arange(44, dtype=np.int16))
+    assert set(fields) == set(biotac)
+    for name, ftype in biotac.items():
+        base = re.sub(r"\[.*\]", "", ftype)
+        assert base == "int16"
+        assert isinstance(fields[name], list) == ftype.endswith("[]")
+    tactiles = msg_fields("BiotacAll")["tactiles"]
+    assert tactiles == "Biotac[5]"
+
+
+def test_round_trip_through_duck_typed_messages(library):
+    trial = generate_trial(library["string ball"], np.random.default_rng(0))
+    for frame in trial.frames[::37]:
+        fields = frame_to_biotac_all_fields(frame)
+        msg = SimpleNamespace(tactiles=[SimpleNamespace(**f) for f in fields])
+        np.testing.assert_array_equal(biotac_all_to_frame(msg), frame)
+        # rosbags deserialises int16[] as numpy arrays; rclpy uses array.array
+        as_arrays = SimpleNamespace(
+            tactiles=[
+                SimpleNamespace(**{k: np.asarray(v, dtype=np.int16) for k, v in f.items()})
+                for f in fields
+            ]
+        )
+        np.testing.assert_array_equal(biotac_all_to_frame(as_arrays), frame)
+
+
+def test_field_values_follow_the_column_layout():
+    row = np.arange(100, 144, dtype=np.int16)
+    fields = frame_to_biotac_fields(row)
+    assert fields["pac"] == list(row[PAC])
+    assert len(fields["pac"]) == N_PAC
+    assert (fields["pac0"], fields["pac1"]) == (int(row[PAC][0]), int(row[PAC][1]))
+    assert fields["electrodes"] == list(row[ELECTRODES])
+    assert len(fields["electrodes"]) == N_ELECTRODES
+    assert (fields["tdc"], fields["tac"], fields["pdc"]) == (row[TDC], row[TAC], row[PDC])
+    assert all(type(v) is int for v in fields["pac"])
+
+
+def test_layout_errors_are_clear():
+    good = frame_to_biotac_fields(np.zeros(44, dtype=np.int16))
+    with pytest.raises(MessageLayoutError, match="shape"):
+        frame_to_biotac_fields(np.zeros(43))
+    with pytest.raises(MessageLayoutError, match="whole numbers"):
+        frame_to_biotac_fields(np.full(44, 0.5))
+    with pytest.raises(MessageLayoutError, match="int16 range"):
+        frame_to_biotac_fields(np.full(44, 70000))
+    with pytest.raises(MessageLayoutError, match="22 samples"):
+        biotac_to_row(SimpleNamespace(**(good | {"pac": [0] * 21})))
+    with pytest.raises(MessageLayoutError, match="19 values"):
+        biotac_to_row(SimpleNamespace(**(good | {"electrodes": [0] * 24})))
+    with pytest.raises(MessageLayoutError, match="not a Biotac"):
+        biotac_to_row(SimpleNamespace(pac=[0] * 22))
+    with pytest.raises(MessageLayoutError, match="5 tactiles"):
+        biotac_all_to_frame(SimpleNamespace(tactiles=[SimpleNamespace(**good)] * 4))
+    with pytest.raises(MessageLayoutError, match="no 'tactiles'"):
+        biotac_all_to_frame(object())
+    with pytest.raises(MessageLayoutError, match="shape"):
+        frame_to_biotac_all_fields(np.zeros((4, 44)))

@@ -1,0 +1,332 @@
+import copy
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.linear_model import SGDClassifier
+
+from transfer_learner.errors import ConfigError, LabelError, NonFiniteError, ShapeError
+from transfer_learner.kernels import Kernel
+from transfer_learner.multikt import MultiKTClassifier, MultiKTConfig, fit_multikt
+from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
+
+# -- acceptance 3: the no-transfer PA equals scikit-learn's PA-I ------------------------
+
+
+def _stream(rng, n, d, n_classes, first_all=True):
+    centres = rng.normal(size=(n_classes, d)) * 2.0
+    labels = list(rng.permutation(n_classes)) if first_all else []
+    labels += list(rng.integers(0, n_classes, n - len(labels)))
+    X = np.array([centres[c] + rng.normal(size=d) for c in labels])
+    return X, np.array([f"k{c}" for c in labels])
+
+
+@pytest.mark.parametrize(("eta", "first_all", "seed"), [(1.0, True, 0), (0.1, False, 1), (5.0, False, 2)])
+def test_linear_kernel_pa_matches_sklearn_sgd_pa1_sample_by_sample(eta, first_all, seed):
+    """scikit-learn's pa1 without intercept is PA-I: θ = min(η, hinge/‖x‖²), w += θ y x.
+
+    With fit_intercept=True it would also add θ y to an intercept while using ‖x‖² (not
+    ‖x‖² + 1) as the norm, which is no kernel PA; so the reference runs without it.
+    """
+    rng = np.random.default_rng(seed)
+    X, y = _stream(rng, 60, 5, 4, first_all)
+    probe = rng.normal(size=(30, 5)) * 2.0
+    classes = np.array(sorted(set(y)))
+    sk = SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=eta,
+                       fit_intercept=False, random_state=0)
+    ours = KernelPA(Kernel("linear"), 5, PAConfig(eta=eta))
+    for t in range(len(y)):
+        seen = list(ours.classes)
+        if seen:
+            cols = [int(np.searchsorted(classes, c)) for c in seen]
+            sk_scores = sk.decision_function(X[t : t + 1])[0, cols]
+            before = ours.learn_one(X[t], str(y[t]), return_prediction=True)
+            assert before == seen[int(np.argmax(sk_scores))]
+        else:
+            ours.learn_one(X[t], str(y[t]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            sk.partial_fit(X[t : t + 1], y[t : t + 1], classes=classes)
+        cols = [int(np.searchsorted(classes, c)) for c in ours.classes]
+        assert np.allclose(ours.decision_function(probe), sk.decision_function(probe)[:, cols],
+                           atol=1e-9)
+    if first_all:  # every class known: full predictions agree, including argmax ties order
+        order = [ours.classes.index(c) for c in classes]
+        assert np.allclose(ours.decision_function(probe)[:, order], sk.decision_function(probe))
+        assert list(sk.predict(probe)) == ours.predict(probe)
+
+
+def test_rbf_pa_equals_its_dual_definition():
+    rng = np.random.default_rng(3)
+    X, y = _stream(rng, 40, 3, 3)
+    k = Kernel("rbf", 0.3)
+    pa = KernelPA(k, 3)
+    pa.partial_fit(X, list(y))
+    # Direct recomputation: f_c(x_t) from all earlier updates, θ from the PA-I rule.
+    classes = list(dict.fromkeys(y))
+    coef = np.zeros((40, 3))
+    for t in range(40):
+        f = np.array([sum(coef[i, c] * k(X[i : i + 1], X[t : t + 1])[0, 0] for i in range(t))
+                      for c in range(3)])
+        ys = np.where(np.array(classes) == y[t], 1.0, -1.0)
+        coef[t] = ys * np.minimum(1.0, np.maximum(0.0, 1.0 - ys * f) / 1.0)
+    probe = rng.normal(size=(10, 3))
+    assert np.allclose(pa.decision_function(probe), k(probe, X) @ coef, atol=1e-10)
+
+
+def test_crammer_pa_updates_true_and_best_wrong_class():
+    k = Kernel("linear")
+    pa = KernelPA(k, 2, PAConfig(multiclass="crammer"))
+    pa.learn_one(np.array([1.0, 0.0]), "a")
+    pa.learn_one(np.array([0.0, 1.0]), "b")
+    pa.learn_one(np.array([1.0, 1.0]), "c")
+    # Third sample: scores a=0.5? Recompute: a got no update (single class), b got θ=min(1, 1/(2·1)).
+    A = pa._A[:3, :3]
+    assert A[0].tolist() == [0.0, 0.0, 0.0]
+    assert A[1, 1] == pytest.approx(0.5) and A[1, 0] == pytest.approx(-0.5)
+    assert A[2].sum() == pytest.approx(0.0)
+    assert np.count_nonzero(A[2]) == 2
+
+
+# -- acceptance 4: the hybrid's scores equal a recomputation from its definition ---------
+
+
+def naive_hybrid(bank, cfg, stream, X_eval):
+    """The hybrid written out term by term from the definition (slow on purpose)."""
+    k = bank.groups[0].kernel
+    C = cfg.C or bank.groups[0].C
+    K = bank.n_priors
+    s = cfg.sigma_scale if cfg.sigma_scale is not None else 1.0 / np.sqrt(K)
+
+    def g(x):
+        return bank.decision_function(x[None, :])[0]
+
+    classes, xs, labs = [], [], []
+    init = {}
+    pa_terms = []  # (x_t, σ_t, {class: θ y})
+
+    def phi(c, x):
+        I = init[c]
+        out = I["L"] @ g(x) + I["b"]
+        for i, a in enumerate(I["alpha"]):
+            out += a * k(xs[i][None, :], x[None, :])[0, 0]
+        return out
+
+    def f(c, x):
+        sx = np.clip(g(x), -1, 1)
+        out = phi(c, x) + init[c]["v"] @ sx
+        for xt, st, coef in pa_terms:
+            if c in coef:
+                out += coef[c] * (k(xt[None, :], x[None, :])[0, 0] + s * s * st @ sx)
+        return out
+
+    def multikt(cls):
+        X = np.array(xs)
+        Y = np.array([[1.0 if lab == c else -1.0 for c in cls] for lab in labs])
+        sol = fit_multikt(k(X), Y, bank.decision_function(X), C, cfg.multikt)
+        lam = sol.lambda_dense(K)
+        for j, c in enumerate(cls):
+            use_k = cfg.init_phi != "none"
+            init[c] = {
+                "L": lam[j] if cfg.init_phi == "multikt" else np.zeros(K),
+                "alpha": sol.alpha[:, j] if use_k else np.zeros(len(xs)),
+                "b": sol.bias[j] if use_k else 0.0,
+                "v": {"ones": np.ones(K), "lambda": lam[j], "zeros": np.zeros(K)}[cfg.sigma_init],
+            }
+
+    init_phase = True
+    for x, lab in stream:
+        new = lab not in classes
+        if init_phase and new:
+            classes.append(lab)
+            xs.append(x)
+            labs.append(lab)
+            continue
+        if init_phase:
+            multikt(list(classes))
+            init_phase = False
+        skip = None
+        xs.append(x)
+        labs.append(lab)
+        if new:
+            classes.append(lab)
+            multikt([lab])
+            skip = lab
+        sx = np.clip(g(x), -1, 1)
+        norm2 = 1.0 + s * s * sx @ sx
+        m = {c: f(c, x) - (0.0 if cfg.init_in_margin else phi(c, x)) for c in classes}
+        coef = {}
+        if cfg.multiclass == "ova":
+            for c in classes:
+                if c == skip:
+                    continue
+                yc = 1.0 if c == lab else -1.0
+                coef[c] = yc * min(cfg.eta, max(0.0, 1.0 - yc * m[c]) / norm2)
+        else:
+            r = max((c for c in classes if c != lab), key=lambda c: m[c])
+            theta = min(cfg.eta, max(0.0, 1.0 - (m[lab] - m[r])) / (2.0 * norm2))
+            coef = {lab: theta, r: -theta}
+        pa_terms.append((x, sx, coef))
+    return classes, np.array([[f(c, x) for c in classes] for x in X_eval])
+
+
+HYBRID_CONFIGS = [
+    HybridConfig(),
+    HybridConfig(sigma_init="lambda", init_phi="kernel", sigma_scale=None),
+    HybridConfig(sigma_init="zeros", init_in_margin=False, eta=0.5, sigma_scale=0.3),
+    HybridConfig(multiclass="crammer", init_phi="none", sigma_init="lambda"),
+]
+
+
+@pytest.mark.parametrize("cfg", HYBRID_CONFIGS, ids=["paper", "lambda-kernel", "margin-pa", "crammer"])
+def test_hybrid_scores_equal_recomputation_from_definition(prior_world, blobs, cfg):
+    rng = np.random.default_rng(11)
+    centres = prior_world["new_centres"]
+    stream = []
+    for c in rng.permutation(4):  # the first sample of four classes: Multi-KT
+        stream.append((centres[c] + rng.normal(size=6), f"n{c}"))
+    for t in range(16):  # then PA steps, and class n4 opens mid-stream
+        c = int(rng.integers(0, 5 if t >= 5 else 4))
+        stream.append((centres[c] + rng.normal(size=6), f"n{c}"))
+    assert any(lab == "n4" for _, lab in stream[9:]) and all(lab != "n4" for _, lab in stream[:9])
+    X_eval = rng.normal(size=(6, 6)) * 2.0
+    learner = HybridLearner(prior_world["bank"], cfg)
+    for x, lab in stream:
+        learner.learn_one(x, lab)
+    assert learner.active_priors == prior_world["bank"].names
+    classes, expected = naive_hybrid(prior_world["bank"], cfg, stream, X_eval)
+    assert list(learner.classes) == classes
+    assert np.max(np.abs(learner.decision_function(X_eval) - expected)) < 1e-9
+
+
+def test_initial_hybrid_equals_multikt(prior_world, blobs):
+    bank = prior_world["bank"]
+    rng = np.random.default_rng(5)
+    X1, y1 = blobs(prior_world["new_centres"], 1, rng, prefix="n")
+    probe = rng.normal(size=(20, 6)) * 2.0
+    exact = HybridLearner(bank, HybridConfig(sigma_init="zeros"))
+    exact.partial_fit(X1, list(y1))
+    mkt = MultiKTClassifier(bank).fit(X1, y1)
+    assert np.allclose(exact.decision_function(probe), mkt.decision_function(probe), atol=1e-10)
+    # σ weights λ on the kernel part reproduce Multi-KT on clipped prior outputs.
+    clip_cfg = MultiKTConfig(clip_prior_outputs=True)
+    lam_start = HybridLearner(bank, HybridConfig(sigma_init="lambda", init_phi="kernel",
+                                                 multikt=clip_cfg))
+    lam_start.partial_fit(X1, list(y1))
+    mkt_clip = MultiKTClassifier(bank, config=clip_cfg).fit(X1, y1)
+    assert np.allclose(lam_start.decision_function(probe), mkt_clip.decision_function(probe),
+                       atol=1e-10)
+    _, lam = exact.lambdas()
+    assert np.allclose(lam, mkt.lambda_)
+
+
+def test_refit_variant_is_multikt_on_all_samples_so_far(prior_world, blobs):
+    bank = prior_world["bank"]
+    rng = np.random.default_rng(6)
+    X, y = blobs(prior_world["new_centres"], 3, rng, prefix="n")
+    order = rng.permutation(len(y))
+    learner = HybridLearner(bank, HybridConfig(refit_each_sample=True, sigma_init="zeros"))
+    probe = rng.normal(size=(10, 6)) * 2.0
+    for t, i in enumerate(order):
+        learner.learn_one(X[i], str(y[i]))
+        seen = order[: t + 1]
+        if len(set(y[seen])) >= 2 and t % 4 == 0:
+            mkt = MultiKTClassifier(bank).fit(X[seen], y[seen])
+            cols = [list(mkt.classes_).index(c) for c in learner.classes]
+            assert np.allclose(learner.decision_function(probe),
+                               mkt.decision_function(probe)[:, cols], atol=1e-9)
+
+
+def test_open_ended_classes_and_learning(prior_world, blobs):
+    bank = prior_world["bank"]
+    rng = np.random.default_rng(8)
+    centres = prior_world["new_centres"]
+    Xt, yt = blobs(centres, 30, rng, prefix="n")
+    for learner in (HybridLearner(bank), KernelPA(bank.groups[0].kernel, 6)):
+        for t in range(6):
+            for c in rng.permutation(6):
+                learner.learn_one(centres[c] + rng.normal(size=6), f"n{c}")
+        assert set(learner.classes) == {f"n{c}" for c in range(6)}
+        assert learner.samples_per_class == (6,) * 6
+        assert np.mean(np.array(learner.predict(Xt)) == yt) > 0.8
+    late = HybridLearner(bank, HybridConfig(sigma_init="zeros"))
+    for c in (0, 1, 0):
+        late.learn_one(centres[c] + rng.normal(size=6), f"n{c}")
+    assert not late.in_init_phase
+    late.learn_one(centres[2], "n2")  # a new label opens a class from Multi-KT
+    assert late.classes == ("n0", "n1", "n2")
+    assert late.predict(centres[2][None, :]) == ["n2"]
+
+
+def test_replay_gives_new_classes_the_updates_they_missed():
+    rng = np.random.default_rng(9)
+    X, y = _stream(rng, 30, 3, 3, first_all=False)
+    k = Kernel("rbf", 0.5)
+    late = KernelPA(k, 3)
+    late.partial_fit(X, list(y))
+    # A PA that knew all classes from the start: seed each class with a no-op (far) sample.
+    known = KernelPA(k, 3, PAConfig(replay_new_classes=False))
+    for c in sorted(set(y)):
+        known._open_class(c)
+    known.partial_fit(X, list(y))
+    order = [known.classes.index(c) for c in late.classes]
+    probe = rng.normal(size=(8, 3))
+    assert np.allclose(late.decision_function(probe), known.decision_function(probe)[:, order])
+
+
+def test_state_round_trip_continues_identically(prior_world, blobs):
+    rng = np.random.default_rng(10)
+    X, y = blobs(prior_world["new_centres"], 3, rng, prefix="n")
+    order = rng.permutation(len(y))
+    for make in (lambda: HybridLearner(prior_world["bank"], HybridConfig(sigma_scale=None)),
+                 lambda: KernelPA(prior_world["bank"].groups[0].kernel, 6)):
+        a = make()
+        for i in order[:10]:
+            a.learn_one(X[i], str(y[i]))
+        state = copy.deepcopy(a.state())
+        b = (HybridLearner.from_state(state, prior_world["bank"]) if isinstance(a, HybridLearner)
+             else KernelPA.from_state(state))
+        for i in order[10:]:
+            a.learn_one(X[i], str(y[i]))
+            b.learn_one(X[i], str(y[i]))
+        probe = rng.normal(size=(5, 6))
+        assert np.array_equal(a.decision_function(probe), b.decision_function(probe))
+
+
+def test_degenerate_streams_stay_finite(prior_world):
+    bank = prior_world["bank"]
+    x = prior_world["new_centres"][0]
+    probe = np.vstack([x, x + 100.0, np.zeros(6)])
+    streams = [
+        [(x, "a")],  # one sample, one class
+        [(x, "a"), (x, "a"), (x, "a")],  # duplicates of one class
+        [(x, "a"), (x, "b"), (x, "a"), (x, "b")],  # identical samples, two labels
+        [(np.zeros(6), "a"), (np.zeros(6), "b"), (np.zeros(6), "c")],  # constant features
+    ]
+    configs = [HybridConfig(), HybridConfig(multiclass="crammer"), HybridConfig(refit_each_sample=True)]
+    for stream in streams:
+        for make in [lambda c=c: HybridLearner(bank, c) for c in configs] + [
+            lambda: KernelPA(bank.groups[0].kernel, 6),
+            lambda: KernelPA(Kernel("linear"), 6, PAConfig(multiclass="crammer")),
+        ]:
+            learner = make()
+            for xi, lab in stream:
+                learner.learn_one(xi, lab, return_prediction=True)
+            assert np.all(np.isfinite(learner.decision_function(probe)))
+
+
+def test_input_errors(prior_world):
+    learner = HybridLearner(prior_world["bank"])
+    with pytest.raises(ShapeError):
+        learner.learn_one(np.zeros(5), "a")
+    with pytest.raises(NonFiniteError):
+        learner.learn_one(np.array([np.nan] * 6), "a")
+    with pytest.raises(LabelError):
+        learner.learn_one(np.zeros(6), "")
+    with pytest.raises(LabelError):
+        learner.learn_one(np.zeros(6), 3)  # type: ignore[arg-type]
+    assert learner.n_samples == 0
+    with pytest.raises(ConfigError, match="sigma_init"):
+        HybridConfig(sigma_init="random")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="eta"):
+        PAConfig(eta=0.0)

@@ -1,0 +1,80 @@
+"""A small synchronous client for the graph's services and topics, used by the tests."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+LEARNER = "/transfer_learner/"
+
+
+class RosClient:
+    """Service calls and topic collection on one context (the test's domain)."""
+
+    def __init__(self, context: Context, name: str = "test_client") -> None:
+        self.context = context
+        self.node: Node = rclpy.create_node(name, context=context)
+        self._clients: dict[str, Any] = {}
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def collect(self, msg_type: Any, topic: str, qos: QoSProfile | None = None) -> list[Any]:
+        """Subscribe and return the list the messages are appended to."""
+        received: list[Any] = []
+        profile = qos or QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.node.create_subscription(msg_type, topic, received.append, profile)
+        return received
+
+    def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
+        """Call a service (waiting for it to appear) and return the response."""
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        deadline = time.monotonic() + timeout_s
+        while not client.wait_for_service(timeout_sec=0.2):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"service {name} did not appear within {timeout_s} s")
+        future = client.call_async(srv_type.Request(**fields))
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        if not future.done():
+            raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
+        return future.result()
+
+    def forget_services(self) -> None:
+        """Drop the service clients, e.g. after the server process was killed and restarted."""
+        for client in self._clients.values():
+            self.node.destroy_client(client)
+        self._clients.clear()
+
+    def call_retrying(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
+        """Call until answered: a request sent before discovery settles can be lost."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                return self.call(srv_type, name, timeout_s=5.0, **fields)
+            except TimeoutError:
+                if time.monotonic() > deadline:
+                    raise
+                self.forget_services()
+
+    def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout_s} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
