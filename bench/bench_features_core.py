@@ -3,7 +3,8 @@
 Run: PYTHONPATH=src/biotac_driver_sim:src/texture_features python bench/bench_features_core.py
 Times compute_descriptor on random 800-frame windows in ADC counts, for the
 default block set and for all blocks, with 1 and 2 sliding fingers; prints the
-time per call divided by the number of fingers (best batch, and median batch).
+time per call divided by the number of fingers: best wall-clock batch (the
+figure checked against the goal), median batch, and mean CPU time.
 """
 
 from __future__ import annotations
@@ -36,20 +37,26 @@ except ImportError:  # run from a checkout without PYTHONPATH
 GOAL_MS = 1.0
 
 
-def time_per_call(window: np.ndarray, config: DescriptorConfig, reps: int) -> tuple[float, float]:
-    """(best, median) seconds per call over batches of 10 calls, after a warm-up call.
+def time_per_call(
+    window: np.ndarray, config: DescriptorConfig, reps: int
+) -> tuple[float, float, float]:
+    """(best wall, median wall, mean CPU) seconds per call, batches of 10 after a warm-up.
 
-    The best batch is the machine's cost without interference from other
-    processes; the median shows what a loaded machine gives.
+    The best wall-clock batch is the cost without interference from other
+    processes; the median shows what the machine gave meanwhile; the CPU time
+    (process_time) excludes time spent descheduled on a loaded machine.
     """
     compute_descriptor(window, config)
     times = []
-    for _ in range(max(1, reps // 10)):
+    cpu0 = time.process_time()
+    batches = max(1, reps // 10)
+    for _ in range(batches):
         t0 = time.perf_counter()
         for _ in range(10):
             compute_descriptor(window, config)
         times.append((time.perf_counter() - t0) / 10)
-    return min(times), statistics.median(times)
+    cpu = (time.process_time() - cpu0) / (batches * 10)
+    return min(times), statistics.median(times), cpu
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,14 +70,13 @@ def main(argv: list[str] | None = None) -> int:
     for label, config in (("default", DEFAULT_CONFIG), ("all blocks", DescriptorConfig(BLOCKS))):
         for n_fingers in (1, 2):
             w = np.rint(rng.uniform(0, 4095, size=(args.frames, n_fingers, 44)))
-            best, median = time_per_call(w, config, args.reps)
-            best_ms, median_ms = best / n_fingers * 1e3, median / n_fingers * 1e3
-            mark = "ok" if best_ms <= GOAL_MS else "over goal"
+            best, median, cpu = (t / n_fingers * 1e3 for t in time_per_call(w, config, args.reps))
+            mark = "ok" if best <= GOAL_MS else "over goal"
             if label == "default":
-                ok &= best_ms <= GOAL_MS
+                ok &= best <= GOAL_MS
             print(
-                f"  {label:10s} {n_fingers} finger(s): {best_ms:.3f} ms per trial per finger "
-                f"(median {median_ms:.3f}; goal <= {GOAL_MS} ms: {mark})"
+                f"  {label:10s} {n_fingers} finger(s): {best:.3f} ms per trial per finger "
+                f"(median wall {median:.3f}, CPU {cpu:.3f}; goal <= {GOAL_MS} ms: {mark})"
             )
     return 0 if ok else 1
 

@@ -73,8 +73,10 @@ def start_node(
     """Start node executables in the test's domain; all are stopped (SIGINT) at teardown."""
     procs: list[subprocess.Popen[bytes]] = []
 
-    def _start(package: str, exe: str, *ros_args: str) -> subprocess.Popen[bytes]:
-        argv = [node_executable(package, exe)]
+    def _start(
+        package: str, exe: str, *ros_args: str, cli: tuple[str, ...] = ()
+    ) -> subprocess.Popen[bytes]:
+        argv = [node_executable(package, exe), *cli]
         if ros_args:
             argv += ["--ros-args", *ros_args]
         log = open(tmp_path / f"{exe}-{len(procs)}.log", "wb")  # noqa: SIM115

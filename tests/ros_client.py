@@ -63,6 +63,11 @@ class RosClient:
                     raise
                 self.forget_services()
 
+    def wait_for_subscribers(self, topic: str, count: int, timeout_s: float = 60.0) -> None:
+        """Block until ``count`` nodes subscribe ``topic`` (so nothing published is lost)."""
+        self.spin_until(lambda: self.node.count_subscribers(topic) >= count, timeout_s,
+                        f"{count} subscriber(s) of {topic}")
+
     def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
         while not condition():

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from biotac_driver_sim.objects import Geometry
 
 FINGERTIP_RADIUS_MM: Final[float] = 8.0
-CORE_RADIUS_MM: Final[float] = 6.0
+CORE_RADIUS_MM: Final[float] = 7.0
 SKIN_COMPLIANCE_MM_PER_N: Final[float] = 1.0
 PATCH_RADIUS_AT_1N_MM: Final[float] = 4.0
 MAX_PATCH_RADIUS_MM: Final[float] = 9.0
@@ -30,18 +30,23 @@ PDC_MAX_RISE: Final[float] = 450.0
 PDC_SATURATION_N: Final[float] = 0.7
 SHEAR_SHIFT_MM_PER_N: Final[float] = 3.0
 ROLL_MM_PER_MM: Final[float] = 0.15
+SHEAR_TRAVEL_MM: Final[float] = 1.0
+"""Sliding distance over which the skin's tangential deflection builds up after a
+reversal (it takes twice this to swing from full backward to full forward shear)."""
 FORCE_CONTROL_RESIDUAL: Final[float] = 0.15
 """Share of a path-induced indentation change the finger force control leaves in place."""
 MAX_PATH_INDENTATION_MM: Final[float] = 0.3
 
-# Approximate electrode sites on the core: (distance from the tip apex along the pad in
-# mm, lateral angle in degrees, 0 = pad centre). E1-E6 and E11-E16 are the two lateral
-# rows, E7-E10 the central pad group, E17-E19 the tip.
+# Electrode sites on the core, unrolled: (distance from the tip apex along the pad in mm,
+# angle around the finger axis in degrees, 0 = pad centre). Derived from the approximate
+# electrode coordinates used by public BioTac drivers (core axis x distal, pad at -z):
+# E7-E10 sit round the tip, E17-E19 on the pad's centre line, E2/E3/E5 and E12/E13/E15
+# flank the pad, E1/E4/E6 and E11/E14/E16 are on the sides.
 _ELECTRODE_SITES: Final[tuple[tuple[float, float], ...]] = (
-    (22.0, -60.0), (19.0, -40.0), (16.0, -60.0), (13.0, -40.0), (10.0, -60.0), (6.0, -45.0),
-    (18.0, 0.0), (14.0, -15.0), (14.0, 15.0), (10.0, 0.0),
-    (22.0, 60.0), (19.0, 40.0), (16.0, 60.0), (13.0, 40.0), (10.0, 60.0), (6.0, 45.0),
-    (3.0, -25.0), (1.0, 0.0), (3.0, 25.0),
+    (6.6, -77.0), (10.7, -43.7), (14.2, -43.7), (16.0, -77.0), (18.5, -43.7), (21.4, -77.0),
+    (1.7, 0.0), (3.7, -30.3), (3.7, 30.3), (6.0, 0.0),
+    (6.6, 77.0), (10.7, 43.7), (14.2, 43.7), (16.0, 77.0), (18.5, 43.7), (21.4, 77.0),
+    (10.8, 0.0), (17.8, 0.0), (21.6, 0.0),
 )
 ELECTRODE_POSITIONS_MM: Final[NDArray[np.float64]] = np.array(
     [(s, CORE_RADIUS_MM * math.radians(phi)) for s, phi in _ELECTRODE_SITES]
@@ -118,16 +123,44 @@ def pdc_delta(force_n: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
+def skin_shear(position_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Tangential skin deflection in [-1, 1] (1 = full kinetic friction forward).
+
+    An elastic-plastic (play) model: after each reversal the deflection changes with the
+    distance slid, at 1/SHEAR_TRAVEL_MM, until it saturates when the skin slips. Strokes
+    are monotonic between reversals, so it is evaluated per stroke without a loop.
+    """
+    step = np.diff(position_mm, prepend=position_mm[:1])
+    direction = np.sign(step)
+    moving = direction != 0
+    if not moving.any():
+        return np.zeros_like(position_mm)
+    # carry the last nonzero direction forward so pauses do not start new strokes
+    first = int(np.argmax(moving))
+    idx = np.where(moving, np.arange(direction.size), first)
+    np.maximum.accumulate(idx, out=idx)
+    held = direction[idx]
+    stroke = np.cumsum(np.diff(held, prepend=held[0]) != 0)
+    start = np.flatnonzero(np.diff(stroke, prepend=-1) != 0)
+    # a stroke starts where the previous one turned, one sample before its first step
+    origin = position_mm[np.maximum(start - 1, 0)][stroke]
+    initial = np.where(stroke == 0, 0.0, -held)
+    out: NDArray[np.float64] = np.clip(
+        initial + (position_mm - origin) / SHEAR_TRAVEL_MM, -1.0, 1.0
+    )
+    return out
+
+
 def contact_centre_track(
     start_mm: NDArray[np.float64],
     force_n: NDArray[np.float64],
-    velocity_m_s: NDArray[np.float64],
+    shear: NDArray[np.float64],
     stroke_position_mm: NDArray[np.float64],
     kinetic_friction: float,
 ) -> NDArray[np.float64]:
-    """Contact centre per frame, (n, 2): the skin shears forward with the friction force
-    (flipping at each stroke reversal) and the contact rolls as the finger pitches."""
-    shear = SHEAR_SHIFT_MM_PER_N * kinetic_friction * force_n * np.tanh(velocity_m_s / 0.002)
+    """Contact centre per frame, (n, 2): the skin shears along the stroke with the friction
+    force (``shear`` from :func:`skin_shear`) and the contact rolls as the finger pitches."""
+    shear = SHEAR_SHIFT_MM_PER_N * kinetic_friction * force_n * shear
     centre = np.repeat(start_mm[None, :], force_n.size, axis=0)
     centre[:, 0] += shear + ROLL_MM_PER_MM * (stroke_position_mm - stroke_position_mm.mean())
     return centre

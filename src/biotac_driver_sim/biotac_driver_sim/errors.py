@@ -14,8 +14,14 @@ class ObjectLibraryError(SimulatorError):
     """An object library file is missing, malformed or violates the schema."""
 
 
-class UnknownObjectError(SimulatorError):
-    """An object name is not in the library."""
+class UnknownObjectError(SimulatorError, KeyError):
+    """An object name is not in the library.
+
+    Also a ``KeyError`` so the library behaves as a normal mapping (``in``, ``get``).
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
 
 
 class ConfigError(SimulatorError):

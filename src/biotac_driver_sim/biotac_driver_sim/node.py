@@ -20,7 +20,7 @@ import rclpy.time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial
@@ -30,6 +30,7 @@ from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
 from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC, joint_names
 from biotac_driver_sim.objects import load_library
+from biotac_driver_sim.qos import SENSOR_STREAM_QOS
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
 
 MAX_BURST = 50
@@ -66,8 +67,8 @@ class BiotacSimNode(Node):
         self._joint_names = list(joint_names(prefix))
         self._scale = p["time_scale"]
         self._tactile_pub = self.create_publisher(
-            BiotacAll, f"/{prefix}/tactile", qos_profile_sensor_data)
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", qos_profile_sensor_data)
+            BiotacAll, f"/{prefix}/tactile", SENSOR_STREAM_QOS)
+        self._joint_pub = self.create_publisher(JointState, "/joint_states", SENSOR_STREAM_QOS)
         self._trial_pub = self.create_publisher(
             ExplorationTrial, "/exploration/trial",
             QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
@@ -172,7 +173,7 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     try:
         node = BiotacSimNode()
-    except (SimulatorError, rclpy.exceptions.InvalidParameterValueException) as exc:
+    except (SimulatorError, rclpy.exceptions.ParameterException) as exc:
         print(f"biotac_sim_node: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(1) from None

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
 
+from biotac_driver_sim.errors import SimulatorError
 from biotac_driver_sim.layout import (
     ADC_MAX,
     ELECTRODES,
@@ -153,6 +154,8 @@ def add_noise(frames: NDArray[np.float64], rng: np.random.Generator, scale: floa
 
 def quantise(frames: NDArray[np.float64]) -> NDArray[np.int16]:
     """Round to counts and clip to the 12-bit ADC range, as the BioTac electronics do."""
+    if not np.all(np.isfinite(frames)):
+        raise SimulatorError("sensor levels are not finite (simulation parameters out of range?)")
     out: NDArray[np.int16] = np.clip(np.rint(frames), 0, ADC_MAX).astype(np.int16)
     return out
 

@@ -25,6 +25,7 @@ from biotac_driver_sim.contact import (
     electrode_deltas,
     path_force_change_n,
     pdc_delta,
+    skin_shear,
 )
 from biotac_driver_sim.errors import ConfigError
 from biotac_driver_sim.kinematics import (
@@ -72,9 +73,9 @@ TEMPERATURE_DIFFERENCE_K: Final[tuple[float, float]] = (10.0, 1.5)
 SLIDE_DIRECTION_SPREAD_RAD: Final[float] = 0.15
 SPEED_SPREAD: Final[float] = 0.05
 STROKE_SPREAD: Final[float] = 0.05
-CONTACT_ALONG_MM: Final[tuple[float, float]] = (8.0, 16.0)
-CONTACT_LATERAL_STD_MM: Final[float] = 1.8
-CONTACT_LATERAL_MAX_MM: Final[float] = 4.0
+CONTACT_ALONG_MM: Final[tuple[float, float]] = (7.0, 17.0)
+CONTACT_LATERAL_STD_MM: Final[float] = 2.5
+CONTACT_LATERAL_MAX_MM: Final[float] = 5.0
 
 
 @dataclass(frozen=True)
@@ -84,7 +85,9 @@ class TrialParameters:
     Holding fingers have speed and stroke length 0. ``contact_location_mm`` is (5, 2):
     distance from the tip apex along the pad and lateral arc offset.
     ``slide_direction_cos`` is the cosine between each sliding finger's direction and
-    the object's texture axis (what anisotropic textures respond to).
+    the object's texture axis (what anisotropic textures respond to), 1 for holding
+    fingers; ``contact_angle_rad`` is that angle per finger (object orientation plus a
+    small per-finger spread), which also turns the patch of cylinders and edges.
     """
 
     speed_m_s: NDArray[np.float64]
@@ -92,6 +95,7 @@ class TrialParameters:
     stroke_length_m: NDArray[np.float64]
     contact_location_mm: NDArray[np.float64]
     orientation_rad: float
+    contact_angle_rad: NDArray[np.float64]
     slide_direction_cos: NDArray[np.float64]
     temperature_difference_k: NDArray[np.float64]
     contact_lead_s: NDArray[np.float64]
@@ -143,29 +147,48 @@ def generate_trial(
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     hand = HandSensors.from_seed(config.hand_seed)
-    n_frames = config.n_frames
-    n_win = n_frames * N_PAC
-    n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
-    n_all = n_pre + n_win
-
-    sliding = tuple(int(i) for i in np.sort(rng.choice(N_FINGERS, config.n_sliding, False)))
+    sliding, params = _draw_parameters(rng, config, hand, resting)
+    signals = _contact_signals(obj, params, sliding, hand, rng, config)
+    levels = _sensor_levels(obj, params, hand, signals, config.n_frames)
+    add_noise(levels, rng, config.noise_scale)
+    frames = quantise(levels)
+    base = grasp_posture(obj.geometry.grasp_width_mm, sliding, rng)
+    joints = joint_trajectory(base, signals.frame_position_m.T, sliding, rng)
     holding = tuple(i for i in range(N_FINGERS) if i not in sliding)
+    return Trial(
+        object_name=obj.name,
+        frames=frames,
+        joint_positions=joints,
+        sliding_fingers=tuple(FINGERS[i] for i in sliding),
+        holding_fingers=tuple(FINGERS[i] for i in holding),
+        parameters=params,
+    )
+
+
+def _draw_parameters(
+    rng: np.random.Generator,
+    config: SynthesisConfig,
+    hand: HandSensors,
+    resting: NDArray[np.float64] | None,
+) -> tuple[tuple[int, ...], TrialParameters]:
+    """Everything a real trial varies, drawn from the trial's generator."""
+    sliding = tuple(int(i) for i in np.sort(rng.choice(N_FINGERS, config.n_sliding, False)))
+    is_sliding = np.isin(np.arange(N_FINGERS), sliding)
     orientation = float(rng.uniform(0.0, math.pi))
     base_speed = float(rng.uniform(*config.speed_range_m_s))
     base_stroke = float(rng.uniform(*config.stroke_length_range_m))
-
-    speed = np.zeros(N_FINGERS)
-    stroke = np.zeros(N_FINGERS)
-    force = np.zeros(N_FINGERS)
-    direction_cos = np.ones(N_FINGERS)
-    for f in range(N_FINGERS):
-        if f in sliding:
-            speed[f] = base_speed * max(rng.normal(1.0, SPEED_SPREAD), 0.5)
-            stroke[f] = base_stroke * max(rng.normal(1.0, STROKE_SPREAD), 0.5)
-            force[f] = rng.uniform(*config.sliding_force_range_n)
-            direction_cos[f] = math.cos(orientation + rng.normal(0.0, SLIDE_DIRECTION_SPREAD_RAD))
-        else:
-            force[f] = rng.uniform(*config.holding_force_range_n)
+    speed = np.where(
+        is_sliding, base_speed * np.maximum(rng.normal(1.0, SPEED_SPREAD, N_FINGERS), 0.5), 0.0
+    )
+    stroke = np.where(
+        is_sliding, base_stroke * np.maximum(rng.normal(1.0, STROKE_SPREAD, N_FINGERS), 0.5), 0.0
+    )
+    force = np.where(
+        is_sliding,
+        rng.uniform(*config.sliding_force_range_n, N_FINGERS),
+        rng.uniform(*config.holding_force_range_n, N_FINGERS),
+    )
+    contact_angle = orientation + rng.normal(0.0, SLIDE_DIRECTION_SPREAD_RAD, N_FINGERS)
     location = np.column_stack(
         [
             rng.uniform(*CONTACT_ALONG_MM, N_FINGERS),
@@ -176,109 +199,149 @@ def generate_trial(
             ),
         ]
     )
-    patch_angle = orientation + rng.normal(0.0, SLIDE_DIRECTION_SPREAD_RAD, N_FINGERS)
     delta_t = rng.normal(*TEMPERATURE_DIFFERENCE_K, N_FINGERS)
     lead = np.where(
-        np.isin(np.arange(N_FINGERS), sliding),
+        is_sliding,
         rng.uniform(*SLIDING_CONTACT_LEAD_S, N_FINGERS),
         rng.uniform(*HOLDING_CONTACT_LEAD_S, N_FINGERS),
     )
     drift = Drift.draw(rng, config.drift_scale)
-    if resting is None:
-        start_levels = hand.resting + drift.offset
-    else:
-        start_levels = np.asarray(resting, dtype=np.float64)
-        if start_levels.shape != (N_FINGERS, N_COLUMNS) or not np.all(np.isfinite(start_levels)):
+    if resting is not None:
+        start = np.asarray(resting, dtype=np.float64)
+        if start.shape != (N_FINGERS, N_COLUMNS) or not np.all(np.isfinite(start)):
             raise ConfigError(
-                f"resting must be finite with shape (5, 44), got shape {start_levels.shape}"
+                f"resting must be finite with shape (5, 44), got shape {start.shape}"
             )
-        drift = Drift(offset=start_levels - hand.resting, change=drift.change)
+        drift = Drift(offset=start - hand.resting, change=drift.change)
+    return sliding, TrialParameters(
+        speed_m_s=speed,
+        normal_force_n=force,
+        stroke_length_m=stroke,
+        contact_location_mm=location,
+        orientation_rad=orientation,
+        contact_angle_rad=contact_angle,
+        slide_direction_cos=np.where(is_sliding, np.cos(contact_angle), 1.0),
+        temperature_difference_k=delta_t,
+        contact_lead_s=lead,
+        drift=drift,
+    )
 
+
+@dataclass(frozen=True)
+class _Signals:
+    """Physical signals at the PAC rate reduced to what the sensor model needs."""
+
+    raw_pac: NDArray[np.float64]  # (5, n_pre + n_win) counts before the band-pass
+    frame_force_n: NDArray[np.float64]  # (5, n_frames)
+    frame_shear: NDArray[np.float64]  # (5, n_frames) in [-1, 1]
+    frame_position_m: NDArray[np.float64]  # (5, n_frames) along the stroke path
+    n_pre: int
+
+
+def _contact_signals(
+    obj: ObjectSpec,
+    params: TrialParameters,
+    sliding: tuple[int, ...],
+    hand: HandSensors,
+    rng: np.random.Generator,
+    config: SynthesisConfig,
+) -> _Signals:
+    """Normal force, skin shear, stroke position and PAC sources of all five fingers."""
+    n_frames = config.n_frames
+    n_win = n_frames * N_PAC
+    n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
+    n_all = n_pre + n_win
+    holding = [i for i in range(N_FINGERS) if i not in sliding]
+    force = params.normal_force_n
     compliance = obj.compliance_mm_per_n
     stiffness = contact_stiffness_n_per_mm(compliance)
-    radii = [contact_radii_mm(obj.geometry, compliance, float(force[f])) for f in range(N_FINGERS)]
     raw_pac = np.zeros((N_FINGERS, n_all))
     force_t = np.repeat(force[:, None], n_all, axis=1)
     position = np.zeros((N_FINGERS, n_all))
-    velocity = np.zeros((N_FINGERS, n_all))
+    shear = np.zeros((N_FINGERS, n_all))
     vibration_sum = np.zeros(n_all)
     for f in range(N_FINGERS):
         ripple = force[f] * GRIP_RIPPLE * smooth_noise(rng, n_all, PAC_RATE_HZ, 5.0)
         force_t[f] += ripple
         raw_pac[f] += PRESSURE_COUNTS_PER_N * ripple
     for f in sliding:
-        x, v = stroke_motion(rng, n_win, PAC_RATE_HZ, float(speed[f]), float(stroke[f]))
+        speed = float(params.speed_m_s[f])
+        x, v = stroke_motion(rng, n_win, PAC_RATE_HZ, speed, float(params.stroke_length_m[f]))
+        velocity = np.concatenate([np.zeros(n_pre), v])
         position[f, n_pre:] = x
-        velocity[f, n_pre:] = v
+        shear[f] = skin_shear(position[f] * 1000.0)
+        radii = contact_radii_mm(obj.geometry, compliance, float(force[f]))
         texture = sample_texture(
             obj.surface,
             position[f] * 1000.0,
             rng,
-            direction_cos=float(direction_cos[f]),
-            contact_radius_mm=0.5 * (radii[f][0] + radii[f][1]),
+            direction_cos=float(params.slide_direction_cos[f]),
+            contact_radius_mm=0.5 * (radii[0] + radii[1]),
             compliance_mm_per_n=compliance,
-            dx_mm=speed[f] * 1000.0 / (2.0 * PAC_RATE_HZ),
+            dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
         )
         texture_force = stiffness * texture.coarse_um * 1e-3 + path_force_change_n(
-            obj.geometry, compliance, float(patch_angle[f]), position[f] * 1000.0
+            obj.geometry, compliance, float(params.contact_angle_rad[f]), position[f] * 1000.0
         )
         force_t[f] += texture_force
-        vib = texture_vibration(texture.fine_um, velocity[f], float(force[f]), compliance)
+        vib = texture_vibration(texture.fine_um, velocity, float(force[f]), compliance)
         slips = ring(
-            slip_impulses(rng, velocity[f], PAC_RATE_HZ, float(force[f]), obj.friction, compliance),
+            slip_impulses(rng, velocity, PAC_RATE_HZ, float(force[f]), obj.friction, compliance),
             float(hand.slip_resonance_hz[f]),
             PAC_RATE_HZ,
         )
         surface_pac = config.pac_gain * (vib + slips)
         vibration_sum += surface_pac
         raw_pac[f] += surface_pac + PRESSURE_COUNTS_PER_N * texture_force
-    friction_force = sum(obj.friction.kinetic * force[f] * velocity[f] / speed[f] for f in sliding)
+    friction_force = sum(obj.friction.kinetic * force[f] * shear[f] for f in sliding)
     transmitted = TRANSMISSION_RIGID * compliance_transmission(compliance) ** 2
     for f in holding:
         reaction = GRIP_REACTION * friction_force / len(holding)
         force_t[f] += reaction
         raw_pac[f] += transmitted * vibration_sum / len(sliding) + PRESSURE_COUNTS_PER_N * reaction
 
-    pac = pac_bandpass(raw_pac)[:, n_pre:]
-    levels = start_levels[None, :, :] + drift.frames(n_frames) - drift.offset[None]
+    def per_frame(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        out: NDArray[np.float64] = x[:, n_pre:].reshape(N_FINGERS, n_frames, N_PAC).mean(axis=2)
+        return out
+
+    return _Signals(
+        raw_pac=raw_pac,
+        frame_force_n=per_frame(force_t),
+        frame_shear=per_frame(shear),
+        frame_position_m=per_frame(position),
+        n_pre=n_pre,
+    )
+
+
+def _sensor_levels(
+    obj: ObjectSpec,
+    params: TrialParameters,
+    hand: HandSensors,
+    signals: _Signals,
+    n_frames: int,
+) -> NDArray[np.float64]:
+    """(n_frames, 5, 44) noiseless readings: resting levels, drift and contact changes."""
+    start = hand.resting + params.drift.offset
+    levels = start[None, :, :] + (params.drift.frames(n_frames) - params.drift.offset[None])
+    pac = pac_bandpass(signals.raw_pac)[:, signals.n_pre :]
     levels[:, :, PAC] += pac.reshape(N_FINGERS, n_frames, N_PAC).transpose(1, 0, 2)
-    frame_force = force_t[:, n_pre:].reshape(N_FINGERS, n_frames, N_PAC).mean(axis=2)
-    frame_velocity = velocity[:, n_pre:].reshape(N_FINGERS, n_frames, N_PAC).mean(axis=2)
-    frame_position = position[:, n_pre:].reshape(N_FINGERS, n_frames, N_PAC).mean(axis=2)
     t_frames = np.arange(n_frames) / FRAME_RATE_HZ
     heat = contact_factor(obj.thermal_effusivity, obj.surface.roughness_um)
+    compliance = obj.compliance_mm_per_n
     for f in range(N_FINGERS):
+        force = signals.frame_force_n[f]
         centre = contact_centre_track(
-            location[f], frame_force[f], frame_velocity[f], frame_position[f] * 1000.0,
-            obj.friction.kinetic,
+            params.contact_location_mm[f], force, signals.frame_shear[f],
+            signals.frame_position_m[f] * 1000.0, obj.friction.kinetic,
         )
+        radii = contact_radii_mm(obj.geometry, compliance, float(params.normal_force_n[f]))
         levels[:, f, ELECTRODES] += electrode_deltas(
-            frame_force[f], centre, radii[f], float(patch_angle[f]), hand.electrode_gain[f]
+            force, centre, radii, float(params.contact_angle_rad[f]), hand.electrode_gain[f]
         )
-        levels[:, f, PDC] += pdc_delta(frame_force[f])
-        tdc, tac = thermal_deltas(heat, float(delta_t[f]), lead[f] + t_frames)
+        levels[:, f, PDC] += pdc_delta(force)
+        tdc, tac = thermal_deltas(
+            heat, float(params.temperature_difference_k[f]), params.contact_lead_s[f] + t_frames
+        )
         levels[:, f, TDC] += tdc
         levels[:, f, TAC] += tac
-    add_noise(levels, rng, config.noise_scale)
-    frames = quantise(levels)
-
-    base = grasp_posture(obj.geometry.grasp_width_mm, sliding, rng)
-    joints = joint_trajectory(base, frame_position.T, sliding, rng)
-    return Trial(
-        object_name=obj.name,
-        frames=frames,
-        joint_positions=joints,
-        sliding_fingers=tuple(FINGERS[i] for i in sliding),
-        holding_fingers=tuple(FINGERS[i] for i in holding),
-        parameters=TrialParameters(
-            speed_m_s=speed,
-            normal_force_n=force,
-            stroke_length_m=stroke,
-            contact_location_mm=location,
-            orientation_rad=orientation,
-            slide_direction_cos=direction_cos,
-            temperature_difference_k=delta_t,
-            contact_lead_s=lead,
-            drift=drift,
-        ),
-    )
+    return levels

@@ -23,7 +23,10 @@ VIBRATION_COUNTS_PER_UM: Final[float] = 6.0
 REFERENCE_SPEED_M_S: Final[float] = 0.02
 REFERENCE_FORCE_N: Final[float] = 0.5
 PRESSURE_COUNTS_PER_N: Final[float] = 20000.0
-"""PAC counts per newton of normal-force change (PDC sensitivity x PAC/PDC gain ratio)."""
+"""PAC counts per newton of normal-force change. The nominal sensitivities (PDC slope
+~640 counts/N times 36.5/0.37 Pa per count) would give ~63 000; a third of that keeps
+grip and curvature force ripples from saturating PAC, as the real sensor's fluid
+coupling at these frequencies is weaker than its static one."""
 SLIP_COUNTS_PER_N: Final[float] = 1500.0
 TANGENTIAL_STIFFNESS_N_PER_M: Final[float] = 300.0
 MAX_SLIP_RATE_HZ: Final[float] = 400.0

@@ -85,10 +85,10 @@ objects:
     geometry: {shape: sphere, radius_mm: 36}
     surface:
       components: [{period_mm: 4.0, amplitude_um: 5}]
-      roughness_um: 6.0
+      roughness_um: 3.5
       spectral_slope: 2.3
       correlation_length_mm: 0.7
-      patchiness: 0.6
+      patchiness: 0.5
     friction: {static: 0.65, kinetic: 0.45, stick_slip: 0.3}
     compliance_mm_per_n: 0.4
     thermal_effusivity: 500
@@ -213,11 +213,11 @@ objects:
     description: bar of soap; smooth and slippery
     geometry: {shape: flat, grasp_width_mm: 55}
     surface:
-      components: [{period_mm: 2.0, amplitude_um: 8}]
-      roughness_um: 2.0
+      components: [{period_mm: 2.0, amplitude_um: 6}]
+      roughness_um: 1.5
       spectral_slope: 3.0
       correlation_length_mm: 1.2
-    friction: {static: 0.4, kinetic: 0.33, stick_slip: 0.05}
+    friction: {static: 0.42, kinetic: 0.35, stick_slip: 0.05}
     compliance_mm_per_n: 0.25
     thermal_effusivity: 900
   - name: spray
@@ -273,7 +273,7 @@ objects:
       roughness_um: 2.2
       spectral_slope: 2.5
       correlation_length_mm: 1.0
-    friction: {static: 0.45, kinetic: 0.38, stick_slip: 0.2}
+    friction: {static: 0.75, kinetic: 0.58, stick_slip: 0.3}
     compliance_mm_per_n: 0.3
     thermal_effusivity: 500
   - name: metal ruler

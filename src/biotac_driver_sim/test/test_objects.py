@@ -50,9 +50,12 @@ def test_shipped_objects_are_physical_descriptions(library):
 
 
 def test_unknown_object_is_a_value_error_naming_it(library):
-    with pytest.raises(UnknownObjectError, match="'banana'") as info:
+    with pytest.raises(UnknownObjectError, match="unknown object 'banana'; known") as info:
         library["banana"]
     assert isinstance(info.value, ValueError)
+    assert "banana" not in library
+    assert "apple" in library
+    assert library.get("banana") is None
 
 
 def test_user_objects_load_from_yaml_and_merge(tmp_path, library, base_object):

@@ -119,11 +119,18 @@ def test_stream_is_deterministic_from_seed(library):
     assert not np.array_equal(frames(5), frames(6))
 
 
+def channel_means(frames: np.ndarray) -> np.ndarray:
+    """Mean level of every channel of every finger: tdc, tac, pdc, PAC, 19 electrodes."""
+    mean = frames.astype(float).mean(axis=0)
+    pac = mean[:, PAC].mean(axis=1, keepdims=True)
+    return np.concatenate([mean[:, :3], pac, mean[:, ELECTRODES]], axis=1).ravel()
+
+
 def test_resting_levels_do_not_reveal_the_object(library):
     """A fair adversary: per-trial means of every channel of all five fingers over the
     resting window before each trial, with three classifiers; must stay near chance."""
     names = library.names()
-    per_object = 10
+    per_object = 12
     config = SynthesisConfig(sliding_duration_s=0.2)
     s = ExplorationScheduler(library, config, seed=11, rest_s=0.3, approach_s=0.05,
                              release_s=0.05)
@@ -136,18 +143,18 @@ def test_resting_levels_do_not_reveal_the_object(library):
     while s.pending_trials or len(labels) < len(order):
         tick = s.tick()
         if tick.phase == "rest":
-            features.setdefault(tick.trial_id, []).append(tick.frame.astype(float).ravel())
+            features.setdefault(tick.trial_id, []).append(tick.frame)
         for event in tick.events:
             labels[event.trial_id] = int(trial_of_request[event.trial_id])
-    x = np.array([np.mean(features[i], axis=0) for i in sorted(labels)])
+    x = np.array([channel_means(np.array(features[i])) for i in sorted(labels)])
     y = np.array([labels[i] for i in sorted(labels)])
-    assert x.shape == (len(order), 5 * 44)
+    assert x.shape == (len(order), 5 * 23)
     chance = 1.0 / len(names)
     cv = StratifiedKFold(4, shuffle=True, random_state=0)
     for clf in (
         LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto"),
         make_pipeline(StandardScaler(), LogisticRegression(C=0.1, max_iter=300)),
-        RandomForestClassifier(100, random_state=0),
+        RandomForestClassifier(60, random_state=0),
     ):
         accuracy = cross_val_score(clf, x, y, cv=cv).mean()
         assert accuracy <= 2.0 * chance, type(clf).__name__

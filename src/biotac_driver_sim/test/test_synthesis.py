@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from biotac_driver_sim.contact import electrode_deltas, pdc_delta
+from biotac_driver_sim.contact import electrode_deltas, pdc_delta, skin_shear
 from biotac_driver_sim.errors import ConfigError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER
 from biotac_driver_sim.layout import ADC_MAX, ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC, TDC
@@ -173,11 +173,12 @@ def test_electrodes_drop_under_contact_and_pdc_rises_with_force(library):
 
 def test_electrode_drop_is_largest_nearest_the_contact():
     gains = np.ones(19)
-    centre = np.array([[18.0, 0.0]])
+    centre = np.array([[17.8, 0.0]])
     drop = electrode_deltas(np.array([1.0]), centre, (3.0, 3.0), 0.0, gains)[0]
-    assert np.argmin(drop) == 6  # E7 sits at (18 mm, 0)
-    far = electrode_deltas(np.array([1.0]), np.array([[1.0, 0.0]]), (3.0, 3.0), 0.0, gains)[0]
-    assert far[6] > drop[6] + 200
+    assert np.argmin(drop) == 17  # E18 sits on the pad centre line, 17.8 mm from the tip
+    far = electrode_deltas(np.array([1.0]), np.array([[1.7, 0.0]]), (3.0, 3.0), 0.0, gains)[0]
+    assert far[17] > drop[17] + 200
+    assert np.argmin(far) == 6  # E7, at the tip
 
 
 def test_metal_draws_more_heat_than_foam(make_object):
@@ -221,3 +222,41 @@ def test_config_validation():
     assert parsed.speed_range_m_s == (0.01, 0.02)
     with pytest.raises(ConfigError, match="rng must be a numpy Generator"):
         generate_trial(None, 0)  # type: ignore[arg-type]
+
+
+def test_skin_shear_builds_up_after_each_reversal():
+    x = np.concatenate([np.zeros(2), np.linspace(0.5, 5.0, 10), np.linspace(4.5, 1.0, 8)])
+    shear = skin_shear(x)
+    assert shear[0] == 0.0
+    assert shear[3] == 1.0  # saturated after SHEAR_TRAVEL_MM of sliding
+    assert shear[12] == pytest.approx(0.5)  # 0.5 mm back from the turning point
+    assert shear[-1] == -1.0
+    np.testing.assert_array_equal(skin_shear(-x), -shear)
+    assert not skin_shear(np.full(5, 2.0)).any()
+
+
+def test_joints_hold_three_fingers_flexed_and_move_the_sliding_two(library):
+    from biotac_driver_sim.kinematics import rest_posture
+    from biotac_driver_sim.layout import JOINTS
+
+    trial = generate_trial(library["apple"], np.random.default_rng(8))
+    q = trial.joint_positions
+    rest = rest_posture()
+    for finger in FINGERS[:4]:
+        j3 = JOINTS.index(f"{finger.upper()}J3")
+        assert q[:, j3].mean() - rest[j3] > 0.2  # closed on the object
+        if finger in trial.sliding_fingers:
+            assert np.ptp(q[:, j3]) > 0.05  # strokes back and forth
+        else:
+            assert np.ptp(q[:, j3]) < 0.02  # holds still
+
+
+def test_comparison_statistics_run_on_simulated_trials(library):
+    from biotac_driver_sim.compare_real import simulated_trials, summary
+
+    stats, raw = simulated_trials(library, ["soap", "paper box"], 2, seed=0)
+    assert len(stats) == len(raw) == 4
+    assert all(s.pac_rms > 0 and s.pdc_delta > 50 for s in stats)
+    rows = summary(stats, stats)
+    assert len(rows) == 12
+    assert all(real == sim for _, real, sim in rows)

@@ -101,6 +101,13 @@ class GraphClient:
             while not client.wait_for_service(timeout_sec=0.5):
                 if time.monotonic() > deadline:
                     raise RuntimeError(f"service {client.srv_name} ({name}) did not appear")
+        # Explore only once every node listens: a trial event sent before is lost to it.
+        for topic, count in (("/rh/tactile", 2), ("/exploration/trial", 2),
+                             ("/texture_features/descriptors", 3)):
+            while self.node.count_subscribers(topic) < count:
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"{topic} has fewer than {count} subscribers")
+                self._rclpy.spin_once(self.node, timeout_sec=0.1)
 
     def call(self, name: str, timeout_s: float = 120.0, **fields: Any) -> Any:
         client = self.clients[name]
@@ -120,6 +127,19 @@ class GraphClient:
             if time.monotonic() > deadline:
                 raise RuntimeError(f"timed out waiting for {what}")
             self._rclpy.spin_once(self.node, timeout_sec=0.05)
+
+    def warm_up(self, obj: str, trial_s: float) -> None:
+        """Explore one unlabelled trial until its descriptor arrives: the graph has then
+        matched end to end (a trial event published before that would be lost)."""
+        for _ in range(5):
+            ids = list(self.call("explore", object_name=obj, n_trials=1,
+                                 publish_label=False).trial_ids)
+            try:
+                self.spin_until(lambda: ids[0] in self.descriptors, 15.0 + trial_s, "warm-up")
+            except RuntimeError:
+                continue
+            return
+        raise RuntimeError("no descriptor arrived for five warm-up trials")
 
     def explore(self, obj: str, n: int, label: bool, trial_s: float) -> list[int]:
         ids = list(self.call("explore", object_name=obj, n_trials=n, publish_label=label).trial_ids)
@@ -166,6 +186,7 @@ def run(config: DemoConfig) -> dict[str, Any]:
         try:
             client = GraphClient()
             client.wait_for_services()
+            client.warm_up(PRIOR_OBJECTS[0], trial_s)
             _log("services up; exploring the 10 prior objects (labelled)")
             for obj in PRIOR_OBJECTS:
                 client.explore(obj, config.prior_trials, True, trial_s)

@@ -36,3 +36,10 @@ def test_ablation_sets_cover_every_block():
     for b in DEFAULT_CONFIG.blocks:
         assert b not in sets[f"default - {b}"]
     assert all(DescriptorConfig(blocks=bs) for bs in sets.values())
+
+
+def test_evaluate_main_reports_missing_dataset(tmp_path, capsys):
+    from texture_features.evaluate_real import main
+
+    assert main(["--dataset", str(tmp_path / "absent.npz"), "--no-ablation"]) == 1
+    assert "no such file" in capsys.readouterr().err

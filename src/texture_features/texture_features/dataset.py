@@ -55,7 +55,7 @@ def default_dataset_path() -> Path | None:
     return None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RealDataset:
     """The dataset arrays, validated; ``window(i)`` gives trial i as a TrialWindow."""
 

@@ -154,6 +154,25 @@ def _ratio(num: FloatArray, den: FloatArray) -> FloatArray:
     return out
 
 
+def _dot(a: FloatArray, b: FloatArray) -> float:
+    """Inner product without BLAS: OpenBLAS threads a 17,600-sample dot, which costs
+    more than it saves and competes with the node's other threads for the cores."""
+    return float(np.einsum("i,i->", a, b))
+
+
+def _centred_variance(d: FloatArray) -> FloatArray:
+    """Population variance along the last axis, centring d in place (two-pass).
+
+    Centring in place keeps the number of large temporaries down: on a
+    17,600-sample PAC window the allocations, not the arithmetic, dominate.
+    """
+    n = d.shape[-1]
+    if n == 0:
+        return np.zeros(d.shape[:-1])
+    d -= d.mean(axis=-1, keepdims=True)
+    return np.asarray(np.einsum("...i,...i->...", d, d) / n, dtype=np.float64)
+
+
 def hjorth_rows(x: FloatArray, rate_hz: float) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Hjorth activity, mobility and complexity along the last axis of x.
 
@@ -162,12 +181,25 @@ def hjorth_rows(x: FloatArray, rate_hz: float) -> tuple[FloatArray, FloatArray, 
     where either mobility is 0; signals shorter than 2 or 3 samples give 0 for
     the quantities they cannot define.
     """
-    n = x.shape[-1]
-    shape = x.shape[:-1]
-    v0 = x.var(axis=-1)
-    d1 = (x[..., 1:] - x[..., :-1]) * rate_hz
-    v1 = d1.var(axis=-1) if n >= 2 else np.zeros(shape)
-    v2 = ((d1[..., 1:] - d1[..., :-1]) * rate_hz).var(axis=-1) if n >= 3 else np.zeros(shape)
+    x = np.asarray(x, dtype=np.float64)
+    return _hjorth_rows(x, rate_hz, centred=False)
+
+
+def _hjorth_rows(
+    x: FloatArray, rate_hz: float, *, centred: bool
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """hjorth_rows; ``centred`` says x already has zero mean per row (saves a copy)."""
+    if centred:
+        v0 = np.asarray(np.einsum("...i,...i->...", x, x) / x.shape[-1], dtype=np.float64)
+    else:
+        v0 = _centred_variance(x.copy())
+    d1 = np.subtract(x[..., 1:], x[..., :-1])
+    d1 *= rate_hz
+    # differences of the centred d1 equal those of d1: centre it in place and reuse it
+    v1 = _centred_variance(d1)
+    d2 = np.subtract(d1[..., 1:], d1[..., :-1])
+    d2 *= rate_hz
+    v2 = _centred_variance(d2)
     v0 = np.where(v0 > _FLAT_VARIANCE, v0, 0.0)
     v1 = np.where(v1 > _FLAT_VARIANCE, v1, 0.0)
     mobility = np.sqrt(_ratio(v1, v0))
@@ -176,24 +208,25 @@ def hjorth_rows(x: FloatArray, rate_hz: float) -> tuple[FloatArray, FloatArray, 
     return v0, mobility, complexity
 
 
-def _variance(x: FloatArray) -> float:
-    """Two-pass population variance of a 1-D array (0 for an empty one)."""
-    if x.size == 0:
-        return 0.0
-    d = x - x.mean()
-    return float(d @ d) / x.size
-
-
 def hjorth(signal: npt.ArrayLike, rate_hz: float) -> tuple[float, float, float]:
     """Hjorth activity (variance), mobility (Hz) and complexity of one signal.
 
     Same definitions and guards as hjorth_rows, on a single signal.
     """
-    s = np.asarray(signal, dtype=np.float64).reshape(-1)
-    v0 = _variance(s)
-    d1 = (s[1:] - s[:-1]) * rate_hz
-    v1 = _variance(d1)
-    v2 = _variance((d1[1:] - d1[:-1]) * rate_hz) if d1.size >= 2 else 0.0
+    return _hjorth_1d(np.asarray(signal, dtype=np.float64).reshape(-1), rate_hz, centred=False)
+
+
+def _hjorth_1d(s: FloatArray, rate_hz: float, *, centred: bool) -> tuple[float, float, float]:
+    """hjorth; ``centred`` says s already has zero mean (saves a copy)."""
+    if s.size == 0:
+        return 0.0, 0.0, 0.0
+    v0 = _dot(s, s) / s.size if centred else float(_centred_variance(s.copy()))
+    d1 = np.subtract(s[1:], s[:-1])
+    d1 *= rate_hz
+    v1 = float(_centred_variance(d1))
+    d2 = np.subtract(d1[1:], d1[:-1])
+    d2 *= rate_hz
+    v2 = float(_centred_variance(d2))
     v0 = v0 if v0 > _FLAT_VARIANCE else 0.0
     v1 = v1 if v1 > _FLAT_VARIANCE else 0.0
     mobility = math.sqrt(v1 / v0) if v0 > 0 else 0.0
@@ -222,11 +255,11 @@ def pearson(a: FloatArray, b: FloatArray) -> float:
     """Pearson correlation, 0 when either signal is flat."""
     ac = a - a.mean()
     bc = b - b.mean()
-    saa = float(ac @ ac)
-    sbb = float(bc @ bc)
+    saa = _dot(ac, ac)
+    sbb = _dot(bc, bc)
     if saa <= _FLAT_VARIANCE * a.size or sbb <= _FLAT_VARIANCE * b.size:
         return 0.0
-    return float(np.clip((ac @ bc) / math.sqrt(saa * sbb), -1.0, 1.0))
+    return float(np.clip(_dot(ac, bc) / math.sqrt(saa * sbb), -1.0, 1.0))
 
 
 @lru_cache(maxsize=64)
@@ -234,7 +267,7 @@ def _hann(n: int) -> tuple[FloatArray, float]:
     """Periodic Hann window of n samples and its energy (cached per length)."""
     window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
     window.setflags(write=False)
-    return window, float(window @ window)
+    return window, _dot(window, window)
 
 
 @lru_cache(maxsize=64)
@@ -269,13 +302,19 @@ def band_powers(x: FloatArray, rate_hz: float, edges: FloatArray | tuple[float, 
     Equals scipy.signal.periodogram(x, fs, window="hann", detrend="constant",
     scaling="density") integrated over each band, in counts squared.
     """
-    key = tuple(float(v) for v in edges)
-    n = x.size
+    return _band_powers(x - x.mean(), rate_hz, tuple(float(v) for v in edges))
+
+
+def _band_powers(centred: FloatArray, rate_hz: float, edges: tuple[float, ...]) -> FloatArray:
+    """band_powers of a signal that already has zero mean (the descriptor's PAC)."""
+    n = centred.size
     window, _ = _hann(n)
-    idx, factor = _band_weights(n, float(rate_hz), key)
-    spec = np.fft.rfft((x - x.mean()) * window)
-    power = (spec.real**2 + spec.imag**2) * factor
-    return np.bincount(idx, weights=power, minlength=len(key) - 1).astype(np.float64)
+    idx, factor = _band_weights(n, float(rate_hz), edges)
+    spec = np.fft.rfft(centred * window)
+    power = np.square(spec.real)
+    power += np.square(spec.imag)
+    power *= factor
+    return np.bincount(idx, weights=power, minlength=len(edges) - 1).astype(np.float64)
 
 
 def edge_level(x: FloatArray, edge_frames: int) -> float:
@@ -328,7 +367,7 @@ class _Finger:
 
     @cached_property
     def ele_hjorth(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        return hjorth_rows(self.ele, self.config.frame_rate_hz)
+        return _hjorth_rows(self.ele, self.config.frame_rate_hz, centred=True)
 
     @cached_property
     def ele_mean(self) -> FloatArray:
@@ -340,8 +379,8 @@ class _Finger:
         ms = (self.pac.reshape(self.n, N_PAC) ** 2).mean(axis=1)
         return np.asarray(np.sqrt(ms), dtype=np.float64)
 
-    def hjorth_block(self, x: FloatArray, rate_hz: float) -> FloatArray:
-        a, m, c = hjorth(x, rate_hz)
+    def hjorth_block(self, x: FloatArray, rate_hz: float, centred: bool = False) -> FloatArray:
+        a, m, c = _hjorth_1d(x, rate_hz, centred=centred)
         return np.array([math.log(a + self.config.log_floor), m, c])
 
 
@@ -352,7 +391,7 @@ def _spread_levels(x: FloatArray) -> FloatArray:
 
 
 def _pac_hjorth(f: _Finger) -> FloatArray:
-    return f.hjorth_block(f.pac, f.config.pac_rate_hz)
+    return f.hjorth_block(f.pac, f.config.pac_rate_hz, centred=True)
 
 
 def _electrode_hjorth(f: _Finger) -> FloatArray:
@@ -365,7 +404,7 @@ def _electrode_mean_hjorth(f: _Finger) -> FloatArray:
 
 
 def _pdc_hjorth(f: _Finger) -> FloatArray:
-    return f.hjorth_block(f.pdc, f.config.frame_rate_hz)
+    return f.hjorth_block(f.pdc, f.config.frame_rate_hz, centred=True)
 
 
 def _pac_envelope_hjorth(f: _Finger) -> FloatArray:
@@ -374,7 +413,8 @@ def _pac_envelope_hjorth(f: _Finger) -> FloatArray:
 
 def _pac_bands(f: _Finger) -> FloatArray:
     cfg = f.config
-    return f.log(band_powers(f.pac, cfg.pac_rate_hz, cfg.pac_band_edges_hz))
+    edges = _band_edges(cfg.pac_band_low_hz, cfg.pac_band_high_hz, cfg.pac_bands)
+    return f.log(_band_powers(f.pac, cfg.pac_rate_hz, edges))
 
 
 def _pdc_levels(f: _Finger) -> FloatArray:

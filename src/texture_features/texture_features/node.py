@@ -13,11 +13,13 @@ import time
 
 import numpy as np
 import rclpy
+import rclpy.exceptions
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from biotac_driver_sim.qos import SENSOR_STREAM_QOS
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 
 from texture_features.assembler import AssemblerConfig, TrialAssembler
@@ -25,14 +27,6 @@ from texture_features.descriptors import DEFAULT_BLOCKS, DescriptorConfig, descr
 from texture_features.errors import TextureFeaturesError
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
 from texture_features.trial import TrialWindow
-
-SENSOR_BURST_QOS = QoSProfile(
-    history=qos_profile_sensor_data.history, depth=200,
-    reliability=qos_profile_sensor_data.reliability,
-    durability=qos_profile_sensor_data.durability)
-"""Sensor-data QoS (best effort, volatile) with a deeper queue: a simulator running faster
-than real time, or a replayed bag, delivers frames in bursts that depth 5 would drop."""
-
 
 def _seconds(lo: float, hi: float, text: str) -> ParameterDescriptor:
     return ParameterDescriptor(
@@ -65,7 +59,7 @@ class TextureFeaturesNode(Node):
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(
             BiotacAll, str(self.get_parameter("tactile_topic").value), self._on_frame,
-            SENSOR_BURST_QOS)
+            SENSOR_STREAM_QOS)
         self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
         self.create_timer(0.05, self._on_timer)
         self._last_error = ""
@@ -149,7 +143,7 @@ def main(args: list[str] | None = None) -> None:
     rclpy.init(args=args)
     try:
         node = TextureFeaturesNode()
-    except TextureFeaturesError as exc:
+    except (TextureFeaturesError, rclpy.exceptions.ParameterException) as exc:
         print(f"texture_features_node: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(1) from None

@@ -39,7 +39,7 @@ def _strings(items: Sequence[str]) -> npt.NDArray[np.str_]:
     return np.asarray(list(items), dtype=np.str_).reshape(len(items))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DescriptorTable:
     """One row per trial: ``values`` (n, d), and per-row label, trial id, fingers, source.
 

@@ -10,7 +10,7 @@ import numpy.typing as npt
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, compute_descriptor
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TrialWindow:
     """One trial as the descriptor core sees it.
 

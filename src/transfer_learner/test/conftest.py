@@ -1,9 +1,10 @@
 """Shared synthetic problems for the transfer_learner tests."""
 
+# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
-
 from transfer_learner.lssvm import LSSVMGridSearch
 from transfer_learner.priors import PriorBank
 

@@ -1,7 +1,8 @@
+# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import numpy as np
 import pytest
 from sklearn.metrics.pairwise import rbf_kernel as sk_rbf
-
 from transfer_learner.errors import ConfigError
 from transfer_learner.kernels import (
     Kernel,

@@ -1,8 +1,9 @@
+# ruff: noqa: N803, N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from transfer_learner.errors import ClassCountError, ConfigError, NonFiniteError, ShapeError
 from transfer_learner.kernels import Kernel
 from transfer_learner.lssvm import (

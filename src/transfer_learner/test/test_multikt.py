@@ -1,8 +1,9 @@
+# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from transfer_learner.errors import ConfigError, ShapeError
 from transfer_learner.kernels import Kernel
 from transfer_learner.lssvm import LSSVMClassifier, LSSVMGridSearch, LSSVMModel, one_vs_all_targets
@@ -118,7 +119,8 @@ def test_without_the_reliability_guard_noise_priors_are_used(blobs):
     for seed in range(4):
         bank, Xn, yn, _, _ = _shuffled_world(seed, blobs)
         cfg = MultiKTConfig(min_prior_auc=None, min_prior_z=None)
-        norms.append(np.linalg.norm(MultiKTClassifier(bank, config=cfg).fit(Xn, yn).lambda_, axis=1))
+        lam = MultiKTClassifier(bank, config=cfg).fit(Xn, yn).lambda_
+        norms.append(np.linalg.norm(lam, axis=1))
     assert np.mean(norms) > 0.5
 
 
@@ -167,12 +169,16 @@ def test_relevance_threshold_and_eligibility_mask():
     Y = one_vs_all_targets(np.array([0, 1, 2, 0]), 3)
     P = np.column_stack([Y[:, 0] * 0.9, np.full(4, -1.0), rng.normal(size=4) * 0.01])
     zeta = balance_weights(Y)
-    cand, usable = preselect(P, Y, zeta, None, min_relevance=1.0)
-    assert usable[0, 0] and not usable[0, 1] and not usable[0, 2]
+    _cand, usable = preselect(P, Y, zeta, None, min_relevance=1.0)
+    assert usable[0, 0]
+    assert not usable[0, 1]
+    assert not usable[0, 2]
     _, usable2 = preselect(P, Y, zeta, None, eligible=np.array([False, True, True]))
-    assert not usable2[:, 0].any() and usable2[:, 1:].all()
+    assert not usable2[:, 0].any()
+    assert usable2[:, 1:].all()
     cand3, _ = preselect(P, Y, zeta, 1)
-    assert cand3.shape == (3, 1) and cand3[0, 0] == 0
+    assert cand3.shape == (3, 1)
+    assert cand3[0, 0] == 0
 
 
 def test_one_sample_per_class_and_degenerate_problems_stay_finite(prior_world):

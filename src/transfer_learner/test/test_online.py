@@ -1,10 +1,11 @@
+# ruff: noqa: N803, N806, RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import copy
 import warnings
 
 import numpy as np
 import pytest
 from sklearn.linear_model import SGDClassifier
-
 from transfer_learner.errors import ConfigError, LabelError, NonFiniteError, ShapeError
 from transfer_learner.kernels import Kernel
 from transfer_learner.multikt import MultiKTClassifier, MultiKTConfig, fit_multikt
@@ -21,7 +22,9 @@ def _stream(rng, n, d, n_classes, first_all=True):
     return X, np.array([f"k{c}" for c in labels])
 
 
-@pytest.mark.parametrize(("eta", "first_all", "seed"), [(1.0, True, 0), (0.1, False, 1), (5.0, False, 2)])
+@pytest.mark.parametrize(
+    ("eta", "first_all", "seed"), [(1.0, True, 0), (0.1, False, 1), (5.0, False, 2)]
+)
 def test_linear_kernel_pa_matches_sklearn_sgd_pa1_sample_by_sample(eta, first_all, seed):
     """scikit-learn's pa1 without intercept is PA-I: θ = min(η, hinge/‖x‖²), w += θ y x.
 
@@ -80,10 +83,11 @@ def test_crammer_pa_updates_true_and_best_wrong_class():
     pa.learn_one(np.array([1.0, 0.0]), "a")
     pa.learn_one(np.array([0.0, 1.0]), "b")
     pa.learn_one(np.array([1.0, 1.0]), "c")
-    # Third sample: scores a=0.5? Recompute: a got no update (single class), b got θ=min(1, 1/(2·1)).
+    # Sample 1: one class, no update. Sample 2: true b, wrong a, θ = min(1, 1/(2·1)) = 0.5.
     A = pa._A[:3, :3]
     assert A[0].tolist() == [0.0, 0.0, 0.0]
-    assert A[1, 1] == pytest.approx(0.5) and A[1, 0] == pytest.approx(-0.5)
+    assert A[1, 1] == pytest.approx(0.5)
+    assert A[1, 0] == pytest.approx(-0.5)
     assert A[2].sum() == pytest.approx(0.0)
     assert np.count_nonzero(A[2]) == 2
 
@@ -106,9 +110,9 @@ def naive_hybrid(bank, cfg, stream, X_eval):
     pa_terms = []  # (x_t, σ_t, {class: θ y})
 
     def phi(c, x):
-        I = init[c]
-        out = I["L"] @ g(x) + I["b"]
-        for i, a in enumerate(I["alpha"]):
+        start = init[c]
+        out = start["L"] @ g(x) + start["b"]
+        for i, a in enumerate(start["alpha"]):
             out += a * k(xs[i][None, :], x[None, :])[0, 0]
         return out
 
@@ -178,7 +182,9 @@ HYBRID_CONFIGS = [
 ]
 
 
-@pytest.mark.parametrize("cfg", HYBRID_CONFIGS, ids=["paper", "lambda-kernel", "margin-pa", "crammer"])
+@pytest.mark.parametrize(
+    "cfg", HYBRID_CONFIGS, ids=["paper", "lambda-kernel", "margin-pa", "crammer"]
+)
 def test_hybrid_scores_equal_recomputation_from_definition(prior_world, blobs, cfg):
     rng = np.random.default_rng(11)
     centres = prior_world["new_centres"]
@@ -188,7 +194,8 @@ def test_hybrid_scores_equal_recomputation_from_definition(prior_world, blobs, c
     for t in range(16):  # then PA steps, and class n4 opens mid-stream
         c = int(rng.integers(0, 5 if t >= 5 else 4))
         stream.append((centres[c] + rng.normal(size=6), f"n{c}"))
-    assert any(lab == "n4" for _, lab in stream[9:]) and all(lab != "n4" for _, lab in stream[:9])
+    assert any(lab == "n4" for _, lab in stream[9:])
+    assert all(lab != "n4" for _, lab in stream[:9])
     X_eval = rng.normal(size=(6, 6)) * 2.0
     learner = HybridLearner(prior_world["bank"], cfg)
     for x, lab in stream:
@@ -243,7 +250,7 @@ def test_open_ended_classes_and_learning(prior_world, blobs):
     centres = prior_world["new_centres"]
     Xt, yt = blobs(centres, 30, rng, prefix="n")
     for learner in (HybridLearner(bank), KernelPA(bank.groups[0].kernel, 6)):
-        for t in range(6):
+        for _t in range(6):
             for c in rng.permutation(6):
                 learner.learn_one(centres[c] + rng.normal(size=6), f"n{c}")
         assert set(learner.classes) == {f"n{c}" for c in range(6)}
@@ -303,7 +310,9 @@ def test_degenerate_streams_stay_finite(prior_world):
         [(x, "a"), (x, "b"), (x, "a"), (x, "b")],  # identical samples, two labels
         [(np.zeros(6), "a"), (np.zeros(6), "b"), (np.zeros(6), "c")],  # constant features
     ]
-    configs = [HybridConfig(), HybridConfig(multiclass="crammer"), HybridConfig(refit_each_sample=True)]
+    configs = [
+        HybridConfig(), HybridConfig(multiclass="crammer"), HybridConfig(refit_each_sample=True)
+    ]
     for stream in streams:
         for make in [lambda c=c: HybridLearner(bank, c) for c in configs] + [
             lambda: KernelPA(bank.groups[0].kernel, 6),

@@ -1,6 +1,7 @@
+# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 import numpy as np
 import pytest
-
 from transfer_learner.errors import NonFiniteError, ShapeError
 from transfer_learner.standardize import Standardizer
 

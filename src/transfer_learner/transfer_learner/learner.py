@@ -297,7 +297,8 @@ class TransferLearner:
             self._prior_X = np.vstack([self._prior_X, Xa])
         if kept is not None:
             self._names = kept
-        self._prior_labels.extend(labs)
+        # New objects, not in-place growth: a concurrent prepare_priors sees old or new.
+        self._prior_labels = self._prior_labels + labs
         self._version += 1
         return len(self._prior_labels)
 
@@ -339,11 +340,15 @@ class TransferLearner:
                         f"{name} has {arr.size} values, limit {self.config.max_grid}"
                     )
                 grids[name] = tuple(arr.tolist())
+        base_version = self._version
         if X is None:
-            if not self._prior_labels:
-                raise ClassCountError("no prior samples collected yet")
-            Xa = self._prior_X.copy()
+            Xa = self._prior_X
             labs = list(self._prior_labels)
+            if not labs:
+                raise ClassCountError("no prior samples collected yet")
+            if len(labs) != Xa.shape[0]:
+                raise PhaseError("prior samples were being added; train again")
+            Xa = Xa.copy()
             kept = self._names
             if names:
                 kept = self._check_names(names, Xa.shape[1], adopt=False)
@@ -380,7 +385,7 @@ class TransferLearner:
             selection=sel,
         )
         return PreparedPriors(
-            result, standardizer, model, Xa, tuple(labs), kept, X is None, self._version
+            result, standardizer, model, Xa, tuple(labs), kept, X is None, base_version
         )
 
     def commit_priors(self, prepared: PreparedPriors) -> PriorTrainingResult:
@@ -529,6 +534,9 @@ class TransferLearner:
                 "priors.bias": m.bias,
                 "priors.classes": np.asarray(m.classes, dtype=np.str_),
             })
+            if m.loo_auc is not None and m.loo_auc_z is not None:
+                arrays["priors.loo_auc"] = m.loo_auc
+                arrays["priors.loo_auc_z"] = m.loo_auc_z
             meta["priors"] = {
                 "kernel": m.kernel.kind, "gamma": m.kernel.gamma, "C": m.C,
                 "result": asdict(self._result),
@@ -588,10 +596,16 @@ class TransferLearner:
             kernel = Kernel(p["kernel"], float(p["gamma"]))
             classes = tuple(str(c) for c in arrays["priors.classes"])
             support = _finite(arrays["priors.support"], "priors.support")
+            auc = arrays.get("priors.loo_auc")
+            auc_z = arrays.get("priors.loo_auc_z")
+            if (auc is None) != (auc_z is None):
+                raise ModelFileError("priors.loo_auc and priors.loo_auc_z come together")
             model = LSSVMModel(
                 kernel, float(p["C"]), support,
                 _finite(arrays["priors.alpha"], "priors.alpha"),
                 _finite(arrays["priors.bias"], "priors.bias"), classes,
+                None if auc is None else _finite(auc, "priors.loo_auc"),
+                None if auc_z is None else _finite(auc_z, "priors.loo_auc_z"),
             )
             std = Standardizer(arrays["standardizer.mean"], arrays["standardizer.scale"])
             if std.n_features != model.n_features or (

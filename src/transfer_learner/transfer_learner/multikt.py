@@ -207,26 +207,27 @@ def _solve_subgradient(
     best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
     stall = 0
     patience = config.patience
+    rad = config.radius
     for t in range(1, config.max_iter + 1):
         margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
         viol = margins > 0.0
         loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
-        better = loss < best_loss - 1e-12 * (1.0 + best_loss)
+        better = loss < best_loss * (1.0 - 1e-12)
         if better.any():
-            best[better] = lam[better]
-            best_loss = np.where(better, loss, best_loss)
+            np.copyto(best, lam, where=better[:, None])
+            np.copyto(best_loss, loss, where=better)
             stall = 0
+            if not best_loss.any():
+                break
         else:
             stall += 1
             if stall >= patience:
                 break
-        if not best_loss.any():
-            break
-        g = -np.matmul(wR, viol[:, :, None].astype(np.float64))[:, :, 0]
+        g = np.matmul(wR, viol[:, :, None])[:, :, 0]
         gn = np.sqrt(np.einsum("mk,mk->m", g, g))
-        lam -= ((config.step0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
+        lam += ((config.step0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
         norm = np.sqrt(np.einsum("mk,mk->m", lam, lam))
-        lam /= np.maximum(1.0, norm / config.radius)[:, None]
+        lam /= np.maximum(1.0, norm / rad)[:, None]
     final = _hinge(r, R, w, lam)
     better = final < best_loss
     best[better] = lam[better]

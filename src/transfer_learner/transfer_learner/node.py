@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 import rclpy
+import rclpy.exceptions
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -47,7 +48,7 @@ from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.store import MANIFEST
 
-TOPIC_LEARNING = ("auto", "priors", "task", "off")
+TOPIC_LEARNING = ("auto", "priors", "task", "none")
 Req = TypeVar("Req")
 Resp = TypeVar("Resp")
 
@@ -335,7 +336,7 @@ def main(args: list[str] | None = None) -> None:
     node: TransferLearnerNode | None = None
     try:
         node = TransferLearnerNode()
-    except LearnerError as exc:
+    except (LearnerError, rclpy.exceptions.ParameterException) as exc:
         # A model_dir that cannot be loaded is refused at start-up rather than overwritten.
         print(f"transfer_learner: cannot start: {exc}", file=sys.stderr)
         rclpy.try_shutdown()

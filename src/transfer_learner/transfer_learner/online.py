@@ -240,7 +240,7 @@ class _OnlineBase:
         if norm2 <= 0.0:
             return np.zeros(M)
         if mode == "ova":
-            # θ_c y_c = y_c min(η, max(0, 1 − y_c f_c) / ‖x'‖²), written for few array calls.
+            # θ_c y_c = y_c min(η, max(0, 1 - y_c f_c) / ‖x'‖²), written for few array calls.
             coef = fm + 1.0
             coef[c] = 1.0 - fm[c]
             np.maximum(coef, 0.0, out=coef)
@@ -309,7 +309,10 @@ class _OnlineBase:
                 f"task samples have shape {X.shape}, expected (n, {self.n_features})"
             )
         if y.shape != (n,) or A.shape != (n, M):
-            raise ModelFileError("task arrays disagree in size")
+            raise ModelFileError(
+                f"task arrays disagree in shape: {n} samples, {M} classes, labels {y.shape}, "
+                f"coefficients {A.shape}"
+            )
         if n and (y.min() < 0 or y.max() >= M):
             raise ModelFileError("task sample labels out of range")
         if len(set(classes)) != M:

@@ -5,7 +5,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from biotac_driver_sim.qos import SENSOR_STREAM_QOS
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from transfer_learner.bags import BagError, TopicSpec
 
@@ -24,9 +25,5 @@ def message_class(msgtype: str) -> Any:
 def qos_for(spec: TopicSpec) -> QoSProfile:
     """Sensor streams are best effort (qos_profile_sensor_data); events are reliable."""
     if spec.sensor:
-        # Best effort like qos_profile_sensor_data, but deep enough for bursts.
-        return QoSProfile(
-            history=qos_profile_sensor_data.history, depth=200,
-            reliability=qos_profile_sensor_data.reliability,
-            durability=qos_profile_sensor_data.durability)
+        return SENSOR_STREAM_QOS
     return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

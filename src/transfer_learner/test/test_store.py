@@ -1,0 +1,226 @@
+# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
+import hashlib
+import io
+import json
+import os
+
+import numpy as np
+import pytest
+from transfer_learner.errors import ModelFileError
+from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.online import HybridConfig
+from transfer_learner.store import FORMAT_VERSION, MANIFEST, load_learner, read_state, save_learner
+
+
+def _learner(method="hybrid", n_task=10, seed=0, hybrid=None):
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(8, 5)) * 3.0
+    learner = TransferLearner(LearnerConfig(gammas=(0.02, 0.1), cs=(1.0, 10.0),
+                                            hybrid=hybrid or HybridConfig()))
+    X = np.vstack([centres[c] + rng.normal(size=(12, 5)) for c in range(4)])
+    learner.add_prior_samples(X, [f"p{c}" for c in range(4) for _ in range(12)],
+                              [f"d{i}" for i in range(5)])
+    learner.train_priors()
+    learner.reset_task(method)
+    for t in range(n_task):
+        c = 4 + t % 4
+        learner.add_sample(centres[c] + rng.normal(size=5), f"new-{c}")
+    return learner, rng.normal(size=(25, 5)) * 3.0
+
+
+def _state_file(directory):
+    manifest = json.loads((directory / MANIFEST).read_text())
+    return directory / manifest["state_file"], manifest
+
+
+@pytest.mark.parametrize(
+    "hybrid", [HybridConfig(), HybridConfig(sigma_scale=None, sigma_init="lambda"),
+               HybridConfig(multiclass="crammer", refit_each_sample=True)],
+    ids=["paper", "lambda", "crammer-refit"],
+)
+def test_round_trip_gives_identical_predictions_and_continues_identically(tmp_path, hybrid):
+    for method in ("hybrid", "no_transfer"):
+        learner, probe = _learner(method, hybrid=hybrid)
+        path = save_learner(learner, tmp_path / method)
+        assert path.name == MANIFEST
+        loaded = load_learner(tmp_path / method)
+        assert loaded.status() == learner.status()
+        for x in probe:
+            assert loaded.classify(x) == learner.classify(x)
+        for x in probe[:5]:
+            a = learner.add_sample(x, "late")
+            b = loaded.add_sample(x, "late")
+            assert a == b
+        assert loaded.classify(probe[0]) == learner.classify(probe[0])
+
+
+def test_every_phase_round_trips(tmp_path):
+    empty = TransferLearner()
+    save_learner(empty, tmp_path / "empty")
+    assert load_learner(tmp_path / "empty").status() == empty.status()
+    collecting = TransferLearner()
+    collecting.add_prior_samples(np.eye(3), ["a", "b", "a"])
+    save_learner(collecting, tmp_path / "collecting")
+    again = load_learner(tmp_path / "collecting")
+    assert again.status() == collecting.status()
+    learner, _ = _learner()
+    learner.train_priors()
+    save_learner(learner, tmp_path / "priors")
+    assert load_learner(tmp_path / "priors").phase == "priors_trained"
+
+
+def test_saving_again_replaces_atomically_and_cleans_up(tmp_path):
+    learner, probe = _learner()
+    save_learner(learner, tmp_path)
+    first, _ = _state_file(tmp_path)
+    learner.add_sample(probe[0], "another")
+    save_learner(learner, tmp_path)
+    second, manifest = _state_file(tmp_path)
+    assert first != second
+    assert not first.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([MANIFEST, second.name])
+    assert manifest["model_version"] == learner.model_version
+    assert manifest["format_version"] == FORMAT_VERSION
+
+
+def test_load_into_a_live_learner_swaps_only_on_success(tmp_path):
+    learner, probe = _learner()
+    save_learner(learner, tmp_path / "good")
+    other, _ = _learner(seed=3, n_task=3)
+    before = other.status()
+    (tmp_path / "bad").mkdir()
+    with pytest.raises(ModelFileError, match="not found"):
+        other.load(tmp_path / "bad")
+    assert other.status() == before
+    version = other.model_version
+    other.load(tmp_path / "good")
+    assert other.classify(probe[0]) == learner.classify(probe[0])
+    assert other.model_version > version  # monotonic within a process
+    fresh = TransferLearner()
+    fresh.load(tmp_path / "good")
+    assert fresh.model_version == learner.model_version  # a restart resumes the version
+
+
+def _damage_cases():
+    def truncate(d):
+        f, _ = _state_file(d)
+        data = f.read_bytes()
+        f.write_bytes(data[: len(data) // 2])
+
+    def flip(d):
+        f, _ = _state_file(d)
+        data = bytearray(f.read_bytes())
+        data[len(data) // 3] ^= 0x40
+        f.write_bytes(bytes(data))
+
+    def wrong_version(d):
+        m = json.loads((d / MANIFEST).read_text())
+        m["format_version"] = FORMAT_VERSION + 1
+        (d / MANIFEST).write_text(json.dumps(m))
+
+    def wrong_format(d):
+        m = json.loads((d / MANIFEST).read_text())
+        m["format"] = "something.else"
+        (d / MANIFEST).write_text(json.dumps(m))
+
+    def rewrite_state(d, edit_arrays, edit_members=True):
+        """Tamper consistently: rewrite the npz and re-sign it in the manifest."""
+        f, m = _state_file(d)
+        with np.load(f, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        edit_arrays(arrays)
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        data = buf.getvalue()
+        f.write_bytes(data)
+        m["sha256"] = hashlib.sha256(data).hexdigest()
+        m["state_bytes"] = len(data)
+        if edit_members:
+            m["members"] = {k: {"shape": list(v.shape), "dtype": v.dtype.str}
+                            for k, v in arrays.items()}
+        (d / MANIFEST).write_text(json.dumps(m))
+
+    def missing_member(d):
+        rewrite_state(d, lambda a: a.pop("task.A"))
+
+    def missing_from_npz_only(d):
+        rewrite_state(d, lambda a: a.pop("priors.alpha"), edit_members=False)
+
+    def inconsistent_shapes(d):
+        def edit(a):
+            a["task.A"] = a["task.A"][:, :1]
+        rewrite_state(d, edit)
+
+    def nan_values(d):
+        def edit(a):
+            a["priors.alpha"] = a["priors.alpha"].copy()
+            a["priors.alpha"][0, 0] = np.nan
+        rewrite_state(d, edit)
+
+    def garbage_manifest(d):
+        (d / MANIFEST).write_bytes(b"\x00\xff not json")
+
+    def missing_state(d):
+        f, _ = _state_file(d)
+        os.unlink(f)
+
+    def path_traversal(d):
+        m = json.loads((d / MANIFEST).read_text())
+        m["state_file"] = "../elsewhere.npz"
+        (d / MANIFEST).write_text(json.dumps(m))
+
+    return {
+        "truncated": (truncate, "bytes"),
+        "flipped byte": (flip, "SHA-256"),
+        "wrong version": (wrong_version, "version"),
+        "wrong format": (wrong_format, "manifest"),
+        "missing member": (missing_member, "lacks"),
+        "member missing from npz": (missing_from_npz_only, "missing"),
+        "inconsistent shapes": (inconsistent_shapes, "shape"),
+        "non-finite": (nan_values, "non-finite"),
+        "garbage manifest": (garbage_manifest, "JSON"),
+        "missing state file": (missing_state, "cannot read"),
+        "path traversal": (path_traversal, "invalid state file"),
+    }
+
+
+@pytest.mark.parametrize("case", list(_damage_cases()))
+def test_damaged_files_are_refused(tmp_path, case):
+    damage, message = _damage_cases()[case]
+    learner, _probe = _learner()
+    save_learner(learner, tmp_path)
+    damage(tmp_path)
+    with pytest.raises(ModelFileError, match=message):
+        load_learner(tmp_path)
+    live, _ = _learner(seed=5)
+    before = live.status()
+    with pytest.raises(ModelFileError):
+        live.load(tmp_path)
+    assert live.status() == before
+
+
+def test_prior_reliability_survives_the_round_trip(tmp_path):
+    learner, _ = _learner()
+    save_learner(learner, tmp_path)
+    before = learner._bank.loo_auc()
+    after = load_learner(tmp_path)._bank.loo_auc()
+    assert np.array_equal(before[0], after[0])
+    assert np.array_equal(before[1], after[1])
+    assert np.all(np.isfinite(after[1]))
+
+
+def test_state_holds_no_object_arrays(tmp_path):
+    learner, _ = _learner()
+    save_learner(learner, tmp_path)
+    arrays, meta = read_state(tmp_path)
+    assert all(a.dtype != object for a in arrays.values())
+    assert meta["task"] == "hybrid"
+
+
+def test_unwritable_directory_is_a_clear_error(tmp_path):
+    learner, _ = _learner()
+    target = tmp_path / "file"
+    target.write_text("not a directory")
+    with pytest.raises(ModelFileError):
+        save_learner(learner, target)

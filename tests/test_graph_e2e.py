@@ -1,0 +1,248 @@
+"""The whole graph as separate processes: simulator → features → learner, bags, replay."""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import sqlite3
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+PRIORS = ["red ball", "rough ball", "apple", "string ball"]
+NEW = ["spray", "toothbrush", "paper box", "soap"]
+SIM = ("-p", "time_scale:=4.0", "-p", "sliding_duration_s:=1.5", "-p", "rest_s:=0.3")
+SIM_TIME = ("-p", "use_sim_time:=true")
+
+
+@pytest.fixture
+def client(rclpy_context):
+    from ros_client import RosClient
+
+    c = RosClient(rclpy_context)
+    yield c
+    c.close()
+
+
+def _stop(proc):
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=20)
+
+
+def test_client_in_another_process_gets_tactile_frames_and_learner_answers(start_node, client):
+    from tactile_interfaces.msg import BiotacAll
+    from tactile_interfaces.srv import GetStatus
+
+    from rclpy.qos import qos_profile_sensor_data
+
+    start_node("biotac_driver_sim", "biotac_sim_node")
+    start_node("transfer_learner", "transfer_learner_node")
+    frames = client.collect(BiotacAll, "/rh/tactile", qos_profile_sensor_data)
+    client.spin_until(lambda: len(frames) >= 5, 30.0, "BiotacAll frames")
+    msg = frames[-1]
+    assert msg.header.frame_id == "rh_distal"
+    assert len(msg.tactiles) == 5
+    assert all(len(t.electrodes) == 19 and len(t.pac) == 22 for t in msg.tactiles)
+    status = client.call(GetStatus, "/transfer_learner/get_status")
+    assert status.success and status.phase == "collecting_priors"
+
+
+def test_simulator_streams_at_100_hz_with_24_joints(start_node, client):
+    from sensor_msgs.msg import JointState
+    from tactile_interfaces.msg import BiotacAll
+
+    from rclpy.qos import qos_profile_sensor_data
+
+    start_node("biotac_driver_sim", "biotac_sim_node", "-p", "explore_objects:=['apple']",
+               "-p", "trials_per_object:=3")
+    frames = client.collect(BiotacAll, "/rh/tactile", qos_profile_sensor_data)
+    joints = client.collect(JointState, "/joint_states", qos_profile_sensor_data)
+    client.spin_until(lambda: len(frames) > 50, 30.0, "the stream to start")
+    client.spin_for(1.0)
+    n0, t0 = len(frames), time.monotonic()
+    client.spin_for(5.0)
+    rate = (len(frames) - n0) / (time.monotonic() - t0)
+    assert 98.0 <= rate <= 102.0, f"/rh/tactile at {rate:.1f} Hz"
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in frames])
+    steps = np.diff(stamps)
+    # Header stamps advance by exactly 10 ms of simulated time; a gap is a dropped frame.
+    assert np.all(steps % 10_000_000 == 0) and np.all(steps > 0)
+    assert np.mean(steps == 10_000_000) >= 0.99
+    assert len(joints[-1].name) == 24
+    assert joints[-1].name[0] == "rh_FFJ1" and len(joints[-1].position) == 24
+
+
+def _explore(client, obj, n, label):
+    from tactile_interfaces.srv import Explore
+
+    res = client.call(Explore, "/biotac_sim/explore", object_name=obj, n_trials=n,
+                      publish_label=label)
+    assert res.success, res.message
+    return list(res.trial_ids)
+
+
+def _warm_up(client, descriptors):
+    """Explore one unlabelled trial until its descriptor arrives: the simulator, feature
+    node and recorder have then matched (an event published before that is lost)."""
+    for topic, count in (("/rh/tactile", 2), ("/exploration/trial", 2),
+                         ("/texture_features/descriptors", 3)):
+        client.wait_for_subscribers(topic, count)
+    for _ in range(5):
+        trial = _explore(client, PRIORS[0], 1, False)[0]
+        try:
+            client.spin_until(lambda: trial in {d.trial_id for d in descriptors}, 15.0, "warm-up")
+        except TimeoutError:
+            continue
+        client.spin_for(2.0)  # the recorder discovers the simulator on its own schedule
+        return
+    raise TimeoutError("no descriptor for five warm-up trials")
+
+
+def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, client, tmp_path):
+    from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
+    from tactile_interfaces.srv import GetStatus, ResetTask, SaveModels, TrainPriors
+
+    bag = tmp_path / "run.bag"
+    models = tmp_path / "models"
+    sim = start_node("biotac_driver_sim", "biotac_sim_node", *SIM)
+    features = start_node("texture_features", "texture_features_node", *SIM_TIME)
+    learner = start_node("transfer_learner", "transfer_learner_node", *SIM_TIME)
+    recorder = start_node("transfer_learner", "bag_recorder", *SIM_TIME, "-p", f"path:={bag}")
+    descriptors = client.collect(TextureDescriptor, "/texture_features/descriptors")
+    recognitions = client.collect(TextureRecognition, "/transfer_learner/recognition")
+    client.call(GetStatus, "/transfer_learner/get_status")
+    _warm_up(client, descriptors)
+    ids = [i for obj in PRIORS for i in _explore(client, obj, 6, True)]
+    client.spin_until(lambda: {d.trial_id for d in descriptors} >= set(ids), 120.0,
+                      "prior descriptors")
+    client.spin_until(
+        lambda: client.call(GetStatus, "/transfer_learner/get_status").n_prior_samples
+        == len(ids), 20.0, "prior samples")
+    trained = client.call(TrainPriors, "/transfer_learner/train_priors")
+    assert trained.success, trained.message
+    assert client.call(ResetTask, "/transfer_learner/reset_task", method="hybrid").success
+    train_ids = [i for obj in NEW for i in _explore(client, obj, 4, True)]
+    test_ids = {obj: _explore(client, obj, 4, False) for obj in NEW}
+    wanted = set(train_ids) | {i for v in test_ids.values() for i in v}
+    client.spin_until(lambda: {r.trial_id for r in recognitions} >= wanted - {train_ids[0]},
+                      120.0, "recognitions")
+    client.spin_for(1.0)
+    status = client.call(GetStatus, "/transfer_learner/get_status")
+    assert sorted(status.classes) == sorted(NEW)
+    live = {r.trial_id: r for r in recognitions}
+    truth = {i: obj for obj, v in test_ids.items() for i in v}
+    accuracy = np.mean([live[i].label == obj for i, obj in truth.items()])
+    assert accuracy >= 0.6, f"accuracy {accuracy:.2f} with chance {1 / len(NEW):.2f}"
+    assert all(live[i].true_label == "" for i in truth)
+    assert client.call(SaveModels, "/transfer_learner/save_models", directory=str(models)).success
+    _stop(recorder)
+    _stop(sim)  # its live frames would make the replayed ones look stale
+    _stop(features)
+    _stop(learner)
+
+    # A fresh feature node and learner (loaded with the saved model, not learning from the
+    # topic) fed by the bag must reproduce every recognition of the test trials.
+    replay_models = tmp_path / "replay_models"
+    shutil.copytree(models, replay_models)
+    recognitions.clear()
+    start_node("texture_features", "texture_features_node", *SIM_TIME)
+    start_node("transfer_learner", "transfer_learner_node", *SIM_TIME,
+               "-p", f"model_dir:={replay_models}", "-p", "topic_learning:=none")
+    client.forget_services()
+    client.call_retrying(GetStatus, "/transfer_learner/get_status")
+    start_node("transfer_learner", "bag_replay",
+               cli=(str(bag), "--rate", "4", "--topics", "/rh/tactile", "/exploration/trial"))
+    client.spin_until(lambda: {r.trial_id for r in recognitions} >= set(truth), 180.0,
+                      "replayed recognitions")
+    again = {r.trial_id: r for r in recognitions}
+    # Frames travel best effort (sensor-data QoS): under load a frame can be lost live or on
+    # replay, and then that trial's descriptor legitimately differs. Every complete trial
+    # must be reproduced exactly, and nearly all trials must be complete.
+    live_desc = {d.trial_id: d for d in descriptors[: len(descriptors) - len(again)]}
+    replay_desc = {d.trial_id: d for d in descriptors[len(descriptors) - len(again):]}
+    complete = [i for i in truth
+                if live_desc[i].missing_fraction == 0 == replay_desc[i].missing_fraction]
+    assert len(complete) >= 0.75 * len(truth)
+    for i in complete:
+        assert np.array_equal(replay_desc[i].values, live_desc[i].values)
+        assert again[i].label == live[i].label
+        assert np.allclose(again[i].scores, live[i].scores, rtol=0, atol=1e-9)
+    assert np.mean([again[i].label == live[i].label for i in truth]) >= 0.9
+
+    # The offline reader on the recorded bag gives the live node's descriptors (1e-9).
+    from texture_features.assembler import AssemblerConfig
+    from texture_features.bag_source import read_bag_trials
+
+    offline, _ = read_bag_trials(bag, assembler_config=AssemblerConfig(grace_s=0.05))
+    by_id = {t.trial_id: t for t in offline}
+    for i in complete:
+        assert np.allclose(by_id[i].descriptor(), live_desc[i].values, rtol=0, atol=1e-9)
+
+
+def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
+    """sqlite3 + rclpy's own CDR decoder, and the mcap + mcap-ros2-support readers."""
+    from rclpy.serialization import deserialize_message
+    from tactile_interfaces.msg import BiotacAll, ExplorationTrial
+
+    topics = "topics:=['/rh/tactile', '/exploration/trial']"
+    sq = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'a.bag'}",
+                    "-p", topics)
+    mc = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'b.bag'}",
+                    "-p", "storage:=mcap", "-p", topics)
+    events = client.collect(ExplorationTrial, "/exploration/trial")
+    start_node("biotac_driver_sim", "biotac_sim_node", "-p", "sliding_duration_s:=1.0",
+               "-p", "rest_s:=0.2")
+    client.wait_for_subscribers("/exploration/trial", 3)
+    for _ in range(5):  # warm up until the simulator's events reach this client
+        _explore(client, "spray", 1, True)
+        try:
+            client.spin_until(lambda: len(events) >= 2, 10.0, "a warm-up trial")
+            break
+        except TimeoutError:
+            continue
+    client.spin_for(2.0)
+    ids = set(_explore(client, "spray", 3, True))
+    client.spin_until(lambda: len([e for e in events if e.trial_id in ids]) >= 6, 60.0,
+                      "three trials")
+    client.spin_for(0.5)
+    _stop(sq)
+    _stop(mc)
+
+    db = next((tmp_path / "a.bag").glob("*.db3"))
+    with sqlite3.connect(db) as con:
+        rows = con.execute(
+            "SELECT topics.name, topics.type, messages.data FROM messages "
+            "JOIN topics ON messages.topic_id = topics.id ORDER BY messages.timestamp").fetchall()
+        meta = con.execute("SELECT name, offered_qos_profiles FROM topics").fetchall()
+    assert {r[0] for r in rows} == {"/rh/tactile", "/exploration/trial"}
+    assert all("reliability" in q for _, q in meta)
+    def keys(trials):
+        return [(e.trial_id, e.phase, e.object_name, list(e.sliding_fingers))
+                for e in trials if e.trial_id in ids]
+
+    key = keys(events)
+    stored = [deserialize_message(r[2], ExplorationTrial) for r in rows
+              if r[0] == "/exploration/trial"]
+    assert keys(stored) == key
+    frames = [deserialize_message(r[2], BiotacAll) for r in rows if r[0] == "/rh/tactile"]
+    assert len(frames) > 100 and all(len(f.tactiles[0].pac) == 22 for f in frames)
+
+    from mcap_ros2.reader import read_ros2_messages
+
+    mcap_file = next((tmp_path / "b.bag").glob("*.mcap"))
+    decoded = list(read_ros2_messages(str(mcap_file)))
+    trials = [m.ros_msg for m in decoded if m.channel.topic == "/exploration/trial"]
+    assert keys(trials) == key
+    tactile = [m.ros_msg for m in decoded if m.channel.topic == "/rh/tactile"]
+    by_stamp = {(f.header.stamp.sec, f.header.stamp.nanosec): f for f in frames}
+    matched = 0
+    for m in tactile:
+        f = by_stamp.get((m.header.stamp.sec, m.header.stamp.nanosec))
+        if f is not None:
+            matched += 1
+            assert list(m.tactiles[2].electrodes) == list(f.tactiles[2].electrodes)
+            assert list(m.tactiles[4].pac) == list(f.tactiles[4].pac)
+    assert matched > 100
