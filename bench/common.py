@@ -6,7 +6,6 @@ import gc
 import importlib.metadata
 import os
 import platform
-import statistics
 import subprocess
 import sys
 import time
@@ -132,10 +131,9 @@ def _git(*args: str) -> str:
 
 def environment() -> dict[str, Any]:
     """What the numbers were measured on: CPU, cores, BLAS threading, versions, load."""
-    from threadpoolctl import threadpool_info
-
     import scipy.linalg  # noqa: F401 -- loads scipy's BLAS so threadpoolctl lists it
     import sklearn  # noqa: F401
+    from threadpoolctl import threadpool_info
 
     blas = [
         {k: info.get(k) for k in ("internal_api", "num_threads", "version", "architecture",

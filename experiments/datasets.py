@@ -7,13 +7,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.layout import finger_index
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.synthesis import generate_trial
 from numpy.typing import NDArray
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, descriptor_names
 from texture_features.trial import TrialWindow
+
+from biotac_driver_sim.config import SynthesisConfig
 
 REAL_DATASET = (
     Path(__file__).resolve().parents[2] / "shared" / "datasets" / "biotac_slide_20_50"

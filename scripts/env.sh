@@ -2,6 +2,8 @@
 #   source scripts/env.sh
 # It activates .venv (rclpy and the ros-jazzy wheels), points the ament index at the venv,
 # sources the colcon workspace and keeps DDS discovery on this machine.
+# The sourced ROS setup scripts read unset variables: relax `set -u` while sourcing.
+case $- in *u*) _tt_nounset=1; set +u ;; *) _tt_nounset= ;; esac
 _tt_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 # shellcheck disable=SC1091
 . "$_tt_root/.venv/bin/activate"
@@ -10,6 +12,8 @@ export CMAKE_PREFIX_PATH="$_tt_root/.venv${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PAT
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export MPLBACKEND="${MPLBACKEND:-Agg}"
+# Several processes share two cores: one BLAS thread each is 5-10x faster than oversubscribing.
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 if [ -f "$_tt_root/ros2_ws/install/setup.bash" ]; then
   # shellcheck disable=SC1091
   . "$_tt_root/ros2_ws/install/setup.bash"
@@ -22,3 +26,5 @@ if [ -f "$_tt_root/ros2_ws/install/setup.bash" ]; then
   unset _tt_bin
 fi
 unset _tt_root
+if [ -n "$_tt_nounset" ]; then set -u; fi
+unset _tt_nounset

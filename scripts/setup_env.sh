@@ -38,3 +38,4 @@ if [ "$want" != "$have" ]; then
 fi
 
 "$VENV/bin/python" "$ROOT/scripts/fix_ros_wheels.py" "$VENV" >/dev/null
+touch "$VENV/.lock-sha256"  # the Makefile's stamp: set-up is current

@@ -21,6 +21,7 @@ _domains = itertools.count((os.getpid() * 7) % 60)
 def _ros_available() -> bool:
     try:
         import rclpy  # noqa: F401
+
         import tactile_interfaces.msg  # noqa: F401
     except ImportError:
         return False

@@ -52,7 +52,9 @@ class RosClient:
             self.node.destroy_client(client)
         self._clients.clear()
 
-    def call_retrying(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
+    def call_retrying(
+        self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any
+    ) -> Any:
         """Call until answered: a request sent before discovery settles can be lost."""
         deadline = time.monotonic() + timeout_s
         while True:

@@ -33,10 +33,10 @@ def _stop(proc):
 
 
 def test_client_in_another_process_gets_tactile_frames_and_learner_answers(start_node, client):
+    from rclpy.qos import qos_profile_sensor_data
+
     from tactile_interfaces.msg import BiotacAll
     from tactile_interfaces.srv import GetStatus
-
-    from rclpy.qos import qos_profile_sensor_data
 
     start_node("biotac_driver_sim", "biotac_sim_node")
     start_node("transfer_learner", "transfer_learner_node")
@@ -51,10 +51,10 @@ def test_client_in_another_process_gets_tactile_frames_and_learner_answers(start
 
 
 def test_simulator_streams_at_100_hz_with_24_joints(start_node, client):
-    from sensor_msgs.msg import JointState
-    from tactile_interfaces.msg import BiotacAll
-
     from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState
+
+    from tactile_interfaces.msg import BiotacAll
 
     start_node("biotac_driver_sim", "biotac_sim_node", "-p", "explore_objects:=['apple']",
                "-p", "trials_per_object:=3")
@@ -93,7 +93,8 @@ def _warm_up(client, descriptors):
     for _ in range(5):
         trial = _explore(client, PRIORS[0], 1, False)[0]
         try:
-            client.spin_until(lambda: trial in {d.trial_id for d in descriptors}, 15.0, "warm-up")
+            client.spin_until(lambda t=trial: t in {d.trial_id for d in descriptors}, 15.0,
+                              "warm-up")
         except TimeoutError:
             continue
         client.spin_for(2.0)  # the recorder discovers the simulator on its own schedule
@@ -185,6 +186,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
 def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
     """sqlite3 + rclpy's own CDR decoder, and the mcap + mcap-ros2-support readers."""
     from rclpy.serialization import deserialize_message
+
     from tactile_interfaces.msg import BiotacAll, ExplorationTrial
 
     topics = "topics:=['/rh/tactile', '/exploration/trial']"

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from experiments.datasets import simulated_descriptors
 
 pytestmark = pytest.mark.ros

@@ -16,9 +16,11 @@ PAC_RATE_HZ: Final[float] = FRAME_RATE_HZ * N_PAC
 ADC_MAX: Final[int] = 4095
 
 COLUMNS: Final[tuple[str, ...]] = (
-    ("tdc", "tac", "pdc")
-    + tuple(f"pac{i}" for i in range(1, N_PAC + 1))
-    + tuple(f"ele{i}" for i in range(1, N_ELECTRODES + 1))
+    "tdc",
+    "tac",
+    "pdc",
+    *(f"pac{i}" for i in range(1, N_PAC + 1)),
+    *(f"ele{i}" for i in range(1, N_ELECTRODES + 1)),
 )
 N_COLUMNS: Final[int] = len(COLUMNS)
 

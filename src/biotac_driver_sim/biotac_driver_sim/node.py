@@ -23,8 +23,6 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from tactile_interfaces.msg import BiotacAll, ExplorationTrial
-from tactile_interfaces.srv import Explore
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
@@ -32,6 +30,8 @@ from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, T
 from biotac_driver_sim.objects import load_library
 from biotac_driver_sim.qos import SENSOR_STREAM_QOS
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
+from tactile_interfaces.msg import BiotacAll, ExplorationTrial
+from tactile_interfaces.srv import Explore
 
 MAX_BURST = 50
 """Most ticks published in one timer callback when catching up after a stall."""
@@ -115,7 +115,8 @@ class BiotacSimNode(Node):
 
     def _explore(self, req: Explore.Request, res: Explore.Response) -> Explore.Response:
         try:
-            ids = self._scheduler.request(req.object_name, int(req.n_trials), bool(req.publish_label))
+            ids = self._scheduler.request(
+                req.object_name, int(req.n_trials), bool(req.publish_label))
         except SimulatorError as exc:  # unknown object, bad count, full queue: nothing queued
             res.success = False
             res.message = str(exc)

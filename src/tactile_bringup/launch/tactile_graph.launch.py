@@ -1,4 +1,7 @@
-"""Launch the tactile graph on a full Jazzy install: `ros2 launch tactile_bringup tactile_graph.launch.py`.
+"""Launch the tactile graph on a full Jazzy install.
+
+    ros2 launch tactile_bringup tactile_graph.launch.py
+
 
 Arguments: params_file (a ROS 2 parameters YAML given to every node, optional),
 time_scale (simulator speed-up, publishes /clock when > 1), model_dir (learner persistence).

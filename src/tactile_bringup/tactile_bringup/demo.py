@@ -62,6 +62,7 @@ class GraphClient:
         import rclpy
         from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy
+
         from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
         from tactile_interfaces.srv import (
             AddSample,
@@ -79,11 +80,9 @@ class GraphClient:
         self.descriptors: dict[int, Any] = {}
         self.recognitions: dict[int, Any] = {}
         self.node.create_subscription(
-            TextureDescriptor, "/texture_features/descriptors",
-            lambda m: self.descriptors.__setitem__(int(m.trial_id), m), events)
+            TextureDescriptor, "/texture_features/descriptors", self._on_descriptor, events)
         self.node.create_subscription(
-            TextureRecognition, "/transfer_learner/recognition",
-            lambda m: self.recognitions.__setitem__(int(m.trial_id), m), events)
+            TextureRecognition, "/transfer_learner/recognition", self._on_recognition, events)
         lt = "/transfer_learner/"
         self.clients = {
             "explore": self.node.create_client(Explore, "/biotac_sim/explore"),
@@ -94,6 +93,12 @@ class GraphClient:
             "save_models": self.node.create_client(SaveModels, lt + "save_models"),
             "get_status": self.node.create_client(GetStatus, lt + "get_status"),
         }
+
+    def _on_descriptor(self, msg: Any) -> None:
+        self.descriptors[int(msg.trial_id)] = msg
+
+    def _on_recognition(self, msg: Any) -> None:
+        self.recognitions[int(msg.trial_id)] = msg
 
     def wait_for_services(self, timeout_s: float = 60.0) -> None:
         deadline = time.monotonic() + timeout_s
@@ -111,7 +116,8 @@ class GraphClient:
 
     def call(self, name: str, timeout_s: float = 120.0, **fields: Any) -> Any:
         client = self.clients[name]
-        request = client.srv_type.Request(**fields)
+        srv_type: Any = client.srv_type
+        request = srv_type.Request(**fields)
         future = client.call_async(request)
         self._rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout_s)
         if not future.done():
@@ -134,8 +140,9 @@ class GraphClient:
         for _ in range(5):
             ids = list(self.call("explore", object_name=obj, n_trials=1,
                                  publish_label=False).trial_ids)
+            trial = ids[0]
             try:
-                self.spin_until(lambda: ids[0] in self.descriptors, 15.0 + trial_s, "warm-up")
+                self.spin_until(lambda t=trial: t in self.descriptors, 15.0 + trial_s, "warm-up")
             except RuntimeError:
                 continue
             return

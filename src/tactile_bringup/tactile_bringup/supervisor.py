@@ -8,6 +8,7 @@ the others are stopped too, so a broken graph never keeps running half-alive.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -51,7 +52,7 @@ class Supervisor:
         """Start every process, each in a new session so signals reach it alone."""
         for spec in self._specs:
             env = {**os.environ, **spec.env}
-            self._procs[spec.name] = subprocess.Popen(  # noqa: S603 - argv from the caller
+            self._procs[spec.name] = subprocess.Popen(
                 list(spec.argv), env=env, start_new_session=True
             )
 
@@ -90,7 +91,5 @@ class Supervisor:
 
 
 def _signal_group(proc: subprocess.Popen[bytes], sig: signal.Signals) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(proc.pid, sig)
-    except ProcessLookupError:
-        pass

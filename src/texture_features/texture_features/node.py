@@ -14,19 +14,20 @@ import time
 import numpy as np
 import rclpy
 import rclpy.exceptions
+from biotac_driver_sim.qos import SENSOR_STREAM_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from biotac_driver_sim.qos import SENSOR_STREAM_QOS
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 
+from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.descriptors import DEFAULT_BLOCKS, DescriptorConfig, descriptor_names
 from texture_features.errors import TextureFeaturesError
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
 from texture_features.trial import TrialWindow
+
 
 def _seconds(lo: float, hi: float, text: str) -> ParameterDescriptor:
     return ParameterDescriptor(

@@ -1,6 +1,6 @@
 """Shared synthetic problems for the transfer_learner tests."""
 
-# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-# ruff: noqa: N806 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 
 import numpy as np
 import pytest

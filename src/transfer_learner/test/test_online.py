@@ -1,4 +1,4 @@
-# ruff: noqa: N803, N806, RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
+# ruff: noqa: RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
 
 import copy
 import warnings

@@ -6,7 +6,7 @@ numerically safe: squared distances are clipped at zero so rounding never makes
 symmetric with an exact unit diagonal (RBF).
 """
 
-# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 from dataclasses import dataclass
 from typing import Literal

@@ -8,7 +8,7 @@ failed call leaves the learner exactly as it was. ``model_version`` increases wi
 every change.
 """
 
-# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 import json
 from collections.abc import Sequence

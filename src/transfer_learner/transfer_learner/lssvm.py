@@ -12,7 +12,7 @@ per γ. The leave-one-out output of sample i is ``y_i - α_i / (H⁻¹)_ii`` (Ca
 Talbot 2004), exact and free once α is known.
 """
 
-# ruff: noqa: N803, N806, RUF001, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF001, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field

@@ -18,7 +18,7 @@ whose outputs correlate most (in absolute value, class-balanced) with the labels
 exhaustive.
 """
 
-# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 from dataclasses import dataclass
 from typing import Literal

@@ -31,10 +31,10 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
 from texture_features.errors import TextureFeaturesError
 from texture_features.table import DescriptorTable
+
+from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
 from tactile_interfaces.srv import (
     AddSample,
     Classify,
@@ -104,7 +104,8 @@ class TransferLearnerNode(Node):
         self.create_service(GetStatus, ns + "get_status", self._get_status, callback_group=reading)
 
         events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self._recognition_pub = self.create_publisher(TextureRecognition, ns + "recognition", events)
+        self._recognition_pub = self.create_publisher(
+            TextureRecognition, ns + "recognition", events)
         self.create_subscription(
             TextureDescriptor, "/texture_features/descriptors", self._on_descriptor, events,
             callback_group=mutating,

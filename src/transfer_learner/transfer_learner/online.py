@@ -21,7 +21,7 @@ the margin score ``m_c`` is ``f_c`` or, with ``init_in_margin=False``, ``f_c``
 without its Multi-KT φ-part (``Λ_c·ĝ + α_c·k + b_c``).
 """
 
-# ruff: noqa: N803, N806, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 import json
 from collections.abc import Mapping, Sequence

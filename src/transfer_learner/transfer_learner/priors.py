@@ -7,7 +7,7 @@ on m samples is one kernel block and one matrix product:
 (or many groups), never a Python loop over models.
 """
 
-# ruff: noqa: N803 -- X is the sample matrix, as in docs/method.md
+
 
 from collections.abc import Sequence
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import signal
 import sys
+from collections.abc import Callable
 from types import FrameType
 
 import rclpy
@@ -46,7 +47,7 @@ class BagRecorderNode(Node):
                 raw=True)
         self.get_logger().info(f"recording {names} into {path}")
 
-    def _writer_for(self, topic: str):  # type: ignore[no-untyped-def]
+    def _writer_for(self, topic: str) -> Callable[[bytes], None]:
         def _write(data: bytes) -> None:
             self.recorder.write(topic, self.get_clock().now().nanoseconds, data)
 

@@ -43,7 +43,7 @@ class BagReplayNode(Node):
                 qos_for(GRAPH_TOPICS.get(t, TopicSpec(available[t], sensor=False))))
             for t in chosen
         }
-        self._clock = self.create_publisher(Clock, "/clock", 10) if clock else None
+        self._clock_pub = self.create_publisher(Clock, "/clock", 10) if clock else None
 
     def play(self, start_delay_s: float = 1.0) -> int:
         """Publish every message on schedule; returns how many were published."""
@@ -55,10 +55,10 @@ class BagReplayNode(Node):
             wait = start + offset - time.monotonic()
             if wait > 0:
                 time.sleep(wait)
-            if self._clock is not None:
+            if self._clock_pub is not None:
                 stamp = Clock()
                 stamp.clock.sec, stamp.clock.nanosec = divmod(message.stamp_ns, 1_000_000_000)
-                self._clock.publish(stamp)
+                self._clock_pub.publish(stamp)
             self._pubs[message.topic].publish(message.data)
         return len(messages)
 

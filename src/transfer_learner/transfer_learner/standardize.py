@@ -5,7 +5,7 @@ prior models and new samples live in the same space. Constant features get scale
 (their standardised value is 0) instead of a division by zero.
 """
 
-# ruff: noqa: N803 -- X is the sample matrix, as in docs/method.md
+
 
 from dataclasses import dataclass
 

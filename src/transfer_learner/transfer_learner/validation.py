@@ -1,6 +1,6 @@
 """Input checks shared by the estimators, so every boundary fails the same clear way."""
 
-# ruff: noqa: N803 -- X is the sample matrix, as in docs/method.md
+
 
 from collections.abc import Sequence
 

@@ -1,0 +1,323 @@
+"""Learner benchmarks: online updates, the paper's transfer step, prior training.
+
+Every contender runs on the same standardised simulated descriptors (bench.data) and
+the same sample stream, and contenders are interleaved repetition by repetition so a
+busy machine slows them alike.
+"""
+
+# ruff: noqa: N803, N806 -- X, Y, Z as in docs/method.md
+
+from __future__ import annotations
+
+import cProfile
+import io
+import pstats
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from transfer_learner.kernels import median_heuristic_gamma
+from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.lssvm import DEFAULT_CS, DEFAULT_GAMMA_FACTORS, LSSVMGridSearch
+from transfer_learner.online import HybridLearner, KernelPA
+from transfer_learner.priors import PriorBank
+from transfer_learner.standardize import Standardizer
+
+from bench.common import interleaved, quantiles, ratio
+from bench.data import BenchData
+
+PAPER_TRANSFER_MS = 360.0
+GOAL_UPDATE_SPEEDUP = 50.0
+GOAL_TRANSFER_MS = 5.0
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """Standardised data, the 10 prior LS-SVMs and the task stream (t = 1..10)."""
+
+    data: BenchData
+    standardizer: Standardizer
+    Zp: NDArray[np.float64]
+    Zp_test: NDArray[np.float64]
+    Zn: NDArray[np.float64]
+    Zn_test: NDArray[np.float64]
+    bank: PriorBank
+    stream: NDArray[np.int64]
+    """Row indices into Zn in arrival order: t = 1 (one per class), then t = 2, ..."""
+    classes: tuple[str, ...]
+
+
+def prepare(data: BenchData, seed: int = 0) -> Prepared:
+    """Standardise on the prior training set, train the priors (LOO grid), build the stream."""
+    std = Standardizer.fit(data.prior.X_train)
+    Zp = std.transform(data.prior.X_train)
+    search = LSSVMGridSearch().fit(Zp, data.prior.y_train)
+    bank = PriorBank([search.model_])
+    y = data.new.y_train
+    classes = tuple(dict.fromkeys(str(v) for v in y))
+    by_class = [np.flatnonzero(y == c) for c in classes]
+    rng = np.random.default_rng(seed)
+    n_t = min(len(ix) for ix in by_class)
+    stream = np.concatenate([rng.permutation([ix[t] for ix in by_class]) for t in range(n_t)])
+    return Prepared(data, std, Zp, std.transform(data.prior.X_test), std.transform(data.new.X_train),
+                    std.transform(data.new.X_test), bank, stream.astype(np.int64), classes)
+
+
+def _sgd() -> Any:
+    from sklearn.linear_model import SGDClassifier
+
+    return SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0)
+
+
+# -- online updates ---------------------------------------------------------------------
+def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
+    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
+
+    Each repetition replays the stream from scratch; the first sample of every class
+    (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
+    following updates (t = 2..10, known classes) is timed on its own.
+    """
+    M = len(p.classes)
+    labels = [str(v) for v in p.data.new.y_train]
+    first, rest = p.stream[:M], p.stream[M:]
+    kernel = p.bank.groups[0].kernel
+    all_classes = np.asarray(p.classes)
+
+    def _run(name: str, make: Callable[[], Any], step: Callable[[Any, int], None],
+             init: Callable[[Any], None] | None = None) -> Callable[[], float]:
+        def once() -> float:
+            learner = make()
+            for i in first:
+                step(learner, int(i))
+            if init is not None:
+                init(learner)
+            times = np.empty(rest.shape[0])
+            for j, i in enumerate(rest):
+                t0 = time.perf_counter()
+                step(learner, int(i))
+                times[j] = time.perf_counter() - t0
+            per_rep.setdefault(name, []).extend(times.tolist())
+            return float(np.median(times))
+        return once
+
+    per_rep: dict[str, list[float]] = {}
+
+    def hybrid_step(h: HybridLearner, i: int) -> None:
+        h.learn_one(p.Zn[i], labels[i])
+
+    def pa_step(pa: KernelPA, i: int) -> None:
+        pa.learn_one(p.Zn[i], labels[i])
+
+    def sgd_step(clf: Any, i: int) -> None:
+        clf.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=all_classes)
+
+    def make_hybrid() -> HybridLearner:
+        return HybridLearner(p.bank)
+
+    def make_pa() -> KernelPA:
+        return KernelPA(kernel, p.Zn.shape[1])
+
+    runs = {
+        "hybrid": _run("hybrid", make_hybrid, hybrid_step, lambda h: h.lambdas()),
+        "no_transfer_pa": _run("no_transfer_pa", make_pa, pa_step),
+        "sklearn_sgd_partial_fit": _run("sklearn_sgd_partial_fit", _sgd, sgd_step),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for run in runs.values():  # warm-up: imports, first-call caches
+            run()
+        per_rep.clear()
+        medians = interleaved(runs, repeats)
+    pooled = per_rep
+    out: dict[str, Any] = {"updates_per_repeat": int(rest.shape[0]), "repeats": repeats,
+                           "classes": M, "descriptor_dim": int(p.Zn.shape[1])}
+    for name in runs:
+        out[name] = {"median_of_repeat_medians_us": 1e6 * float(np.median(medians[name])),
+                     "pooled_us": {k: 1e6 * v if k != "n" else v
+                                   for k, v in quantiles(pooled[name]).items()}}
+    sgd = out["sklearn_sgd_partial_fit"]["median_of_repeat_medians_us"]
+    for name in ("hybrid", "no_transfer_pa"):
+        out[name]["speedup_vs_sgd"] = ratio(sgd, out[name]["median_of_repeat_medians_us"])
+        out[name]["goal_met"] = out[name]["speedup_vs_sgd"] >= GOAL_UPDATE_SPEEDUP
+    out["accuracy_after_t10"] = _final_accuracy(p)
+    return out
+
+
+def _final_accuracy(p: Prepared) -> dict[str, float]:
+    """Test accuracy after the whole stream: the contenders learn, not just run."""
+    labels = [str(v) for v in p.data.new.y_train]
+    truth = p.data.new.y_test
+    h = HybridLearner(p.bank)
+    pa = KernelPA(p.bank.groups[0].kernel, p.Zn.shape[1])
+    sgd = _sgd()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for i in p.stream:
+            h.learn_one(p.Zn[i], labels[i])
+            pa.learn_one(p.Zn[i], labels[i])
+            sgd.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=np.asarray(p.classes))
+    return {
+        "hybrid": float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)),
+        "no_transfer_pa": float(np.mean(np.asarray(pa.predict(p.Zn_test)) == truth)),
+        "sklearn_sgd_partial_fit": float(np.mean(sgd.predict(p.Zn_test) == truth)),
+    }
+
+
+# -- the paper's transfer step ------------------------------------------------------------
+def _transfer_once(p: Prepared, labels: list[str]) -> dict[str, float]:
+    """One transfer step: 12 first samples, Multi-KT, updates to t = 10; segment times (s)."""
+    M = len(p.classes)
+    t0 = time.perf_counter()
+    h = HybridLearner(p.bank)
+    for i in p.stream[:M]:
+        h.learn_one(p.Zn[i], labels[i])
+    t1 = time.perf_counter()
+    h.lambdas()  # Multi-KT now (it would otherwise run inside the next update)
+    t2 = time.perf_counter()
+    for i in p.stream[M:]:
+        h.learn_one(p.Zn[i], labels[i])
+    t3 = time.perf_counter()
+    return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1, "updates": t3 - t2}
+
+
+def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
+    """The paper's transfer step (Multi-KT for 12 classes with 10 priors, then t = 2..10).
+
+    Library core (HybridLearner.learn_one) and the façade the node calls
+    (TransferLearner.add_sample: standardisation, validation, prediction before update).
+    """
+    labels = [str(v) for v in p.data.new.y_train]
+    raw = p.data.new.X_train
+    facade = TransferLearner(LearnerConfig())
+    facade.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train])
+
+    def core() -> float:
+        seg = _transfer_once(p, labels)
+        segments.append(seg)
+        return seg["total"]
+
+    def via_facade() -> float:
+        t0 = time.perf_counter()
+        facade.reset_task("hybrid")
+        for i in p.stream:
+            facade.add_sample(raw[i], labels[i])
+        return time.perf_counter() - t0
+
+    segments: list[dict[str, float]] = []
+    core()
+    via_facade()
+    segments.clear()
+    res = interleaved({"core": core, "facade": via_facade}, repeats)
+    med = {k: 1e3 * float(np.median([s[k] for s in segments])) for k in segments[0]}
+    total = 1e3 * float(np.median(res["core"]))
+    facade_ms = 1e3 * float(np.median(res["facade"]))
+    return {
+        "repeats": repeats,
+        "samples": int(p.stream.shape[0]),
+        "priors": p.bank.n_priors,
+        "classes": len(p.classes),
+        "core_ms": quantiles([1e3 * v for v in res["core"]]),
+        "core_segments_median_ms": med,
+        "facade_add_sample_ms": quantiles([1e3 * v for v in res["facade"]]),
+        "paper_ms": PAPER_TRANSFER_MS,
+        "speedup_vs_paper": ratio(PAPER_TRANSFER_MS, total),
+        "facade_speedup_vs_paper": ratio(PAPER_TRANSFER_MS, facade_ms),
+        "goal_ms": GOAL_TRANSFER_MS,
+        "goal_met": total <= GOAL_TRANSFER_MS,
+        "profile": profile_transfer(p, labels, 20),
+    }
+
+
+def profile_transfer(p: Prepared, labels: list[str], runs: int) -> dict[str, Any]:
+    """cProfile of ``runs`` transfer steps: the functions that take the time."""
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(runs):
+        _transfer_once(p, labels)
+    prof.disable()
+    stats = pstats.Stats(prof, stream=io.StringIO())
+    raw: dict[Any, Any] = stats.stats  # type: ignore[attr-defined]
+    total = sum(v[2] for v in raw.values())
+    rows = []
+    for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items():
+        short = fname.split("/site-packages/")[-1].split("/src/")[-1]
+        rows.append({"function": f"{short}:{line}({func})", "calls_per_step": ncalls / runs,
+                     "tottime_ms_per_step": 1e3 * tottime / runs,
+                     "cumtime_ms_per_step": 1e3 * cumtime / runs,
+                     "tottime_share": ratio(tottime, total)})
+    by_tot = sorted(rows, key=lambda r: -r["tottime_ms_per_step"])[:15]
+    own = [r for r in rows if "transfer_learner/" in r["function"]]
+    by_cum = sorted(own, key=lambda r: -r["cumtime_ms_per_step"])[:12]
+    return {"runs": runs, "profiled_ms_per_step": 1e3 * total / runs,
+            "top_tottime": by_tot, "top_cumtime_library": by_cum}
+
+
+# -- prior training ------------------------------------------------------------------------
+def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
+    """LSSVMGridSearch (LOO and 5-fold) vs KernelRidge in GridSearchCV, same grid and data."""
+    from sklearn.kernel_ridge import KernelRidge
+    from sklearn.model_selection import GridSearchCV, StratifiedKFold
+
+    Z, y = p.Zp, p.data.prior.y_train
+    Zt, yt = p.Zp_test, p.data.prior.y_test
+    gammas = median_heuristic_gamma(Z) * np.asarray(DEFAULT_GAMMA_FACTORS)
+    cs = np.asarray(DEFAULT_CS)
+    classes = np.unique(y)
+    Y = np.where(y[:, None] == classes[None, :], 1.0, -1.0)
+    splits = list(StratifiedKFold(5, shuffle=True, random_state=0).split(Z, y))
+
+    def argmax_accuracy(est: Any, X: NDArray[np.float64], Yv: NDArray[np.float64]) -> float:
+        return float(np.mean(np.argmax(est.predict(X), axis=1) == np.argmax(Yv, axis=1)))
+
+    fitted: dict[str, Any] = {}
+
+    def lssvm(selection: str) -> Callable[[], float]:
+        def run() -> float:
+            t0 = time.perf_counter()
+            m = LSSVMGridSearch(gammas=gammas.tolist(), cs=cs.tolist(),
+                                selection=selection).fit(Z, y)  # type: ignore[arg-type]
+            dt = time.perf_counter() - t0
+            fitted["lssvm_" + selection] = m
+            return dt
+        return run
+
+    def krr() -> float:
+        t0 = time.perf_counter()
+        gs = GridSearchCV(KernelRidge(kernel="rbf"),
+                          {"gamma": gammas.tolist(), "alpha": (1.0 / cs).tolist()},
+                          scoring=argmax_accuracy, cv=splits, n_jobs=1, refit=True).fit(Z, Y)
+        dt = time.perf_counter() - t0
+        fitted["sklearn_kernelridge_gridsearchcv"] = gs
+        return dt
+
+    runs = {"lssvm_loo": lssvm("loo"), "lssvm_kfold": lssvm("kfold"),
+            "sklearn_kernelridge_gridsearchcv": krr}
+    for run in runs.values():
+        run()
+    times = interleaved(runs, repeats)
+    out: dict[str, Any] = {"samples": int(Z.shape[0]), "priors": len(classes),
+                           "grid": {"gammas": gammas.tolist(), "cs": cs.tolist(),
+                                    "points": int(gammas.size * cs.size)},
+                           "repeats": repeats}
+    for name, values in times.items():
+        m = fitted[name]
+        if name.startswith("lssvm"):
+            acc = float(np.mean(m.predict(Zt) == yt))
+            chosen = {"gamma": m.gamma_, "C": m.C_, "selection_accuracy": m.score_}
+        else:
+            acc = float(np.mean(classes[np.argmax(m.predict(Zt), axis=1)] == yt))
+            chosen = {"gamma": m.best_params_["gamma"], "C": 1.0 / m.best_params_["alpha"],
+                      "selection_accuracy": float(m.best_score_)}
+        out[name] = {"seconds": quantiles(values), "test_accuracy": acc, "chosen": chosen}
+    peer = out["sklearn_kernelridge_gridsearchcv"]
+    for name in ("lssvm_loo", "lssvm_kfold"):
+        out[name]["speedup_vs_sklearn"] = ratio(peer["seconds"]["median"],
+                                                out[name]["seconds"]["median"])
+        out[name]["accuracy_minus_sklearn"] = out[name]["test_accuracy"] - peer["test_accuracy"]
+        out[name]["goal_met"] = (out[name]["speedup_vs_sklearn"] > 1.0
+                                 and out[name]["accuracy_minus_sklearn"] >= 0.0)
+    return out
