@@ -1,14 +1,22 @@
 """`make bench`: every performance figure of the project beside its peer or floor.
 
-Importing the package pins OpenBLAS to one thread unless the caller chose otherwise:
-on this project's 2-core machines the small matrices of the learners run 5-10x
-faster without BLAS threading, and the peers (scikit-learn) get the same setting.
-It must happen before numpy is first imported, hence here.
+Importing the package pins OpenBLAS to one thread unless the caller chose otherwise
+(on this project's 2-core machines the learners' small matrices run 5-10x faster
+without BLAS threading; the peers, scikit-learn, get the same setting), and puts the
+checkout's src/<pkg> directories first on sys.path so the library measured is the
+code of this tree. Both must happen before numpy or a package is first imported.
 """
 
 import os
+import sys
+from pathlib import Path
 
 BLAS_THREADS_FROM_USER = os.environ.get("OPENBLAS_NUM_THREADS")
 """OPENBLAS_NUM_THREADS as the caller set it (None: unset); node processes get this back."""
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+_SRC = Path(__file__).resolve().parents[1] / "src"
+for _pkg in ("biotac_driver_sim", "texture_features", "transfer_learner"):
+    if str(_SRC / _pkg) not in sys.path:
+        sys.path.insert(0, str(_SRC / _pkg))

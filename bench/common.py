@@ -20,14 +20,6 @@ CLK_TCK = os.sysconf("SC_CLK_TCK")
 PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
 
-def use_source_tree() -> None:
-    """Put src/<pkg> first on sys.path, so the library measured is the checkout's code."""
-    for pkg in ("transfer_learner", "texture_features", "biotac_driver_sim"):
-        path = str(ROOT / "src" / pkg)
-        if path not in sys.path:
-            sys.path.insert(0, path)
-
-
 def quantiles(values: Sequence[float]) -> dict[str, float]:
     """Median, p10, p90, p99, min and count of a sample (seconds in, as given)."""
     arr = np.asarray(values, dtype=np.float64)
@@ -89,15 +81,6 @@ def rss_mb(pid: int | str = "self", peak: bool = False) -> float:
         if line.startswith(key):
             return int(line.split()[1]) / 1024.0
     raise ValueError(f"/proc/{pid}/status has no {key} line")
-
-
-def reset_peak_rss() -> bool:
-    """Reset this process's VmHWM to the current RSS (Linux clear_refs 5); False if refused."""
-    try:
-        Path("/proc/self/clear_refs").write_text("5")
-    except OSError:
-        return False
-    return True
 
 
 def loadavg() -> list[float]:

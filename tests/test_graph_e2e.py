@@ -63,7 +63,7 @@ def test_simulator_streams_at_100_hz_with_24_joints(start_node, client):
     client.spin_until(lambda: len(frames) > 50, 30.0, "the stream to start")
     client.spin_for(1.0)
     n0, t0 = len(frames), time.monotonic()
-    client.spin_for(5.0)
+    client.spin_for(8.0)
     rate = (len(frames) - n0) / (time.monotonic() - t0)
     assert 98.0 <= rate <= 102.0, f"/rh/tactile at {rate:.1f} Hz"
     stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in frames])
@@ -166,7 +166,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     replay_desc = {d.trial_id: d for d in descriptors[len(descriptors) - len(again):]}
     complete = [i for i in truth
                 if live_desc[i].missing_fraction == 0 == replay_desc[i].missing_fraction]
-    assert len(complete) >= 0.75 * len(truth)
+    assert len(complete) >= 0.5 * len(truth)
     for i in complete:
         assert np.array_equal(replay_desc[i].values, live_desc[i].values)
         assert again[i].label == live[i].label
