@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from biotac_driver_sim.errors import MessageLayoutError
 from biotac_driver_sim.layout import (
     ELECTRODES,
+    FINGERS,
     N_COLUMNS,
     N_ELECTRODES,
     N_FINGERS,
@@ -103,4 +104,10 @@ def biotac_all_to_frame(msg: Any) -> NDArray[np.int16]:
         raise MessageLayoutError("message has no 'tactiles' sequence")
     if len(tactiles) != N_FINGERS:
         raise MessageLayoutError(f"expected {N_FINGERS} tactiles, got {len(tactiles)}")
-    return np.stack([biotac_to_row(t) for t in tactiles])
+    rows = []
+    for name, tactile in zip(FINGERS, tactiles, strict=True):
+        try:
+            rows.append(biotac_to_row(tactile))
+        except MessageLayoutError as exc:
+            raise MessageLayoutError(f"finger {name}: {exc}") from None
+    return np.stack(rows)

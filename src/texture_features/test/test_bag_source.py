@@ -123,6 +123,6 @@ def test_malformed_message_names_bag_topic_and_index(tmp_path, store, msg_dir):
         w.write(c, 2, store.serialize_cdr(bad, BIOTAC_ALL))
     with pytest.raises(
         SourceFormatError,
-        match=r"/rh/tactile message 1 .*finger rf: expected 22 PAC samples, got 21",
+        match=r"/rh/tactile message 1 .*finger rf: pac must have 22 samples, got 21",
     ):
         read_bag_trials(path, msg_dir=msg_dir)

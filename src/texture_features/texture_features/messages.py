@@ -11,18 +11,8 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from biotac_driver_sim.layout import (
-    ELECTRODES,
-    FINGERS,
-    N_COLUMNS,
-    N_ELECTRODES,
-    N_FINGERS,
-    N_PAC,
-    PAC,
-    PDC,
-    TAC,
-    TDC,
-)
+from biotac_driver_sim.errors import MessageLayoutError
+from biotac_driver_sim.messages import biotac_all_to_frame
 
 from texture_features.errors import SourceFormatError
 from texture_features.events import TrialEvent
@@ -36,32 +26,14 @@ def stamp_to_ns(stamp: Any) -> int:
 def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
     """(header stamp in ns, frame (5, 44) float64) from a BiotacAll message.
 
-    The per-frame PAC samples are taken from ``pac`` (pac0/pac1 repeat its
-    first two). Raises SourceFormatError for a wrong finger, PAC or electrode count.
+    The layout checks are the driver package's (one reader of the message for the whole
+    project); a wrong finger, PAC or electrode count raises SourceFormatError.
     """
-    tactiles = list(msg.tactiles)
-    if len(tactiles) != N_FINGERS:
-        raise SourceFormatError(
-            f"BiotacAll: expected {N_FINGERS} tactiles ({', '.join(FINGERS)}), got {len(tactiles)}"
-        )
-    frame = np.empty((N_FINGERS, N_COLUMNS), dtype=np.float64)
-    for i, t in enumerate(tactiles):
-        pac = np.asarray(t.pac, dtype=np.float64).reshape(-1)
-        ele = np.asarray(t.electrodes, dtype=np.float64).reshape(-1)
-        if pac.size != N_PAC:
-            raise SourceFormatError(
-                f"BiotacAll finger {FINGERS[i]}: expected {N_PAC} PAC samples, got {pac.size}"
-            )
-        if ele.size != N_ELECTRODES:
-            raise SourceFormatError(
-                f"BiotacAll finger {FINGERS[i]}: expected {N_ELECTRODES} electrodes, got {ele.size}"
-            )
-        frame[i, TDC] = t.tdc
-        frame[i, TAC] = t.tac
-        frame[i, PDC] = t.pdc
-        frame[i, PAC] = pac
-        frame[i, ELECTRODES] = ele
-    return stamp_to_ns(msg.header.stamp), frame
+    try:
+        frame = biotac_all_to_frame(msg)
+    except MessageLayoutError as exc:
+        raise SourceFormatError(f"BiotacAll: {exc}") from None
+    return stamp_to_ns(msg.header.stamp), frame.astype(np.float64)
 
 
 def event_from_exploration_trial(msg: Any) -> TrialEvent:

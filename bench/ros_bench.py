@@ -1,0 +1,568 @@
+"""ROS 2 round trips of the real node executables, each beside a trivial node as its floor.
+
+Every node runs as its own process (the installed executables, as `ros2 run` would start
+them) on a private ROS_DOMAIN_ID in 90-99 with discovery limited to this machine; the
+bench process hosts one rclpy client node. CPU shares come from /proc/<pid>/stat
+(utime + stime over a wall-clock window), memory from /proc/<pid>/status (VmRSS).
+Every wait is bounded, so a node that does not come up costs seconds, not the run.
+"""
+
+# ruff: noqa: N806 -- X, Y as in docs/method.md
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bench import BLAS_THREADS_FROM_USER
+from bench.common import ROOT, cpu_seconds, quantiles, ratio, rss_mb
+from bench.learning import Prepared
+
+FRAME_NS = 10_000_000
+SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+GOAL_DESCRIPTOR_LATENCY_MS = 20.0
+DESCRIPTOR_TOPIC = "/texture_features/descriptors"
+NOGRACE_NODE = "texture_features_nograce"
+
+
+def _executable(package: str, name: str) -> str:
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "lib" / package / name
+        if prefix and candidate.is_file():
+            return str(candidate)
+    found = shutil.which(name)
+    if not found:
+        raise FileNotFoundError(f"{package}/{name} is not installed; run `make build`")
+    return found
+
+
+def _param(name: str, value: object) -> list[str]:
+    if isinstance(value, list):
+        text = "[" + ", ".join(f"'{v}'" for v in value) + "]"
+    elif isinstance(value, bool):
+        text = "true" if value else "false"
+    else:
+        text = str(value)
+    return ["-p", f"{name}:={text}"]
+
+
+@dataclass
+class Graph:
+    """Node processes on one private domain, plus the in-process rclpy client."""
+
+    domain: int
+    workdir: Path
+    procs: list[subprocess.Popen[bytes]] = field(default_factory=list)
+    context: Any = None
+    node: Any = None
+    executor: Any = None
+
+    def env(self) -> dict[str, str]:
+        """Environment of node processes: private domain, localhost, the user's BLAS setting."""
+        env = dict(os.environ)
+        env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_LOG_DIR=str(self.workdir / "ros_log"), PYTHONUNBUFFERED="1")
+        if BLAS_THREADS_FROM_USER is None:
+            env.pop("OPENBLAS_NUM_THREADS", None)
+        else:
+            env["OPENBLAS_NUM_THREADS"] = BLAS_THREADS_FROM_USER
+        return env
+
+    def start(self, argv: list[str], label: str) -> subprocess.Popen[bytes]:
+        """Start a process; its output goes to a log file in the work directory."""
+        log = open(self.workdir / f"{label}-{len(self.procs)}.log", "wb")  # noqa: SIM115
+        proc = subprocess.Popen(argv, env=self.env(), stdout=log, stderr=subprocess.STDOUT,
+                                cwd=ROOT)
+        self.procs.append(proc)
+        return proc
+
+    def node_proc(self, package: str, exe: str, params: dict[str, object],
+                  extra: tuple[str, ...] = ()) -> subprocess.Popen[bytes]:
+        """Start an installed node executable with parameters."""
+        args = [a for k, v in params.items() for a in _param(k, v)]
+        return self.start([_executable(package, exe), "--ros-args", *args, *extra], exe)
+
+    def helper(self, *args: str) -> subprocess.Popen[bytes]:
+        """Start one of bench.ros_helpers' trivial nodes."""
+        return self.start([sys.executable, "-m", "bench.ros_helpers", *args], "helper-" + args[0])
+
+    def stop(self, proc: subprocess.Popen[bytes]) -> None:
+        """SIGINT, then kill after 10 s."""
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+    def open_client(self) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain)
+        self.node = rclpy.create_node("bench_client", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def close(self) -> None:
+        for proc in self.procs:
+            self.stop(proc)
+        if self.executor is not None:
+            self.executor.shutdown()
+            self.node.destroy_node()
+            self.context.try_shutdown()
+
+    # -- client helpers ----------------------------------------------------------------
+    def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def spin_for(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
+        """One service call, waiting for the service first; raises on timeout."""
+        client = self._client(srv_type, name, timeout_s)
+        future = client.call_async(srv_type.Request(**fields))
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        if not future.done():
+            raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
+        return future.result()
+
+    _clients: dict[str, Any] = field(default_factory=dict)
+
+    def _client(self, srv_type: Any, name: str, timeout_s: float) -> Any:
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        deadline = time.monotonic() + timeout_s
+        while not client.wait_for_service(timeout_sec=0.1):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"service {name} did not appear within {timeout_s} s")
+        return client
+
+    def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
+        """Round-trip seconds of each request, sent one after the other."""
+        client = self._client(srv_type, name, 60.0)
+        out = []
+        for req in requests:
+            t0 = time.perf_counter()
+            future = client.call_async(req)
+            self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            dt = time.perf_counter() - t0
+            if not future.done() or not getattr(future.result(), "success", True):
+                raise RuntimeError(f"{name} failed: {getattr(future.result(), 'message', '')}")
+            out.append(dt)
+        return out
+
+
+@contextlib.contextmanager
+def graph(domain: int) -> Iterator[Graph]:
+    """A Graph on ``domain`` with its client open; every process is stopped on exit."""
+    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
+        g = Graph(domain, Path(tmp))
+        try:
+            g.open_client()
+            yield g
+        finally:
+            g.close()
+
+
+def pick_domain() -> int:
+    """A ROS_DOMAIN_ID in 90-99 (varies with the process id, to dodge a concurrent run)."""
+    return 90 + os.getpid() % 10
+
+
+# -- the tactile stream ------------------------------------------------------------------
+@dataclass
+class StreamRecorder:
+    """Receipt times and header stamps of a BiotacAll topic (sensor QoS)."""
+
+    recv_mono_ns: list[int] = field(default_factory=list)
+    recv_wall_ns: list[int] = field(default_factory=list)
+    stamp_ns: list[int] = field(default_factory=list)
+
+    def __call__(self, msg: Any) -> None:
+        self.recv_mono_ns.append(time.monotonic_ns())
+        self.recv_wall_ns.append(time.time_ns())
+        self.stamp_ns.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+    def clear(self) -> None:
+        self.recv_mono_ns.clear()
+        self.recv_wall_ns.clear()
+        self.stamp_ns.clear()
+
+
+def stream_stats(rec: StreamRecorder, nominal_hz: float) -> dict[str, float]:
+    """Rate, receipt jitter, lateness against the stamp, and frames lost (stamp gaps)."""
+    recv = np.asarray(rec.recv_mono_ns, dtype=np.int64)
+    stamps = np.asarray(rec.stamp_ns, dtype=np.int64)
+    n = recv.size
+    if n < 3:
+        return {"received": float(n), "rate_hz": 0.0, "lost": float("nan")}
+    wall = (recv[-1] - recv[0]) / 1e9
+    dt = np.diff(recv) / 1e6
+    ds = np.diff(stamps)
+    step = 1e9 / 100.0  # stamps advance 10 ms of simulated time per frame
+    gaps = np.rint(ds[ds > 0] / step) - 1
+    lost = float(np.sum(np.maximum(gaps, 0)))
+    late = (np.asarray(rec.recv_wall_ns, dtype=np.int64) - stamps) / 1e6
+    return {
+        "received": float(n),
+        "window_s": wall,
+        "rate_hz": (n - 1) / wall,
+        "rate_over_nominal": (n - 1) / wall / nominal_hz,
+        "interval_ms_median": float(np.median(dt)),
+        "interval_ms_std": float(np.std(dt)),
+        "interval_ms_p99_abs_dev": float(np.percentile(np.abs(dt - 1e3 / nominal_hz), 99)),
+        "lateness_ms_median": float(np.median(late)),
+        "lateness_ms_p99": float(np.percentile(late, 99)),
+        "sim_seconds_per_wall_second": float((stamps[-1] - stamps[0]) / 1e9 / wall),
+        "lost": lost,
+        "lost_fraction": lost / (lost + n),
+        "out_of_order_or_duplicate": float(np.sum(ds <= 0)),
+    }
+
+
+def _measure_stream(g: Graph, proc: subprocess.Popen[bytes], topic: str, nominal_hz: float,
+                    warmup_s: float, window_s: float, reliable_probe: bool = False
+                    ) -> dict[str, Any]:
+    """Subscribe ``topic``, wait for data, then record a window with the publisher's CPU."""
+    from biotac_driver_sim.qos import SENSOR_STREAM_QOS
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from tactile_interfaces.msg import BiotacAll
+
+    rec = StreamRecorder()
+    sub = g.node.create_subscription(BiotacAll, topic, rec, SENSOR_STREAM_QOS)
+    probe: dict[str, int] = {"received": 0, "incompatible_qos_events": 0}
+    psub = None
+    if reliable_probe:
+        def on_probe(_msg: Any) -> None:
+            probe["received"] += 1
+
+        def on_incompatible(info: Any) -> None:
+            probe["incompatible_qos_events"] = int(info.total_count)
+
+        psub = g.node.create_subscription(
+            BiotacAll, topic, on_probe, QoSProfile(depth=1000,
+                                                   reliability=ReliabilityPolicy.RELIABLE),
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible))
+    try:
+        g.spin_until(lambda: len(rec.stamp_ns) > 0, 60.0, f"first message on {topic}")
+        g.spin_for(warmup_s)
+        rec.clear()
+        probe["received"] = 0
+        c0, cc0, t0 = cpu_seconds(proc.pid), time.process_time(), time.monotonic()
+        g.spin_for(window_s)
+        c1, cc1, t1 = cpu_seconds(proc.pid), time.process_time(), time.monotonic()
+    finally:
+        g.node.destroy_subscription(sub)
+        if psub is not None:
+            g.node.destroy_subscription(psub)
+    out: dict[str, Any] = stream_stats(rec, nominal_hz)
+    out["publisher_cpu_share"] = (c1 - c0) / (t1 - t0)
+    out["subscriber_cpu_share"] = (cc1 - cc0) / (t1 - t0)
+    out["publisher_rss_mb"] = rss_mb(proc.pid)
+    if reliable_probe:
+        out["reliable_subscriber"] = probe
+    return out
+
+
+def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
+    """The simulator at time_scale 1 beside the trivial 100 Hz publisher (the floor)."""
+    sim_params: dict[str, object] = {"explore_objects": ["rough ball", "spray", "soap"],
+                                     "trials_per_object": 1000}
+    sim = g.node_proc("biotac_driver_sim", "biotac_sim_node", sim_params)
+    try:
+        s = _measure_stream(g, sim, "/rh/tactile", 100.0, 1.0, window_s, reliable_probe=True)
+    finally:
+        g.stop(sim)
+    floor_proc = g.helper("pub", "--rate", "100")
+    try:
+        f = _measure_stream(g, floor_proc, "/bench/tactile", 100.0, 1.0, window_s)
+    finally:
+        g.stop(floor_proc)
+    return {"simulator": s, "floor_trivial_publisher": f,
+            "cpu_over_floor": ratio(s["publisher_cpu_share"], f["publisher_cpu_share"]),
+            "jitter_over_floor": ratio(s["interval_ms_std"], f["interval_ms_std"])}
+
+
+def time_scale_sweep(g: Graph, scales: tuple[float, ...], window_s: float) -> dict[str, Any]:
+    """Delivery to a sensor-QoS subscriber at each time_scale; highest without loss."""
+    rows = []
+    for scale in scales:
+        sim = g.node_proc("biotac_driver_sim", "biotac_sim_node", {
+            "explore_objects": ["rough ball", "spray", "soap"], "trials_per_object": 1000,
+            "time_scale": scale})
+        try:
+            r = _measure_stream(g, sim, "/rh/tactile", 100.0 * scale, 1.0, window_s)
+        finally:
+            g.stop(sim)
+        r["time_scale"] = scale
+        r["sustained"] = bool(r["lost"] == 0 and r["sim_seconds_per_wall_second"]
+                              >= 0.98 * scale)
+        rows.append(r)
+    ok = [r["time_scale"] for r in rows if r["sustained"]]
+    highest = 0.0
+    for r in rows:  # the highest scale below which every tested scale was sustained
+        if not r["sustained"]:
+            break
+        highest = r["time_scale"]
+    return {"rows": rows, "highest_sustained": highest, "sustained_scales": ok}
+
+
+# -- descriptors --------------------------------------------------------------------------
+def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int) -> dict[str, Any]:
+    """Trial end → descriptor, for the feature node as shipped and with grace_s 0; CPU shares.
+
+    The simulator runs short trials (1 s slides, 0.3 s rest) at time_scale 1; the
+    do-nothing sensor-QoS subscriber beside them is the CPU floor of reading the stream.
+    """
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
+
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    ends: dict[int, tuple[int, int, int]] = {}
+    got: dict[str, dict[int, tuple[int, int]]] = {"shipped": {}, "grace_0": {}}
+
+    def on_trial(msg: Any) -> None:
+        if msg.phase == ExplorationTrial.PHASE_END:
+            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            ends[int(msg.trial_id)] = (time.monotonic_ns(), time.time_ns(), stamp)
+
+    def on_desc(which: str) -> Callable[[Any], None]:
+        def cb(msg: Any) -> None:
+            got[which][int(msg.trial_id)] = (time.monotonic_ns(), time.time_ns())
+        return cb
+
+    subs = [g.node.create_subscription(ExplorationTrial, "/exploration/trial", on_trial, reliable),
+            g.node.create_subscription(TextureDescriptor, DESCRIPTOR_TOPIC,
+                                       on_desc("shipped"), reliable),
+            g.node.create_subscription(TextureDescriptor, f"/{NOGRACE_NODE}/descriptors",
+                                       on_desc("grace_0"), reliable)]
+    feat = g.node_proc("texture_features", "texture_features_node", {})
+    feat0 = g.node_proc("texture_features", "texture_features_node", {"grace_s": 0.0},
+                        ("-r", f"__node:={NOGRACE_NODE}"))
+    sink = g.helper("sink", "--topic", "/rh/tactile")
+    sim = None
+    try:
+        g.spin_until(lambda: g.node.count_publishers(DESCRIPTOR_TOPIC) >= 1
+                     and g.node.count_publishers(f"/{NOGRACE_NODE}/descriptors") >= 1,
+                     60.0, "the feature nodes")
+        g.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2, 60.0,
+                     "the feature nodes' subscriptions")
+        sim = g.node_proc("biotac_driver_sim", "biotac_sim_node", {
+            "explore_objects": ["rough ball", "spray", "soap", "apple"],
+            "trials_per_object": 100, "sliding_duration_s": 1.0, "rest_s": 0.3})
+        g.spin_until(lambda: len(got["shipped"]) >= 1, 60.0, "the first descriptor")
+        pids = {"feature_node": feat.pid, "feature_node_grace0": feat0.pid,
+                "floor_sink": sink.pid, "simulator": sim.pid}
+        c0 = {k: cpu_seconds(p) for k, p in pids.items()}
+        t0 = time.monotonic()
+        first = len(got["shipped"])
+        deadline = t0 + max_wait_s
+        while len(got["shipped"]) - first < n_trials and time.monotonic() < deadline:
+            g.executor.spin_once(timeout_sec=0.005)
+        g.spin_for(0.3)
+        wall = time.monotonic() - t0
+        cpu = {k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}
+        rss = {k: rss_mb(p) for k, p in pids.items()}
+    finally:
+        for s in subs:
+            g.node.destroy_subscription(s)
+        for proc in (sim, feat, feat0, sink):
+            if proc is not None:
+                g.stop(proc)
+    out: dict[str, Any] = {"window_s": wall, "cpu_share": cpu, "rss_mb": rss,
+                           "feature_cpu_over_floor": ratio(cpu["feature_node"],
+                                                           cpu["floor_sink"])}
+    for which, table in got.items():
+        recv = [(table[t][0] - ends[t][0]) / 1e6 for t in table if t in ends]
+        stamp = [(table[t][1] - ends[t][2]) / 1e6 for t in table if t in ends]
+        transit = [(ends[t][1] - ends[t][2]) / 1e6 for t in table if t in ends]
+        if not recv:
+            out[which] = {"trials": 0}
+            continue
+        out[which] = {"trials": len(recv), "from_end_event_receipt_ms": quantiles(recv),
+                      "from_end_stamp_ms": quantiles(stamp),
+                      "end_event_transit_ms": quantiles(transit)}
+    for which in got:
+        if out[which].get("trials"):
+            med = out[which]["from_end_event_receipt_ms"]["median"]
+            out[which]["goal_met"] = med <= GOAL_DESCRIPTOR_LATENCY_MS
+    out["goal_ms"] = GOAL_DESCRIPTOR_LATENCY_MS
+    return out
+
+
+# -- the learner --------------------------------------------------------------------------
+def _table_file(p: Prepared, directory: Path) -> str:
+    from texture_features.table import DescriptorTable
+
+    X = p.data.prior.X_train
+    n = X.shape[0]
+    table = DescriptorTable(
+        values=X, names=p.data.names, blocks=p.data.names,
+        labels=tuple(str(v) for v in p.data.prior.y_train), trial_ids=np.arange(n),
+        fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
+    return str(table.save(directory / "priors.npz"))
+
+
+def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]:
+    """A learner state with the big synthetic prior group, saved with the library's store.
+
+    The façade trains its 10 priors on the same standardised data as the synthetic
+    group, so its support, kernel and C are the group's; its prior arrays are replaced
+    by the group's and the state goes through TransferLearner.from_state (validated).
+    """
+    from transfer_learner.learner import TransferLearner
+
+    learner = TransferLearner()
+    learner.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
+                         names=p.data.names)
+    arrays, meta = learner.to_state()
+    if not (np.allclose(arrays["priors.support"], model.support)
+            and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
+            and np.isclose(meta["priors"]["C"], model.C)):
+        raise RuntimeError("the synthetic prior group does not share the façade's priors")
+    arrays.update({"priors.alpha": model.alpha, "priors.bias": model.bias,
+                   "priors.classes": np.asarray(model.classes, dtype=np.str_),
+                   "priors.loo_auc": model.loo_auc, "priors.loo_auc_z": model.loo_auc_z})
+    meta["priors"]["result"]["priors"] = list(model.classes)
+    t0 = time.perf_counter()
+    TransferLearner.from_state(arrays, meta).save(directory)
+    return {"priors": model.n_classes, "save_s": time.perf_counter() - t0,
+            "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20}
+
+
+def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
+    """classify (and add_sample) latency vs Trigger; learner RSS at 10 and (if given) many priors."""
+    from std_srvs.srv import Trigger
+    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask, TrainPriors
+
+    from bench.ros_helpers import TRIGGER_SERVICE
+
+    learner = g.node_proc("transfer_learner", "transfer_learner_node", {})
+    trigger = g.helper("trigger")
+    names = list(p.data.names)
+    labels = [str(v) for v in p.data.new.y_train]
+    raw_new, raw_test = p.data.new.X_train, p.data.new.X_test
+    out: dict[str, Any] = {"calls": calls}
+    try:
+        res = g.call(TrainPriors, "/transfer_learner/train_priors",
+                     descriptor_file=_table_file(p, g.workdir))
+        if not res.success:
+            raise RuntimeError(f"train_priors failed: {res.message}")
+        g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
+        adds = g.timed_calls(AddSample, "/transfer_learner/add_sample", [
+            AddSample.Request(values=raw_new[i].tolist(), names=names, label=labels[i])
+            for i in p.stream])
+        out["add_sample_ms"] = quantiles([1e3 * v for v in adds])
+        creq = [Classify.Request(values=raw_test[i % raw_test.shape[0]].tolist(), names=names)
+                for i in range(calls)]
+        treq = [Trigger.Request() for _ in range(calls)]
+        g.timed_calls(Classify, "/transfer_learner/classify", creq[:20])  # warm-up
+        g.timed_calls(Trigger, TRIGGER_SERVICE, treq[:20])
+        cls_t: list[float] = []
+        trg_t: list[float] = []
+        for start in range(0, calls, 25):  # interleaved blocks: both see the same load
+            cls_t += g.timed_calls(Classify, "/transfer_learner/classify",
+                                   creq[start : start + 25])
+            trg_t += g.timed_calls(Trigger, TRIGGER_SERVICE, treq[start : start + 25])
+        out["classify_ms"] = quantiles([1e3 * v for v in cls_t])
+        out["trigger_floor_ms"] = quantiles([1e3 * v for v in trg_t])
+        out["classify_over_floor_p50"] = ratio(out["classify_ms"]["median"],
+                                               out["trigger_floor_ms"]["median"])
+        out["classify_over_floor_p99"] = ratio(out["classify_ms"]["p99"],
+                                               out["trigger_floor_ms"]["p99"])
+        out["rss_mb"] = {"learner_10_priors": rss_mb(learner.pid),
+                         "floor_trigger_node": rss_mb(trigger.pid)}
+        if big is not None:
+            out["many_priors"] = _learner_many_priors(g, p, big, learner.pid, creq)
+    finally:
+        g.stop(learner)
+        g.stop(trigger)
+    return out
+
+
+def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
+                         creq: list[Any]) -> dict[str, Any]:
+    """Load the big prior bank into the running node (load_models) and measure it there."""
+    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask
+
+    names = list(p.data.names)
+    labels = [str(v) for v in p.data.new.y_train]
+    raw_new = p.data.new.X_train
+    directory = g.workdir / "big-model"
+    info = save_big_learner(p, big, directory)
+    t0 = time.perf_counter()
+    res = g.call(LoadModels, "/transfer_learner/load_models", timeout_s=120.0,
+                 directory=str(directory))
+    info["load_models_s"] = time.perf_counter() - t0
+    if not res.success:
+        raise RuntimeError(f"load_models failed: {res.message}")
+    g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
+    adds = g.timed_calls(AddSample, "/transfer_learner/add_sample", [
+        AddSample.Request(values=raw_new[i].tolist(), names=names, label=labels[i])
+        for i in p.stream])
+    info["add_sample_ms"] = quantiles([1e3 * v for v in adds])
+    info["first_repeat_add_sample_ms"] = 1e3 * adds[len(p.classes)]
+    cls = g.timed_calls(Classify, "/transfer_learner/classify", creq[:100])
+    info["classify_ms"] = quantiles([1e3 * v for v in cls])
+    info["rss_mb"] = rss_mb(pid)
+    info["peak_rss_mb"] = rss_mb(pid, peak=True)
+    shutil.rmtree(directory, ignore_errors=True)
+    return info
+
+
+def in_process_memory(big: Any) -> dict[str, Any]:
+    """RSS of this process with the big bank, and the bank's array bytes (the floor)."""
+    return {"priors": big.n_classes, "rss_mb": rss_mb(),
+            "bank_arrays_mb": (big.alpha.nbytes + big.support.nbytes + big.bias.nbytes) / 2**20}
+
+
+def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
+    """All ROS measurements on one private domain."""
+    domain = pick_domain()
+    window = 4.0 if quick else 10.0
+    out: dict[str, Any] = {"domain_id": domain}
+    with graph(domain) as g:
+        t = time.monotonic()
+        out["learner"] = learner_round_trips(g, p, 100 if quick else 500, big)
+        out["learner"]["seconds"] = time.monotonic() - t
+        t = time.monotonic()
+        out["stream"] = simulator_stream(g, window)
+        out["stream"]["seconds"] = time.monotonic() - t
+        t = time.monotonic()
+        out["time_scale"] = time_scale_sweep(g, SCALES, 3.0 if quick else 4.0)
+        out["time_scale"]["seconds"] = time.monotonic() - t
+        t = time.monotonic()
+        out["descriptors"] = descriptor_latency(g, 30.0 if quick else 45.0, 6 if quick else 15)
+        out["descriptors"]["seconds"] = time.monotonic() - t
+    return out
+
+
+def _unused(x: NDArray[np.float64]) -> None:
+    """Placeholder removed."""
