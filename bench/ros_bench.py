@@ -25,7 +25,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from bench import BLAS_THREADS_FROM_USER
 from bench.common import ROOT, cpu_seconds, quantiles, ratio, rss_mb
@@ -69,6 +68,7 @@ class Graph:
     context: Any = None
     node: Any = None
     executor: Any = None
+    _clients: dict[str, Any] = field(default_factory=dict)
 
     def env(self) -> dict[str, str]:
         """Environment of node processes: private domain, localhost, the user's BLAS setting."""
@@ -150,8 +150,6 @@ class Graph:
         if not future.done():
             raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
         return future.result()
-
-    _clients: dict[str, Any] = field(default_factory=dict)
 
     def _client(self, srv_type: Any, name: str, timeout_s: float) -> Any:
         client = self._clients.get(name)
@@ -460,7 +458,7 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
 def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
     """classify (and add_sample) latency vs Trigger; learner RSS at 10 and (if given) many priors."""
     from std_srvs.srv import Trigger
-    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask, TrainPriors
+    from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
 
     from bench.ros_helpers import TRIGGER_SERVICE
 
@@ -562,7 +560,3 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
         out["descriptors"] = descriptor_latency(g, 30.0 if quick else 45.0, 6 if quick else 15)
         out["descriptors"]["seconds"] = time.monotonic() - t
     return out
-
-
-def _unused(x: NDArray[np.float64]) -> None:
-    """Placeholder removed."""
