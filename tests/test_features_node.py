@@ -22,6 +22,7 @@ def client(rclpy_context):
 
 def _frame_msg(frame, stamp_ns):
     from biotac_driver_sim.layout import ELECTRODES, PAC, PDC, TAC, TDC
+
     from tactile_interfaces.msg import BiotacAll
 
     msg = BiotacAll()
@@ -51,8 +52,9 @@ def test_streamed_trial_equals_offline_descriptor(start_node, client):
     from biotac_driver_sim.qos import SENSOR_STREAM_QOS
     from biotac_driver_sim.synthesis import generate_trial
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
     from texture_features.descriptors import compute_descriptor, descriptor_names
+
+    from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 
     start_node("texture_features", "texture_features_node")
     events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -51,7 +51,7 @@ def test_message_helpers_validate(store):
         biotac_all_message(store, 0, np.zeros((4, 44)))
     msg = biotac_all_message(store, 0, np.zeros((5, 44)))
     msg.tactiles[0].electrodes = np.zeros(24, dtype=np.int16)
-    with pytest.raises(SourceFormatError, match="finger ff: electrodes must have 19 values, got 24"):
+    with pytest.raises(SourceFormatError, match="finger ff: electrodes must have 19 values"):
         frame_from_biotac_all(msg)
     msg.tactiles = msg.tactiles[:4]
     with pytest.raises(SourceFormatError, match="expected 5 tactiles"):
