@@ -20,6 +20,7 @@ def _children(pid: int) -> list[int]:
 def test_bringup_starts_three_nodes_and_stops_them_on_sigterm(ros_env, rclpy_context):
     from conftest import node_executable
     from ros_client import RosClient
+
     from tactile_interfaces.srv import Explore, GetStatus
 
     proc = subprocess.Popen([node_executable("tactile_bringup", "bringup")], env=ros_env,

@@ -12,8 +12,9 @@ pytestmark = pytest.mark.ros
 
 def test_get_status_answers_while_priors_train(start_node, rclpy_context, tmp_path):
     from ros_client import RosClient
-    from tactile_interfaces.srv import GetStatus, TrainPriors
     from texture_features.table import DescriptorTable
+
+    from tactile_interfaces.srv import GetStatus, TrainPriors
 
     rng = np.random.default_rng(0)
     n, d, k = 900, 30, 10
