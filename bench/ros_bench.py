@@ -146,10 +146,21 @@ class Graph:
         """One service call, waiting for the service first; raises on timeout."""
         client = self._client(srv_type, name, timeout_s)
         future = client.call_async(srv_type.Request(**fields))
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
-        if not future.done():
-            raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
+        self._wait(future, timeout_s, name)
         return future.result()
+
+    def _wait(self, future: Any, timeout_s: float, name: str) -> None:
+        """Spin until the future is done.
+
+        Not Executor.spin_until_future_complete: in rclpy 7.1 (Jazzy) every call leaves
+        tasks behind in the executor (ros2/rclpy#1374), so each later call gets slower
+        (measured: Trigger p50 2.8 → 5.3 → 8.0 ms over three blocks of 100 calls).
+        """
+        deadline = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
+            self.executor.spin_once(timeout_sec=min(1.0, timeout_s))
 
     def _client(self, srv_type: Any, name: str, timeout_s: float) -> Any:
         client = self._clients.get(name)
@@ -168,9 +179,9 @@ class Graph:
         for req in requests:
             t0 = time.perf_counter()
             future = client.call_async(req)
-            self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            self._wait(future, 10.0, name)
             dt = time.perf_counter() - t0
-            if not future.done() or not getattr(future.result(), "success", True):
+            if not getattr(future.result(), "success", True):
                 raise RuntimeError(f"{name} failed: {getattr(future.result(), 'message', '')}")
             out.append(dt)
         return out

@@ -16,7 +16,12 @@ class ProgressBar:
     """``with ProgressBar("fig3a", 50) as bar: ... bar.advance()``."""
 
     def __init__(
-        self, label: str, total: int, stream: TextIO | None = None, width: int = 30
+        self,
+        label: str,
+        total: int,
+        stream: TextIO | None = None,
+        width: int = 30,
+        enabled: bool = True,
     ) -> None:
         if total < 1:
             raise ValueError(f"progress total must be >= 1, got {total}")
@@ -24,6 +29,7 @@ class ProgressBar:
         self.total = int(total)
         self.stream = stream if stream is not None else sys.stderr
         self.width = int(width)
+        self.enabled = bool(enabled)
         self.done = 0
         self._start = time.perf_counter()
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
@@ -44,6 +50,8 @@ class ProgressBar:
     def advance(self, n: int = 1) -> None:
         """Mark n more units of work done and redraw."""
         self.done = min(self.total, self.done + int(n))
+        if not self.enabled:
+            return
         if self._tty:
             self.stream.write("\r" + self._line())
             self.stream.flush()
@@ -55,7 +63,7 @@ class ProgressBar:
             self.stream.flush()
 
     def __enter__(self) -> ProgressBar:
-        if self._tty:
+        if self.enabled and self._tty:
             self.stream.write(self._line())
             self.stream.flush()
         return self
@@ -66,6 +74,6 @@ class ProgressBar:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if self._tty:
+        if self.enabled and self._tty:
             self.stream.write("\n")
             self.stream.flush()

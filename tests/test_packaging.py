@@ -42,9 +42,16 @@ def test_package_registered_in_ament_index(package):
     assert (INSTALL / package / "share" / package / "package.xml").is_file()
 
 
-def test_launch_file_installed():
-    launch = INSTALL / "tactile_bringup" / "share" / "tactile_bringup" / "launch"
-    assert (launch / "tactile_graph.launch.py").is_file()
+@pytest.mark.parametrize(
+    ("package", "launch_file"),
+    [("tactile_bringup", "tactile_graph.launch.py"), ("biotac_driver_sim", "biotac_sim.launch.py"),
+     ("texture_features", "texture_features.launch.py"),
+     ("transfer_learner", "transfer_learner.launch.py")],
+)
+def test_launch_files_installed(package, launch_file):
+    launch = INSTALL / package / "share" / package / "launch" / launch_file
+    assert launch.is_file()
+    compile(launch.read_text(), str(launch), "exec")
 
 
 def test_every_python_dependency_is_pinned():

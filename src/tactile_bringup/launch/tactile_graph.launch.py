@@ -12,6 +12,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
 
 
 def generate_launch_description() -> LaunchDescription:
@@ -25,7 +26,7 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="biotac_driver_sim",
                 executable="biotac_sim_node",
-                parameters=[{"time_scale": time_scale}],
+                parameters=[{"time_scale": ParameterValue(time_scale, value_type=float)}],
                 output="screen",
             ),
             Node(
@@ -37,7 +38,10 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="transfer_learner",
                 executable="transfer_learner_node",
-                parameters=[{"use_sim_time": use_sim_time, "model_dir": model_dir}],
+                parameters=[{
+                    "use_sim_time": use_sim_time,
+                    "model_dir": ParameterValue(model_dir, value_type=str),
+                }],
                 output="screen",
             ),
         ]

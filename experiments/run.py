@@ -1,0 +1,131 @@
+"""Command line: ``python -m experiments.run NAME [--out DIR] [--reps N] [--seed S]``.
+
+NAME is one of fig3a, fig3b, fig3c, fig4, real, real-5priors, real-negative, or ``all``
+(every run, fig4 first so fig3c reuses its dissimilar set). Each run writes
+``<out>/<name>.json`` and ``<out>/<name>.png``. BLAS is limited to one thread: the
+learner's many small matrix products run several times faster that way on few cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+
+from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
+from experiments.methods import VARIANTS
+from experiments.plots import confusion_figure, curve_figure
+from experiments.protocol import Protocol
+from experiments.suite import CURVE_SPECS, EXPERIMENTS, RunContext, run_named
+
+PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "refit_each_sample", "batch_lssvm",
+                                     "paper_no_guard", "default_no_guard",
+                                     "no_transfer_true_kernel")
+
+
+def write_result(result: dict[str, Any], out: Path) -> tuple[Path, Path]:
+    """Write ``<name>.json`` and ``<name>.png`` into out."""
+    out.mkdir(parents=True, exist_ok=True)
+    name = str(result["name"])
+    js = out / f"{name}.json"
+    tmp = js.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
+    tmp.replace(js)
+    png = out / f"{name}.png"
+    if name == "fig4":
+        confusion_figure(result, png)
+    else:
+        shown = [v for v in PLOTTED_VARIANTS if v in result.get("variants", {})]
+        curve_figure(result, png, shown)
+    return js, png
+
+
+def run_experiments(
+    names: Sequence[str],
+    out: Path,
+    seed: int = 0,
+    reps: int | None = None,
+    protocol: Protocol | None = None,
+    cache: bool = True,
+    progress: bool = True,
+) -> list[dict[str, Any]]:
+    """Run the named experiments in order, writing their files; returns the results."""
+    for n in names:
+        if n not in EXPERIMENTS:
+            raise UnknownExperimentError(
+                f"unknown experiment {n!r}; choose from {', '.join(EXPERIMENTS)} or all"
+            )
+    ctx = RunContext(out=out, seed=seed, protocol=protocol or Protocol(),
+                     cache_dir=out / "cache" if cache else None, progress=progress)
+    results = []
+    with threadpool_limits(limits=1):
+        for n in names:
+            result = run_named(n, ctx, reps)
+            js, png = write_result(result, out)
+            if progress:
+                print(f"{n}: {result['seconds']:.1f} s -> {js}, {png}", file=sys.stderr)
+            results.append(result)
+    return results
+
+
+def _trials(text: str) -> Protocol:
+    try:
+        parts = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--trials needs 4 integers, got {text!r}") from None
+    if len(parts) != 4:
+        raise argparse.ArgumentTypeError(f"--trials needs 4 integers, got {text!r}")
+    try:
+        return Protocol(*parts)
+    except ExperimentError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    parser = argparse.ArgumentParser(
+        prog="python -m experiments.run",
+        description="Run the paper's experiments (issue 7) and write <out>/<name>.json/.png.",
+    )
+    parser.add_argument("name", choices=[*EXPERIMENTS, "all"])
+    parser.add_argument("--out", type=Path, default=Path("results"),
+                        help="output directory (default results/)")
+    parser.add_argument("--reps", type=int, default=None,
+                        help="repetitions (default per run: "
+                        + ", ".join(f"{k} {v.default_reps}" for k, v in CURVE_SPECS.items())
+                        + ", fig4 10)")
+    parser.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    parser.add_argument("--trials", type=_trials, default=Protocol(),
+                        metavar="PT,PE,NT,NE",
+                        help="trials per prior texture (train, test) and per new texture "
+                        "(train, test); default 30,20,10,20 as in the paper")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="do not read or write <out>/cache/ (real descriptor matrix)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.reps is not None and args.reps < 1:
+        parser.error(f"--reps must be >= 1, got {args.reps}")
+    names = list(EXPERIMENTS) if args.name == "all" else [args.name]
+    t0 = time.perf_counter()
+    try:
+        run_experiments(names, args.out, args.seed, args.reps, args.trials,
+                        cache=not args.no_cache, progress=not args.quiet)
+    except DatasetMissingError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ExperimentError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if len(names) > 1 and not args.quiet:
+        print(f"all: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

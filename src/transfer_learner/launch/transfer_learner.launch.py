@@ -1,0 +1,33 @@
+"""Launch the transfer_learner_node node alone on a full Jazzy install.
+
+    ros2 launch transfer_learner transfer_learner.launch.py
+
+Launch arguments become node parameters of the same name and type (see the README's
+node table).
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+from launch_ros.parameter_descriptions import ParameterValue
+
+ARGUMENTS = {"model_dir": ("", str), "method": ("hybrid", str), "topic_learning": ("auto", str),
+             "use_sim_time": ("false", bool)}
+
+
+def generate_launch_description() -> LaunchDescription:
+    return LaunchDescription(
+        [
+            *(DeclareLaunchArgument(name, default_value=v) for name, (v, _) in ARGUMENTS.items()),
+            Node(
+                package="transfer_learner",
+                executable="transfer_learner_node",
+                parameters=[{
+                    name: ParameterValue(LaunchConfiguration(name), value_type=kind)
+                    for name, (_, kind) in ARGUMENTS.items()
+                }],
+                output="screen",
+            ),
+        ]
+    )
