@@ -28,6 +28,8 @@ from texture_features.descriptors import (
     compute_descriptor,
 )
 
+from bench.common import profile
+
 GOAL_MS = 1.0
 
 
@@ -88,8 +90,11 @@ def run(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
     for r in rows:
         r["over_floor"] = r["best_ms"] / floor[r["fingers"]]
     default_best = max(r["best_ms"] for r in rows if r["config"] == "default")
+    w1 = np.rint(rng.uniform(0, 4095, size=(frames, 1, 44)))
     return {"frames": frames, "trial_s": frames / FRAME_RATE_HZ, "reps": reps, "rows": rows,
-            "goal_ms": GOAL_MS, "goal_met": default_best <= GOAL_MS}
+            "goal_ms": GOAL_MS, "goal_met": default_best <= GOAL_MS,
+            "profile_default_1_finger": profile(lambda: compute_descriptor(w1, DEFAULT_CONFIG),
+                                                100, "texture_features/")}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import cProfile
 import gc
 import importlib.metadata
+import io
 import os
 import platform
+import pstats
 import subprocess
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -64,6 +66,32 @@ def time_calls(fn: Callable[[], object], calls: int) -> float:
     finally:
         if enabled:
             gc.enable()
+
+
+def profile(fn: Callable[[], object], runs: int, focus: str, top: int = 12) -> dict[str, Any]:
+    """cProfile of ``runs`` calls of fn: where the time goes, per call.
+
+    ``top_tottime``: the functions with the most own time (any module);
+    ``top_cumtime``: the functions of modules whose path contains ``focus``, by
+    inclusive time. Times are inflated by the profiler; shares are what to read.
+    """
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(runs):
+        fn()
+    prof.disable()
+    raw: dict[Any, Any] = pstats.Stats(prof, stream=io.StringIO()).stats  # type: ignore[attr-defined]
+    total = sum(v[2] for v in raw.values())
+    rows = []
+    for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items():
+        short = fname.split("/site-packages/")[-1].split("/src/")[-1]
+        rows.append({"function": f"{short}:{line}({func})", "calls": ncalls / runs,
+                     "tottime_ms": 1e3 * tottime / runs, "cumtime_ms": 1e3 * cumtime / runs,
+                     "tottime_share": ratio(tottime, total)})
+    own = [r for r in rows if focus in r["function"]]
+    return {"runs": runs, "profiled_ms_per_call": 1e3 * total / runs,
+            "top_tottime": sorted(rows, key=lambda r: -r["tottime_ms"])[:top],
+            "top_cumtime": sorted(own, key=lambda r: -r["cumtime_ms"])[:top]}
 
 
 # -- /proc ----------------------------------------------------------------------------

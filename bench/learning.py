@@ -5,13 +5,10 @@ the same sample stream, and contenders are interleaved repetition by repetition 
 busy machine slows them alike.
 """
 
-# ruff: noqa: N803, N806 -- X, Y, Z as in docs/method.md
+
 
 from __future__ import annotations
 
-import cProfile
-import io
-import pstats
 import time
 import warnings
 from collections.abc import Callable
@@ -27,7 +24,7 @@ from transfer_learner.online import HybridLearner, KernelPA
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, quantiles, ratio
+from bench.common import interleaved, profile, quantiles, ratio
 from bench.data import BenchData
 
 PAPER_TRANSFER_MS = 360.0
@@ -63,8 +60,9 @@ def prepare(data: BenchData, seed: int = 0) -> Prepared:
     rng = np.random.default_rng(seed)
     n_t = min(len(ix) for ix in by_class)
     stream = np.concatenate([rng.permutation([ix[t] for ix in by_class]) for t in range(n_t)])
-    return Prepared(data, std, Zp, std.transform(data.prior.X_test), std.transform(data.new.X_train),
-                    std.transform(data.new.X_test), bank, stream.astype(np.int64), classes)
+    return Prepared(data, std, Zp, std.transform(data.prior.X_test),
+                    std.transform(data.new.X_train), std.transform(data.new.X_test), bank,
+                    stream.astype(np.int64), classes)
 
 
 def _sgd() -> Any:
@@ -234,26 +232,7 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
 
 def profile_transfer(p: Prepared, labels: list[str], runs: int) -> dict[str, Any]:
     """cProfile of ``runs`` transfer steps: the functions that take the time."""
-    prof = cProfile.Profile()
-    prof.enable()
-    for _ in range(runs):
-        _transfer_once(p, labels)
-    prof.disable()
-    stats = pstats.Stats(prof, stream=io.StringIO())
-    raw: dict[Any, Any] = stats.stats  # type: ignore[attr-defined]
-    total = sum(v[2] for v in raw.values())
-    rows = []
-    for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items():
-        short = fname.split("/site-packages/")[-1].split("/src/")[-1]
-        rows.append({"function": f"{short}:{line}({func})", "calls_per_step": ncalls / runs,
-                     "tottime_ms_per_step": 1e3 * tottime / runs,
-                     "cumtime_ms_per_step": 1e3 * cumtime / runs,
-                     "tottime_share": ratio(tottime, total)})
-    by_tot = sorted(rows, key=lambda r: -r["tottime_ms_per_step"])[:15]
-    own = [r for r in rows if "transfer_learner/" in r["function"]]
-    by_cum = sorted(own, key=lambda r: -r["cumtime_ms_per_step"])[:12]
-    return {"runs": runs, "profiled_ms_per_step": 1e3 * total / runs,
-            "top_tottime": by_tot, "top_cumtime_library": by_cum}
+    return profile(lambda: _transfer_once(p, labels), runs, "transfer_learner/")
 
 
 # -- prior training ------------------------------------------------------------------------

@@ -13,7 +13,7 @@ as for trained priors. The bank of K priors is the 10 real ones plus the first
 K - 10 synthetic ones.
 """
 
-# ruff: noqa: N803, N806 -- X, Y, S as in docs/method.md
+
 
 from __future__ import annotations
 
@@ -130,8 +130,11 @@ def _streams(p: Prepared, n: int, seed: int) -> list[NDArray[np.int64]]:
 
 
 def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
-                sizes: tuple[int, ...] = SIZES) -> dict[str, Any]:
-    """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive."""
+                sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
+    """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive.
+
+    Returns the results and the largest synthetic prior group (for the ROS memory test).
+    """
     rss0 = rss_mb()
     t0 = time.perf_counter()
     big = synthesise(p, max(sizes))
@@ -187,7 +190,7 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
             exhaustive_ok = float(np.median(ex_times)) < EXHAUSTIVE_BUDGET_S
         rows.append(row)
     last = rows[-1]
-    return {
+    out = {
         "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "
                "priors + random label problems (1-3 prior objects vs rest, 0-30% labels "
                "flipped), one eigendecomposition for all",
@@ -202,3 +205,4 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
         and last["select_top50_s"]["median"] < GOAL_SECONDS_100K
         and all(r.get("accuracy_top50_minus_exhaustive", 0.0) >= 0.0 for r in rows),
     }
+    return out, big

@@ -7,11 +7,10 @@ bench process hosts one rclpy client node. CPU shares come from /proc/<pid>/stat
 Every wait is bounded, so a node that does not come up costs seconds, not the run.
 """
 
-# ruff: noqa: N806 -- X, Y as in docs/method.md
-
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import shutil
 import signal
@@ -31,7 +30,8 @@ from bench.common import ROOT, cpu_seconds, quantiles, ratio, rss_mb
 from bench.learning import Prepared
 
 FRAME_NS = 10_000_000
-SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
+"""time_scale values tried, in order, until two in a row are not sustained."""
 GOAL_DESCRIPTOR_LATENCY_MS = 20.0
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 NOGRACE_NODE = "texture_features_nograce"
@@ -70,7 +70,7 @@ class Graph:
     executor: Any = None
     _clients: dict[str, Any] = field(default_factory=dict)
 
-    def env(self) -> dict[str, str]:
+    def env(self, overrides: dict[str, str] | None = None) -> dict[str, str]:
         """Environment of node processes: private domain, localhost, the user's BLAS setting."""
         env = dict(os.environ)
         env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
@@ -79,21 +79,25 @@ class Graph:
             env.pop("OPENBLAS_NUM_THREADS", None)
         else:
             env["OPENBLAS_NUM_THREADS"] = BLAS_THREADS_FROM_USER
+        env.update(overrides or {})
         return env
 
-    def start(self, argv: list[str], label: str) -> subprocess.Popen[bytes]:
+    def start(self, argv: list[str], label: str, overrides: dict[str, str] | None = None
+              ) -> subprocess.Popen[bytes]:
         """Start a process; its output goes to a log file in the work directory."""
         log = open(self.workdir / f"{label}-{len(self.procs)}.log", "wb")  # noqa: SIM115
-        proc = subprocess.Popen(argv, env=self.env(), stdout=log, stderr=subprocess.STDOUT,
-                                cwd=ROOT)
+        proc = subprocess.Popen(argv, env=self.env(overrides), stdout=log,
+                                stderr=subprocess.STDOUT, cwd=ROOT)
         self.procs.append(proc)
         return proc
 
     def node_proc(self, package: str, exe: str, params: dict[str, object],
-                  extra: tuple[str, ...] = ()) -> subprocess.Popen[bytes]:
+                  extra: tuple[str, ...] = (), overrides: dict[str, str] | None = None
+                  ) -> subprocess.Popen[bytes]:
         """Start an installed node executable with parameters."""
         args = [a for k, v in params.items() for a in _param(k, v)]
-        return self.start([_executable(package, exe), "--ros-args", *args, *extra], exe)
+        return self.start([_executable(package, exe), "--ros-args", *args, *extra], exe,
+                          overrides)
 
     def helper(self, *args: str) -> subprocess.Popen[bytes]:
         """Start one of bench.ros_helpers' trivial nodes."""
@@ -262,6 +266,7 @@ def _measure_stream(g: Graph, proc: subprocess.Popen[bytes], topic: str, nominal
     from biotac_driver_sim.qos import SENSOR_STREAM_QOS
     from rclpy.event_handler import SubscriptionEventCallbacks
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     from tactile_interfaces.msg import BiotacAll
 
     rec = StreamRecorder()
@@ -321,8 +326,10 @@ def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
 
 def time_scale_sweep(g: Graph, scales: tuple[float, ...], window_s: float) -> dict[str, Any]:
     """Delivery to a sensor-QoS subscriber at each time_scale; highest without loss."""
-    rows = []
+    rows: list[dict[str, Any]] = []
     for scale in scales:
+        if len(rows) >= 2 and not rows[-1]["sustained"] and not rows[-2]["sustained"]:
+            break
         sim = g.node_proc("biotac_driver_sim", "biotac_sim_node", {
             "explore_objects": ["rough ball", "spray", "soap"], "trials_per_object": 1000,
             "time_scale": scale})
@@ -351,6 +358,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int) -> dict[str, 
     do-nothing sensor-QoS subscriber beside them is the CPU floor of reading the stream.
     """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
 
     reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -466,19 +474,27 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
             "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20}
 
 
-def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
-    """classify (and add_sample) latency vs Trigger; learner RSS at 10 and (if given) many priors."""
+def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None,
+                        blas_threads: str | None = None) -> dict[str, Any]:
+    """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many priors.
+
+    ``blas_threads`` sets OPENBLAS_NUM_THREADS for the learner node (None: as the user
+    has it). The library's own classify time on the same descriptors, in this process,
+    splits the round trip into learning and ROS.
+    """
     from std_srvs.srv import Trigger
-    from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
 
     from bench.ros_helpers import TRIGGER_SERVICE
+    from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
 
-    learner = g.node_proc("transfer_learner", "transfer_learner_node", {})
+    overrides = None if blas_threads is None else {"OPENBLAS_NUM_THREADS": blas_threads}
+    learner = g.node_proc("transfer_learner", "transfer_learner_node", {}, overrides=overrides)
     trigger = g.helper("trigger")
     names = list(p.data.names)
     labels = [str(v) for v in p.data.new.y_train]
     raw_new, raw_test = p.data.new.X_train, p.data.new.X_test
-    out: dict[str, Any] = {"calls": calls}
+    out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
+                           g.env(overrides).get("OPENBLAS_NUM_THREADS", "unset")}
     try:
         res = g.call(TrainPriors, "/transfer_learner/train_priors",
                      descriptor_file=_table_file(p, g.workdir))
@@ -506,6 +522,7 @@ def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> d
                                                out["trigger_floor_ms"]["median"])
         out["classify_over_floor_p99"] = ratio(out["classify_ms"]["p99"],
                                                out["trigger_floor_ms"]["p99"])
+        out["library_classify_ms"] = _library_classify_ms(p, names)
         out["rss_mb"] = {"learner_10_priors": rss_mb(learner.pid),
                          "floor_trigger_node": rss_mb(trigger.pid)}
         if big is not None:
@@ -514,6 +531,25 @@ def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> d
         g.stop(learner)
         g.stop(trigger)
     return out
+
+
+def _library_classify_ms(p: Prepared, names: list[str]) -> dict[str, float]:
+    """TransferLearner.classify in this process, after the same task stream (ms per call)."""
+    from transfer_learner.learner import TransferLearner
+
+    learner = TransferLearner()
+    learner.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
+                         names=p.data.names)
+    learner.reset_task("hybrid")
+    for i in p.stream:
+        learner.add_sample(p.data.new.X_train[i], str(p.data.new.y_train[i]), names)
+    X = p.data.new.X_test
+    times = []
+    for i in range(200):
+        t0 = time.perf_counter()
+        learner.classify(X[i % X.shape[0]], names)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return quantiles(times)
 
 
 def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
@@ -546,6 +582,94 @@ def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
     return info
 
 
+def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
+    """cProfile of the simulator's and the feature node's per-frame work, in this process.
+
+    The node classes are built on this process's default rclpy context (a private
+    domain, nobody subscribed); the simulator's publishers are wrapped to keep the
+    messages, which then feed the feature node's callbacks. This splits a node's CPU
+    into library work, message conversion and rclpy.
+    """
+    import rclpy
+    from biotac_driver_sim.node import BiotacSimNode
+    from texture_features.node import TextureFeaturesNode
+
+    from bench.common import profile
+    from tactile_interfaces.msg import ExplorationTrial
+
+    class Keep:
+        """Publisher stand-in that forwards every message and keeps it, in order."""
+
+        def __init__(self, inner: Any, kept: list[Any]) -> None:
+            self.inner, self.kept = inner, kept
+
+        def publish(self, msg: Any) -> None:
+            self.inner.publish(msg)
+            self.kept.append(msg)
+
+    rclpy.init(domain_id=domain)
+    try:
+        sim = BiotacSimNode()
+        sched = sim._scheduler
+        for name in ("rough ball", "spray", "soap", "apple") * 5:
+            sched.request(name, 1)
+        for _ in range(50):
+            sched.tick()
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            sched.tick()
+        lib_us = 1e6 * (time.perf_counter() - t0) / ticks
+        t0 = time.perf_counter()
+        for _ in range(ticks):
+            sim._publish(sched.tick())
+        total_us = 1e6 * (time.perf_counter() - t0) / ticks
+        sim_prof = profile(lambda: sim._publish(sched.tick()), ticks, "biotac_driver_sim/")
+        kept: list[Any] = []
+        sim._tactile_pub = Keep(sim._tactile_pub, kept)  # type: ignore[assignment]
+        sim._trial_pub = Keep(sim._trial_pub, kept)  # type: ignore[assignment]
+        for _ in range(2 * ticks):
+            sim._publish(sched.tick())
+        sim.destroy_node()
+        # The kept messages are many live objects: keep them out of the garbage
+        # collector's scans, or its passes would be charged to the feature node.
+        gc.collect()
+        gc.freeze()
+
+        def feed(node: Any, msgs: list[Any]) -> Callable[[], None]:
+            queue = iter(msgs)
+
+            def one() -> None:
+                msg = next(queue)
+                if isinstance(msg, ExplorationTrial):
+                    node._on_event(msg)
+                else:
+                    node._on_frame(msg)
+            return one
+
+        n_frames = sum(1 for m in kept if not isinstance(m, ExplorationTrial))
+        feat = TextureFeaturesNode()
+        step = feed(feat, kept)
+        t0 = time.perf_counter()
+        for _ in kept:
+            step()
+        feat_us = 1e6 * (time.perf_counter() - t0) / max(1, n_frames)
+        descriptors = feat._published
+        feat.destroy_node()
+        feat = TextureFeaturesNode()
+        feat_prof = profile(feed(feat, kept), len(kept), "texture_features/")
+        feat.destroy_node()
+    finally:
+        gc.unfreeze()
+        rclpy.try_shutdown()
+    return {
+        "simulator": {"ticks": ticks, "library_tick_us": lib_us, "tick_and_publish_us": total_us,
+                      "max_time_scale_one_core": 1e4 / total_us, "profile": sim_prof},
+        "feature_node": {"frames": n_frames, "trial_events": len(kept) - n_frames,
+                         "descriptors": descriptors, "us_per_frame": feat_us,
+                         "profile": feat_prof},
+    }
+
+
 def in_process_memory(big: Any) -> dict[str, Any]:
     """RSS of this process with the big bank, and the bank's array bytes (the floor)."""
     return {"priors": big.n_classes, "rss_mb": rss_mb(),
@@ -553,21 +677,31 @@ def in_process_memory(big: Any) -> dict[str, Any]:
 
 
 def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
-    """All ROS measurements on one private domain."""
+    """All ROS measurements on one private domain; each part timed (seconds)."""
     domain = pick_domain()
     window = 4.0 if quick else 10.0
+    calls = 100 if quick else 500
     out: dict[str, Any] = {"domain_id": domain}
+    parts: list[tuple[str, Callable[[Graph], dict[str, Any]]]] = [
+        ("learner", lambda g: learner_round_trips(g, p, calls, big)),
+        ("learner_blas1", lambda g: learner_round_trips(g, p, calls, None, "1")),
+        ("stream", lambda g: simulator_stream(g, window)),
+        ("time_scale", lambda g: time_scale_sweep(g, SCALES, 3.0 if quick else 4.0)),
+        ("descriptors", lambda g: descriptor_latency(g, 30.0 if quick else 45.0,
+                                                     6 if quick else 15)),
+    ]
     with graph(domain) as g:
-        t = time.monotonic()
-        out["learner"] = learner_round_trips(g, p, 100 if quick else 500, big)
-        out["learner"]["seconds"] = time.monotonic() - t
-        t = time.monotonic()
-        out["stream"] = simulator_stream(g, window)
-        out["stream"]["seconds"] = time.monotonic() - t
-        t = time.monotonic()
-        out["time_scale"] = time_scale_sweep(g, SCALES, 3.0 if quick else 4.0)
-        out["time_scale"]["seconds"] = time.monotonic() - t
-        t = time.monotonic()
-        out["descriptors"] = descriptor_latency(g, 30.0 if quick else 45.0, 6 if quick else 15)
-        out["descriptors"]["seconds"] = time.monotonic() - t
+        for name, fn in parts:
+            t = time.monotonic()
+            try:
+                out[name] = fn(g)
+            except (RuntimeError, TimeoutError, OSError) as exc:
+                out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            out[name]["seconds"] = time.monotonic() - t
+    t = time.monotonic()
+    try:
+        out["node_profiles"] = node_profiles(domain, 300 if quick else 1000)
+    except (RuntimeError, OSError) as exc:
+        out["node_profiles"] = {"error": f"{type(exc).__name__}: {exc}"}
+    out["node_profiles"]["seconds"] = time.monotonic() - t
     return out

@@ -19,7 +19,6 @@ from typing import Any
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
-from experiments.methods import VARIANTS
 from experiments.plots import confusion_figure, curve_figure
 from experiments.protocol import Protocol
 from experiments.suite import CURVE_SPECS, EXPERIMENTS, RunContext, run_named

@@ -14,7 +14,7 @@ import json
 import time
 import zlib
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -188,12 +188,21 @@ def run_curves(
     data: DescriptorSet,
     choose: Callable[[list[np.random.Generator]], tuple[list[str], list[str]]],
     protocol_extra: dict[str, Any],
+    extra_methods: tuple[MethodSpec, ...] = (),
 ) -> dict[str, Any]:
-    """Run one Fig. 3-style experiment; returns the JSON dict (without ``seconds``)."""
+    """Run one Fig. 3-style experiment; returns the JSON dict (without ``seconds``).
+
+    ``extra_methods`` are compared too and reported among the variants (used by the
+    tuning run).
+    """
     if reps < 1:
         raise ProtocolError(f"reps must be >= 1, got {reps}")
     config = LearnerConfig()
-    methods: tuple[MethodSpec, ...] = (*default_methods(config), *variants(spec.variant_names))
+    methods: tuple[MethodSpec, ...] = (
+        *default_methods(config), *variants(spec.variant_names), *extra_methods
+    )
+    if len({m.name for m in methods}) != len(methods):
+        raise ProtocolError(f"method names repeat: {[m.name for m in methods]}")
     T = ctx.protocol.n_new_train
     curves = {m.name: np.zeros((reps, T)) for m in methods}
     cost = {m.name: 0.0 for m in methods}
@@ -393,14 +402,25 @@ def dissimilar_set(ctx: RunContext) -> tuple[list[str], str]:
     return list(result["dissimilar"]), f"computed (fig4 protocol, {FIG4_DEFAULT_REPS} reps)"
 
 
-def run_named(name: str, ctx: RunContext, reps: int | None = None) -> dict[str, Any]:
-    """Run one of :data:`EXPERIMENTS`; returns its JSON dict, ``seconds`` included."""
+def run_named(
+    name: str,
+    ctx: RunContext,
+    reps: int | None = None,
+    extra_methods: tuple[MethodSpec, ...] = (),
+    variant_names: tuple[str, ...] | None = None,
+) -> dict[str, Any]:
+    """Run one of :data:`EXPERIMENTS`; returns its JSON dict, ``seconds`` included.
+
+    ``variant_names`` replaces the run's own variant list (None keeps it).
+    """
     t0 = time.perf_counter()
     n = DEFAULT_REPS[name] if reps is None else reps
     if name == "fig4":
         result = fig4_result(ctx, n)
     else:
         spec = CURVE_SPECS[name]
+        if variant_names is not None:
+            spec = replace(spec, variant_names=variant_names)
         extra: dict[str, Any] = {}
         if spec.dataset == "simulator":
             if name == "fig3c":
@@ -416,6 +436,6 @@ def run_named(name: str, ctx: RunContext, reps: int | None = None) -> dict[str, 
             data = real_data(ctx)
             choose = _real_choose(data, spec.n_priors)
             extra["materials"] = sorted(data.classes)
-        result = run_curves(spec, ctx, n, data, choose, extra)
+        result = run_curves(spec, ctx, n, data, choose, extra, extra_methods)
     result["seconds"] = time.perf_counter() - t0
     return result

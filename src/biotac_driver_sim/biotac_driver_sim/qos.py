@@ -4,7 +4,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 SENSOR_STREAM_QOS = QoSProfile(
     history=qos_profile_sensor_data.history,
-    depth=200,
+    depth=1000,
     reliability=qos_profile_sensor_data.reliability,
     durability=qos_profile_sensor_data.durability,
 )

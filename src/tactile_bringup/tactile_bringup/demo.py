@@ -22,18 +22,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from biotac_driver_sim.objects import new_objects, prior_objects
 
 from tactile_bringup.bringup import executable
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
 
-PRIOR_OBJECTS = (
-    "red ball", "yellow ball", "rough ball", "orange", "apple", "colorful ball",
-    "spongy ball", "pine-apple ball", "string ball", "mirror ball",
-)
-NEW_OBJECTS = (
-    "soft sponge", "memory sponge", "toothbrush", "floor brush", "rough star", "soap",
-    "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler",
-)
+PRIOR_OBJECTS = prior_objects()
+"""The paper's 10 prior spheres, as the shipped object library marks them."""
+NEW_OBJECTS = new_objects()
+"""The paper's 12 new objects."""
 METHODS = ("hybrid", "no_transfer")
 
 
@@ -41,10 +38,11 @@ METHODS = ("hybrid", "no_transfer")
 class DemoConfig:
     """Sizes of the demo run (the paper's protocol, reduced so it runs in minutes)."""
 
-    prior_trials: int = 12
+    prior_trials: int = 10
     new_train: int = 5
     new_test: int = 5
-    time_scale: float = 8.0
+    time_scale: float = 4.0
+    rest_s: float = 0.5
     sliding_duration_s: float = 3.0
     seed: int = 0
     out: Path = field(default_factory=lambda: Path("demo_output"))
@@ -174,7 +172,8 @@ def run(config: DemoConfig) -> dict[str, Any]:
         ProcessSpec("biotac_sim_node", (
             executable("biotac_driver_sim", "biotac_sim_node"), "--ros-args",
             "-p", f"time_scale:={config.time_scale}", "-p", f"seed:={config.seed}",
-            "-p", f"sliding_duration_s:={config.sliding_duration_s}"), env),
+            "-p", f"sliding_duration_s:={config.sliding_duration_s}",
+            "-p", f"rest_s:={config.rest_s}"), env),
         ProcessSpec("texture_features_node", (
             executable("texture_features", "texture_features_node"), "--ros-args", *sim_time),
             env),
@@ -185,7 +184,7 @@ def run(config: DemoConfig) -> dict[str, Any]:
             executable("transfer_learner", "bag_recorder"), "--ros-args", *sim_time,
             "-p", f"path:={bag}", "-p", f"storage:={config.storage}"), env),
     ]
-    trial_s = (config.sliding_duration_s + 1.5) / config.time_scale
+    trial_s = (config.sliding_duration_s + config.rest_s + 0.6) / config.time_scale
     rng = np.random.default_rng(config.seed)
     with Supervisor(specs, grace_s=10.0) as graph:
         _log(f"graph started: {graph.pids()} (domain {env['ROS_DOMAIN_ID']})")
@@ -294,8 +293,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if min(args.prior_trials, args.new_train, args.new_test) < 1 or args.time_scale <= 0:
         parser.error("trial counts must be ≥ 1 and --time-scale positive")
-    config = DemoConfig(args.prior_trials, args.new_train, args.new_test, args.time_scale,
-                        d.sliding_duration_s, args.seed, args.out, args.storage)
+    config = DemoConfig(prior_trials=args.prior_trials, new_train=args.new_train,
+                        new_test=args.new_test, time_scale=args.time_scale, seed=args.seed,
+                        out=args.out, storage=args.storage)
     try:
         run(config)
     except RuntimeError as exc:

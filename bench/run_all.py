@@ -1,0 +1,143 @@
+"""`make bench`: run every benchmark, write results/bench.json and docs/performance.md.
+
+Usage: ``python -m bench.run_all [--quick] [--only SECTION ...] [--reuse-data]``.
+``--quick`` cuts repetitions (to check the harness, not for numbers); ``--only`` runs
+some sections and keeps the others from the previous results/bench.json;
+``--reuse-data`` keeps the simulated descriptors in results/ between runs. A section
+that fails is recorded with its error and the rest still run; the exit status is 1 then.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from datetime import UTC, datetime
+from typing import Any
+
+from bench.common import ROOT, environment, loadavg
+
+RESULTS = ROOT / "results" / "bench.json"
+REPORT = ROOT / "docs" / "performance.md"
+SECTIONS: tuple[str, ...] = ("simulator_core", "features_core", "online_update",
+                             "transfer_step", "prior_training", "prior_scale", "ros")
+
+
+def _json_safe(value: Any) -> Any:
+    """Floats that JSON cannot hold (inf, NaN) become strings; numpy scalars plain numbers."""
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, str):
+        value = value.item()
+    if isinstance(value, float) and (value != value or value in (float("inf"), float("-inf"))):
+        return str(value)
+    return value
+
+
+def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any]:
+    """Run the chosen sections in order; returns the results (errors recorded, not raised)."""
+    from bench import bench_features_core, bench_simulator_core, data, learning, prior_scale
+
+    results: dict[str, Any] = {}
+    errors: dict[str, str] = {}
+    state: dict[str, Any] = {}
+
+    def prepared() -> learning.Prepared:
+        if "prepared" not in state:
+            d = data.load(0, cache=reuse_data)
+            results["data"] = {"seconds_to_generate": d.seconds_to_generate,
+                               "prior_train": int(d.prior.X_train.shape[0]),
+                               "prior_test": int(d.prior.X_test.shape[0]),
+                               "new_train": int(d.new.X_train.shape[0]),
+                               "new_test": int(d.new.X_test.shape[0]),
+                               "descriptor_dim": len(d.names)}
+            state["prepared"] = learning.prepare(d)
+        prep: learning.Prepared = state["prepared"]
+        return prep
+
+    def scale() -> dict[str, Any]:
+        out, state["big"] = prior_scale.prior_scale(prepared(), 3 if quick else 7,
+                                                    2 if quick else 5)
+        return out
+
+    def ros() -> dict[str, Any]:
+        from bench import ros_bench
+
+        p = prepared()
+        big = state.get("big")
+        out = ros_bench.run(p, big, quick)
+        if big is not None:
+            out["in_process_memory"] = ros_bench.in_process_memory(big)
+        return out
+
+    jobs: dict[str, Callable[[], dict[str, Any]]] = {
+        "simulator_core": lambda: bench_simulator_core.run(2 if quick else 5,
+                                                           1000 if quick else 5000),
+        "features_core": lambda: bench_features_core.run(50 if quick else 300),
+        "online_update": lambda: learning.online_updates(prepared(), 3 if quick else 15),
+        "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
+        "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
+        "prior_scale": scale,
+        "ros": ros,
+    }
+    for name in sections:
+        t0 = time.monotonic()
+        print(f"bench: {name} ...", flush=True)
+        try:
+            results[name] = jobs[name]()
+        except Exception as exc:  # a failed section is reported, the others still run
+            errors[name] = f"{type(exc).__name__}: {exc}"
+            traceback.print_exc()
+            continue
+        results[name]["section_seconds"] = time.monotonic() - t0
+        print(f"bench: {name} done in {time.monotonic() - t0:.1f} s", flush=True)
+    results["errors"] = errors
+    return results
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run, then write both files."""
+    from bench import report
+
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="few repetitions (harness check)")
+    parser.add_argument("--only", nargs="+", choices=SECTIONS, help="sections to run")
+    parser.add_argument("--reuse-data", action="store_true",
+                        help="keep the simulated descriptors in results/ between runs")
+    args = parser.parse_args(argv)
+    sections = tuple(args.only) if args.only else SECTIONS
+    if "ros" in sections and "prior_scale" not in sections:
+        print("bench: ros without prior_scale measures the learner at 10 priors only")
+    started = datetime.now(UTC)
+    t0 = time.monotonic()
+    env = environment()
+    results = run(sections, args.quick, args.reuse_data)
+    env["loadavg_end"] = loadavg()
+    merged: dict[str, Any] = {}
+    if args.only and RESULTS.is_file():
+        merged = json.loads(RESULTS.read_text())
+    errors = {k: v for k, v in merged.get("errors", {}).items() if k not in sections}
+    merged.update(results)
+    merged["errors"] = {**errors, **results["errors"]}
+    merged["environment"] = env
+    merged["meta"] = {"started_utc": started.isoformat(timespec="seconds"),
+                      "seconds": time.monotonic() - t0, "quick": args.quick,
+                      "sections_run": list(sections), "command": "python -m bench.run_all "
+                      + " ".join(argv if argv is not None else sys.argv[1:])}
+    merged = _json_safe(merged)
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
+    REPORT.write_text(report.render(merged))
+    print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)} "
+          f"in {merged['meta']['seconds']:.0f} s; load average {env['loadavg_end']}")
+    print(report.summary_text(merged))
+    return 1 if merged["errors"] else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
