@@ -47,7 +47,8 @@ def textbook_hjorth(window: NDArray[np.float64]) -> NDArray[np.float64]:
             mob, mob1 = np.sqrt(v1 / v0), np.sqrt(v2 / v1)
             row += [np.mean(v0), np.mean(mob), np.mean(mob1 / mob)]
         out.append(row)
-    return np.mean(np.asarray(out), axis=0)
+    means: NDArray[np.float64] = np.mean(np.asarray(out), axis=0)
+    return means
 
 
 def time_per_call(fn: Callable[[], object], reps: int) -> tuple[float, float, float]:

@@ -84,7 +84,11 @@ def profile(fn: Callable[[], object], runs: int, focus: str, top: int = 12) -> d
     total = sum(v[2] for v in raw.values())
     rows = []
     for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items():
+        if "/bench/" in fname:
+            continue  # the harness's own lambdas and loops
         short = fname.split("/site-packages/")[-1].split("/src/")[-1]
+        if short.startswith("/"):
+            short = "/".join(short.split("/")[-2:])
         rows.append({"function": f"{short}:{line}({func})", "calls": ncalls / runs,
                      "tottime_ms": 1e3 * tottime / runs, "cumtime_ms": 1e3 * cumtime / runs,
                      "tottime_share": ratio(tottime, total)})

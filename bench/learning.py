@@ -24,7 +24,7 @@ from transfer_learner.online import HybridLearner, KernelPA
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, profile, quantiles, ratio
+from bench.common import interleaved, profile, quantiles, ratio, time_calls
 from bench.data import BenchData
 
 PAPER_TRANSFER_MS = 360.0
@@ -226,7 +226,54 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
         "facade_speedup_vs_paper": ratio(PAPER_TRANSFER_MS, facade_ms),
         "goal_ms": GOAL_TRANSFER_MS,
         "goal_met": total <= GOAL_TRANSFER_MS,
+        "breakdown_us": transfer_breakdown(p),
         "profile": profile_transfer(p, labels, 20),
+    }
+
+
+def transfer_breakdown(p: Prepared, calls: int = 2000) -> dict[str, float]:
+    """Microseconds of the pieces of the transfer step, each timed alone (public APIs only).
+
+    One hybrid PA step = input validation + the active priors on the sample
+    (PriorBank.decision_row) + a kernel row against the stored samples + the learner's
+    own glue (scores, PA coefficients, storing), which is the remainder. Multi-KT = the
+    priors on the 12 first samples + their kernel matrix + fit_multikt (of which the λ
+    search is the part that optimize_lambda=False skips) + installing the models.
+    """
+    from transfer_learner.multikt import MultiKTConfig, fit_multikt
+    from transfer_learner.validation import as_vector
+
+    M = len(p.classes)
+    labels = [str(v) for v in p.data.new.y_train]
+    kernel = p.bank.groups[0].kernel
+    x = p.Zn[int(p.stream[-1])]
+    xsq = float(x @ x)
+    X12 = p.Zn[p.stream[:M]]
+    mid = p.Zn[p.stream[: p.stream.shape[0] // 2]]
+    mid_sq = np.einsum("ij,ij->i", mid, mid)
+    h = HybridLearner(p.bank)
+    for i in p.stream[:M]:
+        h.learn_one(p.Zn[i], labels[i])
+    h.lambdas()
+    cfg = h.config.multikt
+    Y = -np.ones((M, M)) + 2.0 * np.eye(M)
+    P = p.bank.decision_function(X12)
+    omega = kernel(X12)
+    eligible = p.bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
+    no_lambda = MultiKTConfig(**{**cfg.__dict__, "optimize_lambda": False})
+    few = max(50, calls // 20)
+    return {
+        "validate_input_us": 1e6 * time_calls(lambda: as_vector(x, "x", x.shape[0]), calls),
+        "prior_row_us": 1e6 * time_calls(lambda: p.bank.decision_row(x, xsq), calls),
+        "kernel_row_mid_stream_us": 1e6 * time_calls(
+            lambda: kernel.row(x, mid, xsq, mid_sq), calls),
+        "multikt_prior_outputs_us": 1e6 * time_calls(lambda: p.bank.decision_function(X12),
+                                                     few),
+        "multikt_kernel_matrix_us": 1e6 * time_calls(lambda: kernel(X12), few),
+        "fit_multikt_us": 1e6 * time_calls(
+            lambda: fit_multikt(omega, Y, P, h.C, cfg, eligible), few),
+        "fit_multikt_without_lambda_search_us": 1e6 * time_calls(
+            lambda: fit_multikt(omega, Y, P, h.C, no_lambda, eligible), few),
     }
 
 

@@ -93,6 +93,13 @@ def _first(model: LSSVMModel, k: int) -> PriorBank:
         model.classes[:k], None if auc is None else auc[:k], None if z is None else z[:k])])
 
 
+def _eligible(bank: PriorBank) -> int:
+    """Priors that pass the default reliability filter of Multi-KT."""
+    cfg = MultiKTConfig()
+    ok = bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
+    return bank.n_priors if ok is None else int(np.count_nonzero(ok))
+
+
 def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int | None
             ) -> tuple[HybridLearner, float]:
     """Multi-KT over the bank on the first sample of each new class; (learner, seconds)."""
@@ -150,8 +157,7 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
         g = bank.groups[0]
         row: dict[str, Any] = {
             "priors": k,
-            "eligible": int(np.sum(bank.eligible(0.8, 3.0) if bank.eligible(0.8, 3.0)
-                                   is not None else k)),
+            "eligible": _eligible(bank),
             "bank_mb": (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20,
         }
         floor = [0.0] * timing_repeats

@@ -203,6 +203,14 @@ def graph(domain: int) -> Iterator[Graph]:
             g.close()
 
 
+def reliable_qos(depth: int) -> Any:
+    """A RELIABLE keep-last profile (events, descriptors, the probe of the sensor stream)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    make: Any = QoSProfile
+    return make(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
 def pick_domain() -> int:
     """A ROS_DOMAIN_ID in 90-99 (varies with the process id, to dodge a concurrent run)."""
     return 90 + os.getpid() % 10
@@ -265,7 +273,6 @@ def _measure_stream(g: Graph, proc: subprocess.Popen[bytes], topic: str, nominal
     """Subscribe ``topic``, wait for data, then record a window with the publisher's CPU."""
     from biotac_driver_sim.qos import SENSOR_STREAM_QOS
     from rclpy.event_handler import SubscriptionEventCallbacks
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from tactile_interfaces.msg import BiotacAll
 
@@ -281,8 +288,7 @@ def _measure_stream(g: Graph, proc: subprocess.Popen[bytes], topic: str, nominal
             probe["incompatible_qos_events"] = int(info.total_count)
 
         psub = g.node.create_subscription(
-            BiotacAll, topic, on_probe, QoSProfile(depth=1000,
-                                                   reliability=ReliabilityPolicy.RELIABLE),
+            BiotacAll, topic, on_probe, reliable_qos(1000),
             event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible))
     try:
         g.spin_until(lambda: len(rec.stamp_ns) > 0, 60.0, f"first message on {topic}")
@@ -357,11 +363,10 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int) -> dict[str, 
     The simulator runs short trials (1 s slides, 0.3 s rest) at time_scale 1; the
     do-nothing sensor-QoS subscriber beside them is the CPU floor of reading the stream.
     """
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
 
-    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    reliable = reliable_qos(100)
     ends: dict[int, tuple[int, int, int]] = {}
     got: dict[str, dict[int, tuple[int, int]]] = {"shipped": {}, "grace_0": {}}
 
@@ -609,7 +614,7 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
 
     rclpy.init(domain_id=domain)
     try:
-        sim = BiotacSimNode()
+        sim: Any = BiotacSimNode()
         sched = sim._scheduler
         for name in ("rough ball", "spray", "soap", "apple") * 5:
             sched.request(name, 1)
@@ -625,8 +630,8 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
         total_us = 1e6 * (time.perf_counter() - t0) / ticks
         sim_prof = profile(lambda: sim._publish(sched.tick()), ticks, "biotac_driver_sim/")
         kept: list[Any] = []
-        sim._tactile_pub = Keep(sim._tactile_pub, kept)  # type: ignore[assignment]
-        sim._trial_pub = Keep(sim._trial_pub, kept)  # type: ignore[assignment]
+        sim._tactile_pub = Keep(sim._tactile_pub, kept)
+        sim._trial_pub = Keep(sim._trial_pub, kept)
         for _ in range(2 * ticks):
             sim._publish(sched.tick())
         sim.destroy_node()
@@ -647,7 +652,7 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
             return one
 
         n_frames = sum(1 for m in kept if not isinstance(m, ExplorationTrial))
-        feat = TextureFeaturesNode()
+        feat: Any = TextureFeaturesNode()
         step = feed(feat, kept)
         t0 = time.perf_counter()
         for _ in kept:

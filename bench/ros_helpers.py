@@ -88,6 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rate", type=float, default=100.0)
     args = parser.parse_args(argv)
     rclpy.init()
+    node: Any
     if args.mode == "trigger":
         node = _trigger()
     elif args.mode == "sink":

@@ -14,7 +14,7 @@ import json
 import time
 import zlib
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -118,6 +118,7 @@ class RunContext:
     protocol: Protocol
     cache_dir: Path | None
     progress: bool = True
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
 
 
 def _rep_streams(seed: int, dataset: str, rep: int) -> list[np.random.Generator]:
@@ -197,7 +198,7 @@ def run_curves(
     """
     if reps < 1:
         raise ProtocolError(f"reps must be >= 1, got {reps}")
-    config = LearnerConfig()
+    config = ctx.learner
     methods: tuple[MethodSpec, ...] = (
         *default_methods(config), *variants(spec.variant_names), *extra_methods
     )

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+from transfer_learner.learner import LearnerConfig
 from transfer_learner.online import HybridConfig
 
 from experiments.methods import PAPER_HYBRID, MethodSpec
@@ -50,7 +51,7 @@ def candidates() -> tuple[MethodSpec, ...]:
         "pa:radius0.5": replace(p, multikt=replace(p.multikt, radius=0.5)),
     }
     specs = [MethodSpec(k, "tuning candidate", v) for k, v in pa_step.items()]
-    for radius in (0.25, 0.5, 1.0):
+    for radius in (0.1, 0.25, 0.5, 1.0):
         for C in (None, 10.0, 30.0):
             for balance in (True, False):
                 tag = f"refit:r{radius}_C{'prior' if C is None else int(C)}" + (
@@ -83,18 +84,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results/tuning"))
     parser.add_argument("--runs", default="real,fig3a,real-negative,fig3c")
     parser.add_argument("--reps", type=int, default=None)
+    parser.add_argument("--selection", choices=["loo", "kfold"], default=None,
+                        help="prior (γ, C) selection rule (default: LearnerConfig's)")
+    parser.add_argument("--only", default="",
+                        help="comma-separated name prefixes of the candidates to run")
     args = parser.parse_args(argv)
     runs = [r for r in args.runs.split(",") if r]
     unknown = [r for r in runs if r not in CURVE_SPECS]
     if unknown:
         parser.error(f"unknown run(s) {unknown}; choose from {sorted(CURVE_SPECS)}")
+    learner = LearnerConfig()
+    if args.selection is not None:
+        learner = replace(learner, selection=args.selection)
     ctx = RunContext(out=args.out, seed=args.seed, protocol=Protocol(),
-                     cache_dir=args.out / "cache")
+                     cache_dir=args.out / "cache", learner=learner)
+    prefixes = tuple(p for p in args.only.split(",") if p)
+    chosen = tuple(c for c in candidates() if not prefixes or c.name.startswith(prefixes))
     args.out.mkdir(parents=True, exist_ok=True)
     summary: dict[str, list[dict[str, Any]]] = {}
     with threadpool_limits(limits=1):
         for run in runs:
-            result = run_named(run, ctx, args.reps, candidates(), variant_names=())
+            result = run_named(run, ctx, args.reps, chosen, variant_names=())
             (args.out / f"{run}.json").write_text(json.dumps(result, indent=1) + "\n")
             summary[run] = table(result)
             print(f"\n{run} (seed {args.seed}, {result['protocol']['reps']} reps, "

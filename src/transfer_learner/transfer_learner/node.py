@@ -296,6 +296,9 @@ class TransferLearnerNode(Node):
         except LearnerError as exc:
             self._last_error = f"descriptor {msg.trial_id}: {exc}"
             self.get_logger().warning(f"descriptor {msg.trial_id} refused: {exc}")
+        except Exception as exc:  # a bad message must not stop the node
+            self._last_error = f"descriptor {msg.trial_id}: internal error {exc!r}"
+            self.get_logger().error(self._last_error)
 
     def _publish_recognition(self, msg: TextureDescriptor, values: Any, names: list[str]) -> None:
         out = self._learner.classify(values, names)
