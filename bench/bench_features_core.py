@@ -6,7 +6,8 @@ and 2 sliding fingers, and divides the time per call by the number of fingers. T
 floor beside it is a textbook numpy Hjorth of PAC and the 19 electrodes (``np.var`` of
 the signal and its first and second differences), the least any Hjorth descriptor of
 the same window must compute. Reported per configuration: best wall-clock batch (the
-cost without interference), median batch, and mean CPU time.
+cost without interference), median batch, and mean CPU time; the goal is checked on
+the CPU time (the cost of the computation, whatever else runs on the machine).
 """
 
 from __future__ import annotations
@@ -90,10 +91,10 @@ def run(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
     floor = {r["fingers"]: r["best_ms"] for r in rows if r["config"].startswith("textbook")}
     for r in rows:
         r["over_floor"] = r["best_ms"] / floor[r["fingers"]]
-    default_best = max(r["best_ms"] for r in rows if r["config"] == "default")
+    default_cpu = max(r["cpu_ms"] for r in rows if r["config"] == "default")
     w1 = np.rint(rng.uniform(0, 4095, size=(frames, 1, 44)))
     return {"frames": frames, "trial_s": frames / FRAME_RATE_HZ, "reps": reps, "rows": rows,
-            "goal_ms": GOAL_MS, "goal_met": default_best <= GOAL_MS,
+            "goal_ms": GOAL_MS, "goal_met": default_cpu <= GOAL_MS,
             "profile_default_1_finger": profile(lambda: compute_descriptor(w1, DEFAULT_CONFIG),
                                                 100, "texture_features/")}
 
@@ -110,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {r['config']:24s} {r['fingers']} finger(s): {r['best_ms']:.3f} ms per trial "
               f"per finger (median wall {r['median_ms']:.3f}, CPU {r['cpu_ms']:.3f}; "
               f"{r['over_floor']:.1f}x the floor)")
-    print(f"goal <= {GOAL_MS} ms for the default set: {'met' if res['goal_met'] else 'NOT met'}")
+    print(f"goal <= {GOAL_MS} ms CPU for the default set: "
+          f"{'met' if res['goal_met'] else 'NOT met'}")
     return 0 if res["goal_met"] else 1
 
 

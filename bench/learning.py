@@ -12,7 +12,8 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -169,6 +170,7 @@ def _final_accuracy(p: Prepared) -> dict[str, float]:
 def _transfer_once(p: Prepared, labels: list[str]) -> dict[str, float]:
     """One transfer step: 12 first samples, Multi-KT, updates to t = 10; segment times (s)."""
     M = len(p.classes)
+    c0 = time.process_time()
     t0 = time.perf_counter()
     h = HybridLearner(p.bank)
     for i in p.stream[:M]:
@@ -179,7 +181,8 @@ def _transfer_once(p: Prepared, labels: list[str]) -> dict[str, float]:
     for i in p.stream[M:]:
         h.learn_one(p.Zn[i], labels[i])
     t3 = time.perf_counter()
-    return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1, "updates": t3 - t2}
+    return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1, "updates": t3 - t2,
+            "cpu": time.process_time() - c0}
 
 
 def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
@@ -227,6 +230,7 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
         "goal_ms": GOAL_TRANSFER_MS,
         "goal_met": total <= GOAL_TRANSFER_MS,
         "breakdown_us": transfer_breakdown(p),
+        "lambda_iterations": lambda_iterations(p),
         "profile": profile_transfer(p, labels, 20),
     }
 
@@ -240,7 +244,7 @@ def transfer_breakdown(p: Prepared, calls: int = 2000) -> dict[str, float]:
     priors on the 12 first samples + their kernel matrix + fit_multikt (of which the λ
     search is the part that optimize_lambda=False skips) + installing the models.
     """
-    from transfer_learner.multikt import MultiKTConfig, fit_multikt
+    from transfer_learner.multikt import fit_multikt
     from transfer_learner.validation import as_vector
 
     M = len(p.classes)
@@ -260,7 +264,7 @@ def transfer_breakdown(p: Prepared, calls: int = 2000) -> dict[str, float]:
     P = p.bank.decision_function(X12)
     omega = kernel(X12)
     eligible = p.bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
-    no_lambda = MultiKTConfig(**{**cfg.__dict__, "optimize_lambda": False})
+    no_lambda = replace(cfg, optimize_lambda=False)
     few = max(50, calls // 20)
     return {
         "validate_input_us": 1e6 * time_calls(lambda: as_vector(x, "x", x.shape[0]), calls),
@@ -275,6 +279,42 @@ def transfer_breakdown(p: Prepared, calls: int = 2000) -> dict[str, float]:
         "fit_multikt_without_lambda_search_us": 1e6 * time_calls(
             lambda: fit_multikt(omega, Y, P, h.C, no_lambda, eligible), few),
     }
+
+
+def lambda_iterations(p: Prepared, draws: int = 10,
+                      max_iters: tuple[int, ...] = (50, 20, 10)) -> list[dict[str, float]]:
+    """Cost and effect of the λ search's iteration budget, on the same task draws.
+
+    For each ``max_iter``: fit_multikt time on the 12 first samples, the summed LOO
+    hinge loss it reaches, and the test accuracy of the hybrid learner at t = 1.
+    """
+    from transfer_learner.multikt import fit_multikt
+    from transfer_learner.online import HybridConfig
+
+    M = len(p.classes)
+    y = p.data.new.y_train
+    rng = np.random.default_rng(5)
+    firsts = [[int(rng.choice(np.flatnonzero(y == c))) for c in p.classes] for _ in range(draws)]
+    base = HybridLearner(p.bank)
+    kernel = p.bank.groups[0].kernel
+    Y = 2.0 * np.eye(M) - 1.0  # sample j is the first of class j
+    rows = []
+    for max_iter in max_iters:
+        cfg = replace(base.config.multikt, max_iter=max_iter)
+        eligible = p.bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
+        loss, acc, secs = [], [], []
+        for idx in firsts:
+            X = p.Zn[idx]
+            args = (kernel(X), Y, p.bank.decision_function(X), base.C, cfg, eligible)
+            loss.append(float(fit_multikt(*args).loo_loss.sum()))
+            secs.append(time_calls(partial(fit_multikt, *args), 30))
+            h = HybridLearner(p.bank, HybridConfig(multikt=cfg))
+            for i in idx:
+                h.learn_one(p.Zn[i], str(y[i]))
+            acc.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == p.data.new.y_test)))
+        rows.append({"max_iter": float(max_iter), "fit_multikt_ms": 1e3 * float(np.median(secs)),
+                     "loo_loss": float(np.mean(loss)), "accuracy_t1": float(np.mean(acc))})
+    return rows
 
 
 def profile_transfer(p: Prepared, labels: list[str], runs: int) -> dict[str, Any]:

@@ -123,11 +123,15 @@ def summary_rows(r: dict[str, Any]) -> list[list[str]]:
     fc = r.get("features_core")
     if fc:
         d = [x for x in fc["rows"] if x["config"] == "default"]
-        worst = max(d, key=lambda x: x["best_ms"])
+        worst = max(d, key=lambda x: x["cpu_ms"])
+        floor = next(x for x in fc["rows"] if x["config"].startswith("textbook")
+                     and x["fingers"] == worst["fingers"])
         rows.append(["Descriptor core, 8 s trial (AC4)", "≤ 1 ms per trial per finger",
-                     f"{num(worst['best_ms'])} ms ({worst['fingers']} finger, default blocks)",
-                     "textbook numpy Hjorth of PAC + electrodes",
-                     f"{num(worst['over_floor'])}× the floor", verdict(fc["goal_met"])])
+                     f"{num(worst['cpu_ms'])} ms CPU (best wall batch {num(worst['best_ms'])} "
+                     f"ms; {worst['fingers']} finger, default blocks)",
+                     f"textbook numpy Hjorth of PAC + electrodes: {num(floor['cpu_ms'])} ms",
+                     f"{num(worst['cpu_ms'] / floor['cpu_ms'])}× the floor",
+                     verdict(fc["goal_met"])])
     ou = r.get("online_update")
     if ou:
         sgd = ou["sklearn_sgd_partial_fit"]["median_of_repeat_medians_us"]
@@ -223,7 +227,7 @@ def summary_rows(r: dict[str, Any]) -> list[list[str]]:
 
 
 def summary(r: dict[str, Any]) -> str:
-    return table(["Figure", "Goal", "Measured", "Peer / floor (same run)", "Ratio", "Goal"],
+    return table(["Figure", "Goal", "Measured", "Peer / floor (same run)", "Ratio", "Verdict"],
                  summary_rows(r))
 
 
@@ -318,11 +322,14 @@ def features(r: dict[str, Any]) -> str:
     if miss:
         return miss
     fc = r["features_core"]
-    rows = [[x["config"], str(x["fingers"]), num(x["best_ms"]), num(x["median_ms"]),
-             num(x["cpu_ms"]), f"{num(x['over_floor'])}×"] for x in fc["rows"]]
+    floor = {x["fingers"]: x for x in fc["rows"] if x["config"].startswith("textbook")}
+    rows = [[x["config"], str(x["fingers"]), num(x["cpu_ms"]), num(x["best_ms"]),
+             num(x["median_ms"]), f"{num(x['cpu_ms'] / floor[x['fingers']]['cpu_ms'])}×"]
+            for x in fc["rows"]]
     out = (f"{fc['frames']} frames ({num(fc['trial_s'])} s), {fc['reps']} calls per row in "
-           "batches of 10; ms per trial per finger.\n\n" + table(
-               ["blocks", "fingers", "best batch", "median batch", "CPU", "over the floor"], rows))
+           "batches of 10; ms per trial per finger. The goal is checked on the CPU time.\n\n"
+           + table(["blocks", "fingers", "CPU", "best wall batch", "median wall batch",
+                    "CPU over the floor"], rows))
     out += "\n\nDefault blocks, 1 finger: " + _profile_table(
         fc.get("profile_default_1_finger"), "top_tottime", 8)
     return out
@@ -399,6 +406,7 @@ def transfer(r: dict[str, Any]) -> str:
     rows = [["library (HybridLearner.learn_one × 120)", num(ts["core_ms"]["median"]),
              num(ts["core_ms"]["p10"]), num(ts["core_ms"]["p90"]),
              f"{num(ts['speedup_vs_paper'])}×"],
+            ["library, process CPU time", num(seg.get("cpu")), "", "", ""],
             ["façade (TransferLearner.add_sample × 120: standardise, predict, learn)",
              num(ts["facade_add_sample_ms"]["median"]), num(ts["facade_add_sample_ms"]["p10"]),
              num(ts["facade_add_sample_ms"]["p90"]), f"{num(ts['facade_speedup_vs_paper'])}×"]]
@@ -408,6 +416,39 @@ def transfer(r: dict[str, Any]) -> str:
     out += ("\n\nLibrary path, median of each segment: "
             f"first sample of each class {num(seg['first_samples'])} ms, Multi-KT "
             f"{num(seg['multikt'])} ms, 108 PA updates {num(seg['updates'])} ms.")
+    b = ts.get("breakdown_us")
+    if b:
+        glue = ts["core_segments_median_ms"]["updates"] * 1e3 / 108 - (
+            b["validate_input_us"] + b["prior_row_us"] + b["kernel_row_mid_stream_us"])
+        install = seg["multikt"] * 1e3 - (b["fit_multikt_us"] + b["multikt_prior_outputs_us"]
+                                          + b["multikt_kernel_matrix_us"])
+        rows = [
+            ["one PA update (108 per step)", "input validation (as_vector)",
+             num(b["validate_input_us"])],
+            ["", "the 10 priors on the sample (PriorBank.decision_row)", num(b["prior_row_us"])],
+            ["", "kernel row against the stored samples (mid-stream)",
+             num(b["kernel_row_mid_stream_us"])],
+            ["", "the learner's own glue (remainder: scores, PA coefficients, storing)",
+             num(glue)],
+            ["Multi-KT (once)", "priors on the 12 first samples",
+             num(b["multikt_prior_outputs_us"])],
+            ["", "their kernel matrix", num(b["multikt_kernel_matrix_us"])],
+            ["", "fit_multikt without the λ search",
+             num(b["fit_multikt_without_lambda_search_us"])],
+            ["", "the λ search (projected subgradient)",
+             num(b["fit_multikt_us"] - b["fit_multikt_without_lambda_search_us"])],
+            ["", "installing the class models (remainder)", num(install)]]
+        out += ("\n\nEach piece timed alone with the public APIs (µs; remainders are the "
+                "segment median minus the timed pieces):\n\n" + table(["segment", "piece", "µs"],
+                                                                        rows))
+    it = ts.get("lambda_iterations")
+    if it:
+        rows = [[num(x["max_iter"]), num(x["fit_multikt_ms"]), num(x["loo_loss"], 5),
+                 pct(x["accuracy_t1"])] for x in it]
+        out += ("\n\nThe λ search's iteration budget (MultiKTConfig.max_iter; default 50), on "
+                "the same 10 draws of the first samples: fit_multikt time, summed LOO hinge "
+                "loss reached, test accuracy at t = 1.\n\n" + table(
+                    ["max_iter", "fit_multikt ms", "LOO loss", "accuracy t = 1"], rows))
     prof = ts.get("profile")
     if prof:
         out += "\n\nWhere the time goes (own time): " + _profile_table(prof, "top_tottime", 12)
@@ -512,6 +553,25 @@ def learner_ros(r: dict[str, Any]) -> str:
             f"{num(le['rss_mb']['learner_10_priors'])} MB with 10 priors, bare Trigger node "
             f"{num(le['rss_mb']['floor_trigger_node'])} MB.\n\n"
             + table(["call", "p50", "p90", "p99"], rows))
+    h = _get(r, "ros", "node_profiles", "learner_classify_handler")
+    le = _get(r, "ros", "learner")
+    if h and le and "classify_ms" in le:
+        rest = (le["classify_ms"]["median"] - le["trigger_floor_ms"]["median"]
+                - h["handler_ms"]["median"])
+        parts.append(
+            f"The node's classify handler called directly in-process (lock, conversion, "
+            f"library, response fields; no transport): p50 {num(h['handler_ms']['median'])} ms, "
+            f"p99 {num(h['handler_ms']['p99'])} ms; building the request message "
+            f"{num(h['build_request_ms'])} ms. So of the classify p50, the Trigger floor "
+            f"is {num(le['trigger_floor_ms']['median'])} ms, the handler "
+            f"{num(h['handler_ms']['median'])} ms, and {num(rest)} ms is left for moving the "
+            "larger messages and the learner node's busier executor (not decomposed "
+            "further).\n\n" + _profile_table(h["profile"], "top_tottime", 8))
+    imp = _get(r, "ros", "import_rss_mb")
+    if imp:
+        parts.append("RSS of a fresh Python process after imports (MB), for where node memory "
+                     "goes:\n\n" + table(["imports", "RSS MB"],
+                                          [[k, num(v)] for k, v in imp.items()]))
     return "\n\n".join(parts)
 
 
@@ -537,3 +597,17 @@ def render(results: dict[str, Any]) -> str:
             return f"*Block {name} could not be rendered: {type(exc).__name__}: {exc}*"
 
     return re.sub(r"\{\{(\w+)\}\}", fill, text)
+
+
+def main() -> int:
+    """Re-render docs/performance.md from results/bench.json (after editing the template)."""
+    import json
+
+    results = json.loads((ROOT / "results" / "bench.json").read_text())
+    (ROOT / "docs" / "performance.md").write_text(render(results))
+    print("wrote docs/performance.md")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from bench import BLAS_THREADS_FROM_USER
-from bench.common import ROOT, cpu_seconds, quantiles, ratio, rss_mb
+from bench.common import ROOT, cpu_seconds, profile, quantiles, ratio, rss_mb
 from bench.learning import Prepared
 
 FRAME_NS = 10_000_000
@@ -587,7 +587,7 @@ def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
     return info
 
 
-def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
+def node_profiles(domain: int, ticks: int, p: Prepared | None = None) -> dict[str, Any]:
     """cProfile of the simulator's and the feature node's per-frame work, in this process.
 
     The node classes are built on this process's default rclpy context (a private
@@ -599,7 +599,6 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
     from biotac_driver_sim.node import BiotacSimNode
     from texture_features.node import TextureFeaturesNode
 
-    from bench.common import profile
     from tactile_interfaces.msg import ExplorationTrial
 
     class Keep:
@@ -663,6 +662,7 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
         feat = TextureFeaturesNode()
         feat_prof = profile(feed(feat, kept), len(kept), "texture_features/")
         feat.destroy_node()
+        learner = _classify_handler(p) if p is not None else None
     finally:
         gc.unfreeze()
         rclpy.try_shutdown()
@@ -672,7 +672,67 @@ def node_profiles(domain: int, ticks: int) -> dict[str, Any]:
         "feature_node": {"frames": n_frames, "trial_events": len(kept) - n_frames,
                          "descriptors": descriptors, "us_per_frame": feat_us,
                          "profile": feat_prof},
+        "learner_classify_handler": learner,
     }
+
+
+def _classify_handler(p: Prepared, calls: int = 300) -> dict[str, Any]:
+    """The learner node's classify handler called directly (no transport), after the stream."""
+    from transfer_learner.node import TransferLearnerNode
+
+    from tactile_interfaces.srv import Classify
+
+    node: Any = TransferLearnerNode()
+    try:
+        names = list(p.data.names)
+        lib = node._learner
+        lib.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
+                         names=names)
+        lib.reset_task("hybrid")
+        for i in p.stream:
+            lib.add_sample(p.data.new.X_train[i], str(p.data.new.y_train[i]), names)
+        serve = node._guard(node._classify, Classify.Response)
+        X = p.data.new.X_test
+        reqs = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=names)
+                for i in range(calls)]
+        times = []
+        for req in reqs:
+            t0 = time.perf_counter()
+            res = serve(req, Classify.Response())
+            times.append(1e3 * (time.perf_counter() - t0))
+            if not res.success:
+                raise RuntimeError(f"classify handler failed: {res.message}")
+        t0 = time.perf_counter()
+        for i in range(calls):
+            Classify.Request(values=X[i % X.shape[0]].tolist(), names=names)
+        build_ms = 1e3 * (time.perf_counter() - t0) / calls
+        return {"handler_ms": quantiles(times), "build_request_ms": build_ms,
+                "profile": profile(lambda: serve(reqs[0], Classify.Response()), calls,
+                                   "transfer_learner/")}
+    finally:
+        node.destroy_node()
+
+
+IMPORT_SETS: tuple[tuple[str, str], ...] = (
+    ("rclpy", "import rclpy"),
+    ("rclpy + numpy", "import rclpy, numpy"),
+    ("rclpy + numpy + scipy.optimize", "import rclpy, numpy, scipy.optimize"),
+    ("rclpy + numpy + scipy.stats", "import rclpy, numpy, scipy.stats"),
+    ("transfer_learner.node (all the learner node imports)",
+     "import rclpy, transfer_learner.node"),
+)
+
+
+def import_rss() -> dict[str, float]:
+    """RSS (MB) of a fresh Python process after each set of imports: where node memory goes."""
+    out = {}
+    for label, stmt in IMPORT_SETS:
+        code = (f"{stmt}\nfrom pathlib import Path\nprint(next(l.split()[1] for l in "
+                "Path('/proc/self/status').read_text().splitlines() if l.startswith('VmRSS')))")
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=60, check=True, cwd=ROOT)
+        out[label] = int(res.stdout.strip()) / 1024.0
+    return out
 
 
 def in_process_memory(big: Any) -> dict[str, Any]:
@@ -689,12 +749,13 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
     out: dict[str, Any] = {"domain_id": domain}
     parts: list[tuple[str, Callable[[Graph], dict[str, Any]]]] = [
         ("learner", lambda g: learner_round_trips(g, p, calls, big)),
-        ("learner_blas1", lambda g: learner_round_trips(g, p, calls, None, "1")),
         ("stream", lambda g: simulator_stream(g, window)),
         ("time_scale", lambda g: time_scale_sweep(g, SCALES, 3.0 if quick else 4.0)),
         ("descriptors", lambda g: descriptor_latency(g, 30.0 if quick else 45.0,
                                                      6 if quick else 15)),
     ]
+    if BLAS_THREADS_FROM_USER != "1":  # also measure the node as scripts/env.sh would run it
+        parts.insert(1, ("learner_blas1", lambda g: learner_round_trips(g, p, calls, None, "1")))
     with graph(domain) as g:
         for name, fn in parts:
             t = time.monotonic()
@@ -703,9 +764,10 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
             except (RuntimeError, TimeoutError, OSError) as exc:
                 out[name] = {"error": f"{type(exc).__name__}: {exc}"}
             out[name]["seconds"] = time.monotonic() - t
+    out["import_rss_mb"] = import_rss()
     t = time.monotonic()
     try:
-        out["node_profiles"] = node_profiles(domain, 300 if quick else 1000)
+        out["node_profiles"] = node_profiles(domain, 300 if quick else 1000, p)
     except (RuntimeError, OSError) as exc:
         out["node_profiles"] = {"error": f"{type(exc).__name__}: {exc}"}
     out["node_profiles"]["seconds"] = time.monotonic() - t

@@ -127,8 +127,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     merged["environment"] = env
     merged["meta"] = {"started_utc": started.isoformat(timespec="seconds"),
                       "seconds": time.monotonic() - t0, "quick": args.quick,
-                      "sections_run": list(sections), "command": "python -m bench.run_all "
-                      + " ".join(argv if argv is not None else sys.argv[1:])}
+                      "sections_run": list(sections), "command": " ".join(
+                          ["python -m bench.run_all", *(argv if argv is not None
+                                                        else sys.argv[1:])])}
     merged = _json_safe(merged)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(merged, indent=1) + "\n")

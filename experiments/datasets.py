@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import texture_features.descriptors as descriptors_module
-from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.layout import finger_index
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.synthesis import generate_trial
@@ -28,6 +27,7 @@ from texture_features.dataset import RealDataset, default_dataset_path
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, descriptor_names
 from texture_features.trial import TrialWindow
 
+from biotac_driver_sim.config import SynthesisConfig
 from experiments.errors import DatasetMissingError, ProtocolError
 
 FloatArray = NDArray[np.float64]
@@ -142,11 +142,11 @@ def real_dataset_path() -> Path:
     return path
 
 
-def _cache_key(path: Path, config: DescriptorConfig) -> str:
-    """Hash of what the real descriptors depend on: data file, descriptor config and code."""
+def _cache_key(path: Path, config: DescriptorConfig, max_per_label: int | None) -> str:
+    """Hash of what the real descriptors depend on: data file, subset, config and code."""
     st = path.stat()
     h = hashlib.sha256()
-    h.update(repr(config).encode())
+    h.update(repr((config, max_per_label)).encode())
     h.update(f"{path.resolve()}:{st.st_size}:{st.st_mtime_ns}".encode())
     h.update(inspect.getsource(descriptors_module).encode())
     return h.hexdigest()[:20]
@@ -173,8 +173,8 @@ def real_set(
 ) -> DescriptorSet:
     """Descriptors of the real dataset's trials (the first ``max_per_label`` per material).
 
-    ``cache_dir`` (full dataset only) keeps the matrix in ``real_<hash>.npz`` there; a
-    missing, stale or unreadable cache file is simply recomputed.
+    ``cache_dir`` keeps the matrix in ``real_<hash>.npz`` there; a missing, stale or
+    unreadable cache file is simply recomputed.
     """
     src = path if path is not None else real_dataset_path()
     if not src.is_file():
@@ -182,17 +182,20 @@ def real_set(
     if max_per_label is not None and max_per_label < 1:
         raise ProtocolError(f"max_per_label must be None or >= 1, got {max_per_label}")
     mem_key = (str(src.resolve()), max_per_label, config)
-    if mem_key in _REAL_CACHE:
-        return _REAL_CACHE[mem_key]
     names = descriptor_names(config)
     cache_file: Path | None = None
-    if cache_dir is not None and max_per_label is None:
-        cache_file = cache_dir / f"real_{_cache_key(src, config)}.npz"
-        if cache_file.is_file():
-            hit = _load_cached(cache_file, len(names))
-            if hit is not None:
-                _REAL_CACHE[mem_key] = hit
-                return hit
+    if cache_dir is not None:
+        cache_file = cache_dir / f"real_{_cache_key(src, config, max_per_label)}.npz"
+    if mem_key in _REAL_CACHE:
+        out = _REAL_CACHE[mem_key]
+        if cache_file is not None and not cache_file.is_file():
+            _save_cached(cache_file, out)
+        return out
+    if cache_file is not None and cache_file.is_file():
+        hit = _load_cached(cache_file, len(names))
+        if hit is not None:
+            _REAL_CACHE[mem_key] = hit
+            return hit
     data = RealDataset.load(src)
     all_labels = data.labels
     chosen: list[int] = []
@@ -205,10 +208,15 @@ def real_set(
     labels = tuple(all_labels[i] for i in chosen)
     out = DescriptorSet(X, labels, names, str(src))
     if cache_file is not None:
-        cache_file.parent.mkdir(parents=True, exist_ok=True)
-        tmp = cache_file.with_suffix(".tmp.npz")
-        np.savez(tmp, X=X, labels=np.asarray(labels, dtype=np.str_),
-                 names=np.asarray(names, dtype=np.str_))
-        tmp.replace(cache_file)
+        _save_cached(cache_file, out)
     _REAL_CACHE[mem_key] = out
     return out
+
+
+def _save_cached(file: Path, data: DescriptorSet) -> None:
+    """Write the matrix atomically (no pickle: plain arrays of floats and strings)."""
+    file.parent.mkdir(parents=True, exist_ok=True)
+    tmp = file.with_name(file.stem + ".tmp.npz")
+    np.savez(tmp, X=data.X, labels=np.asarray(data.labels, dtype=np.str_),
+             names=np.asarray(data.names, dtype=np.str_))
+    tmp.replace(file)

@@ -52,7 +52,7 @@ PAPER_HYBRID = HybridConfig(
     multikt=MultiKTConfig(radius=1.0),
 )
 """The paper's hybrid: Multi-KT on the first sample of each class, then PA-I steps on
-x' = (φ(x), σ(x)) with weight 1 on every σ feature and η = 1 (method.md section 3);
+x' = (phi(x), sigma(x)) with weight 1 on every sigma feature and eta = 1 (method.md section 3);
 the library's negative-transfer guard stays on, as in every hybrid here."""
 
 
@@ -72,11 +72,13 @@ def _variants() -> dict[str, MethodSpec]:
     no_guard = replace(p.multikt, min_prior_auc=None, min_prior_z=None)
     dflt = LearnerConfig().hybrid
     specs = [
-        MethodSpec("paper", "the paper's hybrid: Multi-KT once, then PA-I steps, σ weights 1", p),
-        MethodSpec("paper_sigma_lambda", "paper, σ weights initialised to λ (method.md choice)",
+        MethodSpec("paper", "the paper's hybrid: Multi-KT once, then PA-I steps, "
+                   "sigma weights 1", p),
+        MethodSpec("paper_sigma_lambda",
+                   "paper, sigma weights initialised to lambda (method.md choice)",
                    replace(p, sigma_init="lambda")),
         MethodSpec("paper_sigma_zeros_s0.1",
-                   "paper, σ weights 0 and σ scale 0.1 (PA learns the σ part)",
+                   "paper, sigma weights 0 and sigma scale 0.1 (PA learns the sigma part)",
                    replace(p, sigma_init="zeros", sigma_scale=0.1)),
         MethodSpec("paper_crammer", "paper with Crammer's multiclass PA instead of one-vs-all",
                    replace(p, multiclass="crammer")),
@@ -85,14 +87,14 @@ def _variants() -> dict[str, MethodSpec]:
         MethodSpec("refit_each_sample",
                    "paper, Multi-KT re-run on all samples so far before each use (no PA steps)",
                    replace(p, refit_each_sample=True)),
-        MethodSpec("refit_radius0.5", "refit_each_sample with the λ ball radius 0.5",
+        MethodSpec("refit_radius0.5", "refit_each_sample with the lambda ball radius 0.5",
                    replace(p, refit_each_sample=True,
                            multikt=replace(p.multikt, radius=0.5))),
         MethodSpec("default_no_guard", "the library default hybrid without the guard",
                    replace(dflt, multikt=replace(dflt.multikt, min_prior_auc=None,
                                                  min_prior_z=None))),
         MethodSpec("batch_lssvm",
-                   "batch reference without transfer: class-balanced LS-SVM (λ = 0) on all "
+                   "batch reference without transfer: class-balanced LS-SVM (lambda = 0) on all "
                    "samples so far, the priors' kernel and C",
                    replace(p, refit_each_sample=True, sigma_init="zeros",
                            multikt=replace(p.multikt, optimize_lambda=False))),

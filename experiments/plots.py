@@ -10,8 +10,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402 -- the backend must be chosen first
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 PAPER_MARKERS: dict[str, tuple[float, float]] = {"fig3a": (0.97, 1.00), "fig3b": (0.94, 1.00)}
 """The paper's hybrid accuracy (t = 1, t = 10) on its own robot data, for orientation."""

@@ -37,7 +37,7 @@ class ProgressBar:
 
     def _line(self) -> str:
         frac = self.done / self.total
-        filled = int(round(frac * self.width))
+        filled = round(frac * self.width)
         bar = "#" * filled + "-" * (self.width - filled)
         elapsed = time.perf_counter() - self._start
         eta = elapsed / frac - elapsed if self.done else float("nan")
@@ -57,7 +57,7 @@ class ProgressBar:
             self.stream.flush()
             return
         tenth = (10 * self.done) // self.total
-        if tenth != self._last_tenth:
+        if tenth > max(self._last_tenth, 0):
             self._last_tenth = tenth
             self.stream.write(self._line() + "\n")
             self.stream.flush()

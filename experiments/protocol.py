@@ -7,12 +7,10 @@ after each round every learner is scored on all M x ``n_new_test`` test trials. 
 learners of one repetition see the same splits and the same order.
 
 Prior training is the learner façade's own (:meth:`TransferLearner.prepare_priors`:
-standardisation with the prior training statistics, LS-SVM with (γ, C) chosen by
+standardisation with the prior training statistics, LS-SVM with (gamma, C) chosen by
 the façade's selection rule); the task learners are built as
 :meth:`TransferLearner.reset_task` builds them.
 """
-
-# ruff: noqa: N803, N806 -- X and Z are sample matrices, as in docs/method.md
 
 from __future__ import annotations
 
@@ -103,7 +101,8 @@ def draw_split(
         idx = rng.permutation(data.indices(c))
         if idx.size < protocol.per_prior:
             raise ProtocolError(
-                f"prior texture {c!r} has {idx.size} trials, the protocol needs {protocol.per_prior}"
+                f"prior texture {c!r} has {idx.size} trials, the protocol needs "
+                f"{protocol.per_prior}"
             )
         ptr.extend(idx[: protocol.n_prior_train].tolist())
         pte.extend(idx[protocol.n_prior_train : protocol.per_prior].tolist())

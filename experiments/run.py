@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+from threadpoolctl import threadpool_limits
 
 from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
 from experiments.plots import confusion_figure, curve_figure

@@ -8,8 +8,6 @@ dissimilar to the priors when, in the confusion matrix, no prior trial is assign
 to it and none of its trials is assigned to a prior.
 """
 
-# ruff: noqa: N803, N806 -- X is the sample matrix, as in docs/method.md
-
 from __future__ import annotations
 
 from collections.abc import Sequence

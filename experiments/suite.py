@@ -6,8 +6,6 @@ Every repetition draws its textures, splits and presentation order from
 the three real-data runs share their texture draws repetition by repetition.
 """
 
-# ruff: noqa: RUF001, RUF002 -- Greek and ± in the protocol texts
-
 from __future__ import annotations
 
 import json
@@ -171,8 +169,10 @@ def _goals(name: str, hybrid: FloatArray, pa: FloatArray) -> list[dict[str, Any]
                       diff[0] >= 0.05)]
     elif name == "fig3c":
         worst = float(np.abs(diff).max())
-        out.append(_goal("hybrid within 2 points of no-transfer at every t", worst,
-                         worst <= 0.02))
+        out += [_goal("hybrid within 2 points of no-transfer at every t (max |difference|)",
+                      worst, worst <= 0.02),
+                _goal("hybrid never more than 2 points below no-transfer", diff.min(),
+                      diff.min() >= -0.02)]
     return out
 
 

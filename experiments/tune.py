@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+from threadpoolctl import threadpool_limits
 from transfer_learner.learner import LearnerConfig
 from transfer_learner.online import HybridConfig
 
@@ -85,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--runs", default="real,fig3a,real-negative,fig3c")
     parser.add_argument("--reps", type=int, default=None)
     parser.add_argument("--selection", choices=["loo", "kfold"], default=None,
-                        help="prior (γ, C) selection rule (default: LearnerConfig's)")
+                        help="prior (gamma, C) selection rule (default: LearnerConfig's)")
     parser.add_argument("--only", default="",
                         help="comma-separated name prefixes of the candidates to run")
     args = parser.parse_args(argv)

@@ -60,7 +60,13 @@ class LearnerConfig:
     n_folds: int = 5
     seed: int = 0
     method: Method = "hybrid"
-    hybrid: HybridConfig = field(default_factory=HybridConfig)
+    # Chosen by the experiments (docs/results.md): Multi-KT re-run on all samples before
+    # each use, λ in the ball of radius 0.25; HybridConfig() itself stays the paper's.
+    hybrid: HybridConfig = field(
+        default_factory=lambda: HybridConfig(
+            refit_each_sample=True, multikt=MultiKTConfig(radius=0.25)
+        )
+    )
     pa: PAConfig = field(default_factory=PAConfig)
     unknown_threshold: float = 0.0
     confidence_temperature: float = 1.0
