@@ -21,10 +21,16 @@ from threadpoolctl import threadpool_limits
 from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
 from experiments.plots import confusion_figure, curve_figure
 from experiments.protocol import Protocol
-from experiments.suite import CURVE_SPECS, EXPERIMENTS, RunContext, run_named
+from experiments.suite import (
+    CURVE_SPECS,
+    EXPERIMENTS,
+    FIG4_DEFAULT_REPS,
+    RunContext,
+    run_named,
+)
 
-PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "refit_each_sample", "batch_lssvm",
-                                     "paper_no_guard", "default_no_guard",
+PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "paper_sigma_zeros_s0.1", "refit_each_sample",
+                                     "batch_lssvm", "paper_no_guard", "default_no_guard",
                                      "no_transfer_true_kernel")
 
 
@@ -98,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--reps", type=int, default=None,
                         help="repetitions (default per run: "
                         + ", ".join(f"{k} {v.default_reps}" for k, v in CURVE_SPECS.items())
-                        + ", fig4 10)")
+                        + f", fig4 {FIG4_DEFAULT_REPS})")
     parser.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
     parser.add_argument("--trials", type=_trials, default=Protocol(),
                         metavar="PT,PE,NT,NE",

@@ -54,7 +54,7 @@ PAPER_NUMBERS: dict[str, str] = {
     "fig4": "dissimilar: spray, metal ruler, pine-apple ball, string ball",
 }
 
-FIG4_DEFAULT_REPS = 10
+FIG4_DEFAULT_REPS = 20
 
 
 @dataclass(frozen=True)
@@ -77,12 +77,12 @@ ALL_VARIANTS: tuple[str, ...] = (
 CURVE_SPECS: dict[str, CurveSpec] = {
     s.name: s
     for s in (
-        CurveSpec("fig3a", "simulator", 10, 20, ALL_VARIANTS,
+        CurveSpec("fig3a", "simulator", 10, 50, ALL_VARIANTS,
                   description="simulator, the 10 prior objects, the 12 new objects"),
         CurveSpec("fig3b", "simulator", 5, 50,
                   ("paper", "refit_each_sample", "batch_lssvm"),
                   description="simulator, 5 random priors of the 10, the 12 new objects"),
-        CurveSpec("fig3c", "simulator", 10, 20,
+        CurveSpec("fig3c", "simulator", 10, 50,
                   ("paper", "paper_no_guard", "refit_each_sample", "default_no_guard",
                    "batch_lssvm"),
                   description="simulator, the 10 priors, the new objects dissimilar to them "

@@ -41,7 +41,11 @@ class RosClient:
             if time.monotonic() > deadline:
                 raise TimeoutError(f"service {name} did not appear within {timeout_s} s")
         future = client.call_async(srv_type.Request(**fields))
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        deadline = time.monotonic() + timeout_s
+        # spin_once, not spin_until_future_complete: the latter leaves a task behind per
+        # call in this rclpy (ros2/rclpy#1374) and slows every later call.
+        while not future.done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
         if not future.done():
             raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
         return future.result()

@@ -166,18 +166,19 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     replay_desc = {d.trial_id: d for d in descriptors[len(descriptors) - len(again):]}
     complete = [i for i in truth
                 if live_desc[i].missing_fraction == 0 == replay_desc[i].missing_fraction]
-    assert len(complete) >= 0.5 * len(truth)
+    assert len(complete) >= 0.5 * len(truth), f"only {len(complete)} complete trials"
     for i in complete:
-        assert np.array_equal(replay_desc[i].values, live_desc[i].values)
+        assert np.array_equal(replay_desc[i].values, live_desc[i].values), f"trial {i}"
         assert again[i].label == live[i].label
         assert np.allclose(again[i].scores, live[i].scores, rtol=0, atol=1e-9)
-    assert np.mean([again[i].label == live[i].label for i in truth]) >= 0.9
+    agree = np.mean([again[i].label == live[i].label for i in truth])
+    assert agree >= 0.9, f"replay agrees on {agree:.0%} of the labels"
 
     # The offline reader on the recorded bag gives the live node's descriptors (1e-9).
     from texture_features.assembler import AssemblerConfig
     from texture_features.bag_source import read_bag_trials
 
-    offline, _ = read_bag_trials(bag, assembler_config=AssemblerConfig(grace_s=0.05))
+    offline, _ = read_bag_trials(bag, assembler_config=AssemblerConfig(grace_s=0.01))
     by_id = {t.trial_id: t for t in offline}
     for i in complete:
         assert np.allclose(by_id[i].descriptor(), live_desc[i].values, rtol=0, atol=1e-9)

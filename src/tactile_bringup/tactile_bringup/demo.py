@@ -117,7 +117,11 @@ class GraphClient:
         srv_type: Any = client.srv_type
         request = srv_type.Request(**fields)
         future = client.call_async(request)
-        self._rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout_s)
+        # A spin_once loop: spin_until_future_complete leaves a task behind per call in
+        # this rclpy (ros2/rclpy#1374), so a long run of calls would slow down.
+        deadline = time.monotonic() + timeout_s
+        while not future.done() and time.monotonic() < deadline:
+            self._rclpy.spin_once(self.node, timeout_sec=0.05)
         if not future.done():
             raise RuntimeError(f"{client.srv_name} timed out after {timeout_s} s")
         response = future.result()

@@ -45,7 +45,7 @@ class TextureFeaturesNode(Node):
             read_only=True))
         self.declare_parameter("tactile_topic", "/rh/tactile", ParameterDescriptor(
             description="BiotacAll stream to read.", read_only=True))
-        self.declare_parameter("grace_s", 0.05, _seconds(
+        self.declare_parameter("grace_s", 0.01, _seconds(
             0.0, 5.0, "How long after a trial's end late frames are still waited for."))
         self.declare_parameter("max_trial_s", 60.0, _seconds(
             1.0, 600.0, "A trial open longer than this is abandoned."))
