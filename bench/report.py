@@ -179,7 +179,7 @@ def summary_rows(r: dict[str, Any]) -> list[list[str]]:
                      f"{num(le['classify_over_floor_p50'])}× (p50), "
                      f"{num(le['classify_over_floor_p99'])}× (p99)", "–"])
     de = ros.get("descriptors") or {}
-    for key, label in (("shipped", "as shipped (grace_s 0.05)"), ("grace_0", "grace_s 0")):
+    for key, label in (("shipped", "as shipped (grace_s 0.01)"), ("grace_0", "grace_s 0")):
         x = de.get(key) or {}
         if x.get("trials"):
             floor = _get(le, "trigger_floor_ms", "median")
@@ -350,7 +350,7 @@ def feature_node(r: dict[str, Any]) -> str:
            "time_scale 1 with 1 s slides and 0.3 s rests.\n\n" +
            table(["process", "CPU (share of one core)", "RSS (MB)"], rows))
     lat = []
-    for key, label in (("shipped", "as shipped, grace_s 0.05"), ("grace_0", "grace_s 0")):
+    for key, label in (("shipped", "as shipped, grace_s 0.01"), ("grace_0", "grace_s 0")):
         x = de.get(key) or {}
         if not x.get("trials"):
             continue

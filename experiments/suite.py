@@ -266,6 +266,9 @@ def run_curves(
     }
     for m in methods[2:]:
         result["variants"][m.name] = _summary(curves[m.name])
+    if "batch_lssvm" in curves:
+        # What transfer adds on top of the same batch learner without priors (paired).
+        result["hybrid_minus_batch_lssvm"] = _summary(curves["hybrid"] - curves["batch_lssvm"])
     if reference is not None:
         result["variants"]["no_transfer_true_kernel"] = _summary(reference)
         result["methods"]["no_transfer_true_kernel"] = {

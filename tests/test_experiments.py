@@ -192,7 +192,7 @@ def test_split_is_disjoint_and_presents_every_new_texture_once_per_round():
 def test_simulated_set_matches_the_reference_generator():
     X, labels, _ = simulated_descriptors(["orange", "spray"], 2, seed=5)
     data = simulated_set(["spray", "orange"], 2, seed=5)
-    assert data.labels == ("spray", "spray", "orange", "orange")
+    assert data.labels == (*labels[2:], *labels[:2]) == ("spray", "spray", "orange", "orange")
     np.testing.assert_array_equal(data.X[2:], X[:2])
     np.testing.assert_array_equal(data.X[:2], X[2:])
 
