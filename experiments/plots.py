@@ -29,11 +29,14 @@ def curve_figure(result: Mapping[str, Any], path: Path, variants: Sequence[str] 
         ax.fill_between(t, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1),
                         color=color, alpha=0.15, lw=0)
     styles = ["--", ":", "-.", (0, (5, 1)), (0, (3, 1, 1, 1)), (0, (1, 1))]
+    colors = ["tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:olive", "tab:cyan",
+              "tab:gray", "tab:pink"]
     for i, name in enumerate(variants):
         v = result.get("variants", {}).get(name)
         if v is None:
             continue
-        ax.plot(t, v["mean"], linestyle=styles[i % len(styles)], lw=1.3, label=name)
+        ax.plot(t, v["mean"], linestyle=styles[i % len(styles)], color=colors[i % len(colors)],
+                lw=1.4, label=name)
     paper = PAPER_MARKERS.get(str(result["name"]))
     if paper is not None and t.size:
         ax.plot([t[0], t[-1]], list(paper), "k*", ms=11, label="paper (its robot data)")
