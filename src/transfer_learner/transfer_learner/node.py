@@ -8,6 +8,7 @@ library's message, so a bad request never changes the model or stops the node. W
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import threading
 import time
@@ -68,10 +69,14 @@ class TransferLearnerNode(Node):
         self._lock = threading.Lock()
         self._declare_parameters()
         self._model_dir = str(self.get_parameter("model_dir").value)
+        defaults = LearnerConfig()
         config = LearnerConfig(
             method=str(self.get_parameter("method").value),  # type: ignore[arg-type]
             unknown_threshold=float(self.get_parameter("unknown_threshold").value),
             max_features=int(self.get_parameter("max_descriptor_dim").value),
+            hybrid=dataclasses.replace(
+                defaults.hybrid,
+                refit_each_sample=bool(self.get_parameter("refit_each_sample").value)),
         )
         self._learner = TransferLearner(config)
         if self._model_dir and (Path(self._model_dir) / MANIFEST).is_file():
@@ -132,6 +137,11 @@ class TransferLearnerNode(Node):
             "unknown_threshold", 0.0,
             _descriptor("unknown_threshold", "A winning score below this marks the texture "
                         "unknown.", read_only=True))
+        self.declare_parameter(
+            "refit_each_sample", LearnerConfig().hybrid.refit_each_sample,
+            _descriptor("refit_each_sample", "Hybrid: re-run Multi-KT on all task samples at "
+                        "each step (most accurate; O(n^3) per sample) instead of PA-I updates.",
+                        read_only=True))
         max_dim = ParameterDescriptor(
             name="max_descriptor_dim", description="Largest descriptor accepted.",
             read_only=True)
