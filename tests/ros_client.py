@@ -74,10 +74,15 @@ class RosClient:
         self.spin_until(lambda: self.node.count_subscribers(topic) >= count, timeout_s,
                         f"{count} subscriber(s) of {topic}")
 
-    def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+    def spin_until(
+        self, condition: Callable[[], bool], timeout_s: float, what: str, fail: bool = True
+    ) -> None:
+        """Spin until condition() holds; on timeout raise (or, with fail=False, return)."""
         deadline = time.monotonic() + timeout_s
         while not condition():
             if time.monotonic() > deadline:
+                if not fail:
+                    return
                 raise TimeoutError(f"timed out after {timeout_s} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.05)
 

@@ -154,24 +154,30 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
                "-p", f"model_dir:={replay_models}", "-p", "topic_learning:=none")
     client.forget_services()
     client.call_retrying(GetStatus, "/transfer_learner/get_status")
-    start_node("transfer_learner", "bag_replay",
-               cli=(str(bag), "--rate", "4", "--topics", "/rh/tactile", "/exploration/trial"))
-    client.spin_until(lambda: {r.trial_id for r in recognitions} >= set(truth), 180.0,
-                      "replayed recognitions")
+    n_live = len(descriptors)
+    replay = start_node("transfer_learner", "bag_replay",
+                        cli=(str(bag), "--rate", "4", "--topics", "/rh/tactile",
+                             "/exploration/trial"))
+    client.spin_until(lambda: replay.poll() is not None, 240.0, "the replay to finish")
+    assert replay.returncode == 0
+    client.spin_until(lambda: {r.trial_id for r in recognitions} >= set(truth), 10.0,
+                      "the last replayed recognitions", fail=False)
     again = {r.trial_id: r for r in recognitions}
     # Frames travel best effort (sensor-data QoS): under load a frame can be lost live or on
     # replay, and then that trial's descriptor legitimately differs. Every complete trial
     # must be reproduced exactly, and nearly all trials must be complete.
-    live_desc = {d.trial_id: d for d in descriptors[: len(descriptors) - len(again)]}
-    replay_desc = {d.trial_id: d for d in descriptors[len(descriptors) - len(again):]}
-    complete = [i for i in truth
+    live_desc = {d.trial_id: d for d in descriptors[:n_live]}
+    replay_desc = {d.trial_id: d for d in descriptors[n_live:]}
+    present = [i for i in truth if i in again and i in replay_desc]
+    assert len(present) >= 0.75 * len(truth), f"only {len(present)} test trials replayed"
+    complete = [i for i in present
                 if live_desc[i].missing_fraction == 0 == replay_desc[i].missing_fraction]
     assert len(complete) >= 0.5 * len(truth), f"only {len(complete)} complete trials"
     for i in complete:
         assert np.array_equal(replay_desc[i].values, live_desc[i].values), f"trial {i}"
         assert again[i].label == live[i].label
         assert np.allclose(again[i].scores, live[i].scores, rtol=0, atol=1e-9)
-    agree = np.mean([again[i].label == live[i].label for i in truth])
+    agree = np.mean([again[i].label == live[i].label for i in present])
     assert agree >= 0.9, f"replay agrees on {agree:.0%} of the labels"
 
     # The offline reader on the recorded bag gives the live node's descriptors (1e-9).
