@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import shutil
 import signal
 import subprocess
 import time
@@ -56,15 +55,13 @@ def ros_env(domain_id: int, tmp_path: Path) -> dict[str, str]:
 
 
 def node_executable(package: str, name: str) -> str:
-    """The installed executable, where `ros2 run` looks for it."""
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        candidate = Path(prefix) / "lib" / package / name
-        if prefix and candidate.is_file():
-            return str(candidate)
-    found = shutil.which(name)
-    if not found:
-        pytest.fail(f"{package}/{name} is not installed; run `make build`")
-    return found
+    """The installed executable, where `ros2 run` looks for it (found as `bringup` does)."""
+    from tactile_bringup.bringup import executable
+
+    try:
+        return executable(package, name)
+    except FileNotFoundError as exc:
+        pytest.fail(str(exc))
 
 
 @pytest.fixture

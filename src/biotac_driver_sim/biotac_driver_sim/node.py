@@ -20,7 +20,6 @@ import rclpy.time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -28,7 +27,7 @@ from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
 from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC, joint_names
 from biotac_driver_sim.objects import load_library
-from biotac_driver_sim.qos import SENSOR_STREAM_QOS
+from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial
 from tactile_interfaces.srv import Explore
@@ -71,7 +70,7 @@ class BiotacSimNode(Node):
         self._joint_pub = self.create_publisher(JointState, "/joint_states", SENSOR_STREAM_QOS)
         self._trial_pub = self.create_publisher(
             ExplorationTrial, "/exploration/trial",
-            QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+            EVENT_QOS)
         self._clock_pub = (self.create_publisher(Clock, "/clock", 10)
                            if self._scale != 1.0 else None)
         self.create_service(Explore, "~/explore", self._explore)

@@ -1,6 +1,6 @@
-"""QoS of the tactile stream, shared by its publisher and every subscriber of the graph."""
+"""QoS profiles of the graph's topics, shared by every publisher and subscriber."""
 
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 SENSOR_STREAM_QOS = QoSProfile(
     history=qos_profile_sensor_data.history,
@@ -11,3 +11,6 @@ SENSOR_STREAM_QOS = QoSProfile(
 """Sensor-data QoS (best effort, volatile, keep last) with a deeper queue than its 5:
 a simulator faster than real time, or a replayed bag, delivers frames in bursts, and a
 burst longer than the queue is dropped. Best effort still matches any subscriber."""
+
+EVENT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+"""Trial events, descriptors and recognitions: reliable, since each one is a whole trial."""

@@ -7,6 +7,7 @@ without the ros2 CLI. Ctrl-C or SIGTERM stops every node cleanly.
 from __future__ import annotations
 
 import argparse
+import os
 import shutil
 import signal
 import sys
@@ -25,8 +26,8 @@ NODES: tuple[tuple[str, str], ...] = (
 
 def executable(package: str, name: str) -> str:
     """Path of a node executable as `ros2 run` finds it (install/<pkg>/lib/<pkg>/<exe>)."""
-    for prefix in _ament_prefixes():
-        candidate = prefix / "lib" / package / name
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        candidate = Path(prefix) / "lib" / package / name
         if candidate.is_file():
             return str(candidate)
     found = shutil.which(name)
@@ -36,12 +37,6 @@ def executable(package: str, name: str) -> str:
             "after `make build`"
         )
     return found
-
-
-def _ament_prefixes() -> list[Path]:
-    import os
-
-    return [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
 
 
 def graph_specs(params_file: str | None, extra: Sequence[str]) -> list[ProcessSpec]:

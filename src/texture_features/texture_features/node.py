@@ -14,12 +14,11 @@ import time
 import numpy as np
 import rclpy
 import rclpy.exceptions
-from biotac_driver_sim.qos import SENSOR_STREAM_QOS
+from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 from texture_features.assembler import AssemblerConfig, TrialAssembler
@@ -55,7 +54,7 @@ class TextureFeaturesNode(Node):
         self._assembler = TrialAssembler(AssemblerConfig(
             grace_s=float(self.get_parameter("grace_s").value),
             max_trial_s=float(self.get_parameter("max_trial_s").value)), source="live")
-        events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        events = EVENT_QOS
         self._pub = self.create_publisher(TextureDescriptor, "~/descriptors", events)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(

@@ -167,11 +167,11 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[
                 raise BagError(f"bag {bag} has no topic(s) {', '.join(missing)}")
             for connection, stamp, data in reader.messages(connections=connections):
                 yield BagMessage(connection.topic, connection.msgtype, int(stamp), bytes(data))
+    except BagError:
+        raise
     except ReaderError as exc:
         raise BagError(f"cannot read bag {bag}: {exc}") from exc
     except (OSError, KeyError, ValueError) as exc:
-        if isinstance(exc, BagError):
-            raise
         raise BagError(f"cannot read bag {bag}: {type(exc).__name__}: {exc}") from exc
 
 

@@ -20,6 +20,7 @@ from typing import Any, TypeVar
 import numpy as np
 import rclpy
 import rclpy.exceptions
+from biotac_driver_sim.qos import EVENT_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -31,7 +32,6 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from texture_features.errors import TextureFeaturesError
 from texture_features.table import DescriptorTable
 
@@ -108,7 +108,7 @@ class TransferLearnerNode(Node):
                             LoadModels.Response), callback_group=mutating)
         self.create_service(GetStatus, ns + "get_status", self._get_status, callback_group=reading)
 
-        events = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        events = EVENT_QOS
         self._recognition_pub = self.create_publisher(
             TextureRecognition, ns + "recognition", events)
         self.create_subscription(

@@ -5,8 +5,8 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from biotac_driver_sim.qos import SENSOR_STREAM_QOS
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
+from rclpy.qos import QoSProfile
 
 from transfer_learner.bags import BagError, TopicSpec
 
@@ -26,4 +26,4 @@ def qos_for(spec: TopicSpec) -> QoSProfile:
     """Sensor streams are best effort (qos_profile_sensor_data); events are reliable."""
     if spec.sensor:
         return SENSOR_STREAM_QOS
-    return QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    return EVENT_QOS
