@@ -27,7 +27,8 @@ def test_bringup_starts_three_nodes_and_stops_them_on_sigterm(ros_env, rclpy_con
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     client = RosClient(rclpy_context)
     try:
-        assert client.call(GetStatus, "/transfer_learner/get_status").success
+        # The first request can be lost while discovery settles; get_status is idempotent.
+        assert client.call_retrying(GetStatus, "/transfer_learner/get_status").success
         assert client.call(Explore, "/biotac_sim/explore", object_name="apple",
                            n_trials=1).success
         client.spin_until(

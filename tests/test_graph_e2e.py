@@ -46,7 +46,7 @@ def test_client_in_another_process_gets_tactile_frames_and_learner_answers(start
     assert msg.header.frame_id == "rh_distal"
     assert len(msg.tactiles) == 5
     assert all(len(t.electrodes) == 19 and len(t.pac) == 22 for t in msg.tactiles)
-    status = client.call(GetStatus, "/transfer_learner/get_status")
+    status = client.call_retrying(GetStatus, "/transfer_learner/get_status")
     assert status.success and status.phase == "collecting_priors"
 
 
@@ -114,7 +114,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     recorder = start_node("transfer_learner", "bag_recorder", *SIM_TIME, "-p", f"path:={bag}")
     descriptors = client.collect(TextureDescriptor, "/texture_features/descriptors")
     recognitions = client.collect(TextureRecognition, "/transfer_learner/recognition")
-    client.call(GetStatus, "/transfer_learner/get_status")
+    client.call_retrying(GetStatus, "/transfer_learner/get_status")
     _warm_up(client, descriptors)
     ids = [i for obj in PRIORS for i in _explore(client, obj, 6, True)]
     client.spin_until(lambda: {d.trial_id for d in descriptors} >= set(ids), 120.0,

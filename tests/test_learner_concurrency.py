@@ -29,7 +29,7 @@ def test_get_status_answers_while_priors_train(start_node, rclpy_context, tmp_pa
     start_node("transfer_learner", "transfer_learner_node")
     client = RosClient(rclpy_context)
     try:
-        client.call(GetStatus, "/transfer_learner/get_status")
+        client.call_retrying(GetStatus, "/transfer_learner/get_status")
         train = client.node.create_client(TrainPriors, "/transfer_learner/train_priors")
         assert train.wait_for_service(timeout_sec=30)
         future = train.call_async(TrainPriors.Request(descriptor_file=str(path)))

@@ -72,7 +72,8 @@ def _train_task(client, data, n_new=None):
 
 def test_learner_serves_training_and_classification(start_node, client, data):
     start_node("transfer_learner", "transfer_learner_node")
-    status = call(client, "GetStatus")
+    # The first request can be lost while discovery settles; get_status is idempotent.
+    status = client.call_retrying(_srv("GetStatus"), "/transfer_learner/get_status")
     assert status.success and status.phase == "collecting_priors"
     _train_task(client, data)
     status = call(client, "GetStatus")
