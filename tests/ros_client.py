@@ -34,12 +34,17 @@ class RosClient:
     def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
         """Call a service (waiting for it to appear) and return the response."""
         client = self._clients.get(name)
+        fresh = client is None
         if client is None:
             client = self._clients[name] = self.node.create_client(srv_type, name)
         deadline = time.monotonic() + timeout_s
         while not client.wait_for_service(timeout_sec=0.2):
             if time.monotonic() > deadline:
                 raise TimeoutError(f"service {name} did not appear within {timeout_s} s")
+        if fresh:
+            # Seeing the server's request reader does not mean it sees our response reader
+            # yet; a first request sent at once can go unanswered. Let discovery settle.
+            self.spin_for(0.5)
         future = client.call_async(srv_type.Request(**fields))
         deadline = time.monotonic() + timeout_s
         # spin_once, not spin_until_future_complete: the latter leaves a task behind per

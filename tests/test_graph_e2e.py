@@ -195,6 +195,7 @@ def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
     from rclpy.serialization import deserialize_message
 
     from tactile_interfaces.msg import BiotacAll, ExplorationTrial
+    from tactile_interfaces.srv import Explore
 
     topics = "topics:=['/rh/tactile', '/exploration/trial']"
     sq = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'a.bag'}",
@@ -206,7 +207,8 @@ def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
                "-p", "rest_s:=0.2")
     client.wait_for_subscribers("/exploration/trial", 3)
     for _ in range(5):  # warm up until the simulator's events reach this client
-        _explore(client, "spray", 1, True)
+        client.call_retrying(Explore, "/biotac_sim/explore", object_name="spray", n_trials=1,
+                             publish_label=True)
         try:
             client.spin_until(lambda: len(events) >= 2, 10.0, "a warm-up trial")
             break
