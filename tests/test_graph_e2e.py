@@ -172,6 +172,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     assert len(present) >= 0.75 * len(truth), f"only {len(present)} test trials replayed"
     complete = [i for i in present
                 if live_desc[i].missing_fraction == 0 == replay_desc[i].missing_fraction]
+    print(f"replay: {len(present)} of {len(truth)} test trials present, {len(complete)} complete")
     assert len(complete) >= 0.5 * len(truth), f"only {len(complete)} complete trials"
     for i in complete:
         assert np.array_equal(replay_desc[i].values, live_desc[i].values), f"trial {i}"

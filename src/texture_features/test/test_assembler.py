@@ -76,12 +76,29 @@ def test_dropped_shuffled_and_late_frames_equal_direct_window():
     assert t.fingers == ("lf", "th")
     assert t.label == "felt"
     np.testing.assert_array_equal(t.window, direct)
-    expected = (stamps[last] - stamps[first]) / 1e9 * 100
+    expected = last - first + 1  # frames on the grid in [start, end]
     assert t.missing_fraction == pytest.approx(1 - inside.size / expected)
     assert t.missing_fraction > 0
     np.testing.assert_allclose(
         compute_descriptor(t.window), compute_descriptor(direct), rtol=1e-9, atol=1e-9
     )
+
+
+@pytest.mark.parametrize("lost", [[], [0], [150], [299], [0, 1, 2, 150, 299]])
+def test_every_lost_frame_is_counted(lost):
+    """A window on the frame grid holds duration x rate + 1 frames: one loss must show."""
+    rng = np.random.default_rng(5)
+    stamps, frames = random_frames(rng, 300)
+    jitter = rng.integers(-2 * MS, 2 * MS, size=300)  # 2 ms jitter is not a loss
+    jitter[[0, -1]] = 0  # the events are stamped with the first and last frame
+    asm = TrialAssembler()
+    asm.add_event(start(0, stamps[0]))
+    for i in range(300):
+        if i not in lost:
+            asm.add_frame(stamps[i] + jitter[i], frames[i])
+    (t,) = asm.add_event(end(0, stamps[-1])) or asm.flush()
+    assert t.n_frames == 300 - len(lost)
+    assert t.missing_fraction == pytest.approx(len(lost) / 300)
 
 
 def test_duplicates_ignored_and_counted():
@@ -115,7 +132,7 @@ def test_waits_for_grace_then_poll_and_flush():
     asm.add_event(end(1, stamps[12]))
     (t1,) = asm.flush()
     assert t1.trial_id == 1
-    assert t1.missing_fraction == pytest.approx(0.5)
+    assert t1.missing_fraction == pytest.approx(2 / 3)  # 1 of the 3 frames in [10, 12]
 
 
 def test_end_before_last_frame_waits_for_it():

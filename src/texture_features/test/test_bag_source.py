@@ -48,7 +48,7 @@ def test_round_trip_equals_direct_window(tmp_path, write_bag, msg_dir):
         direct = frames[inside][:, cols]
         np.testing.assert_array_equal(t.window, direct)
         np.testing.assert_array_equal(t.stamps_ns, stamps[inside])
-        assert t.missing_fraction == pytest.approx(max(0.0, 1 - inside.size / (b - a)))
+        assert t.missing_fraction == pytest.approx(1 - inside.size / (b - a + 1))
         np.testing.assert_allclose(t.descriptor(), compute_descriptor(direct), rtol=1e-9, atol=1e-9)
         assert t.source == str(bag)
     assert trials[0].label == "cork"

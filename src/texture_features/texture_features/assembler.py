@@ -5,8 +5,13 @@ or out of order. Frames are buffered by stamp; an ended trial is emitted once
 the stream has moved ``grace_s`` past its end (a frame stamped at or after
 end + grace arrived, or ``poll(now)`` says so, or ``flush()``), so frames that
 arrive late but are stamped inside the trial are still used. The window is
-the sliding fingers' frames with stamps in [start, end], sorted by stamp, and
-``missing_fraction`` = 1 - frames / (duration x frame rate), clipped to [0, 1].
+the sliding fingers' frames with stamps in [start, end], sorted by stamp.
+``missing_fraction`` counts lost frames from the stamps themselves: a gap of k
+frame periods between neighbours lost k - 1 frames, and a gap of k periods
+(within a tenth) between the trial's start or end and its first or last frame
+lost k; the fraction is lost / (lost + received). One lost frame is therefore
+always seen, whatever the trial's length (a window [start, end] on the frame
+grid holds duration x rate + 1 frames).
 
 Memory stays bounded: frames older than every open trial and older than
 ``retention_s`` before the newest frame are dropped, and a trial open longer
@@ -221,8 +226,7 @@ class TrialAssembler:
             window = np.stack([self._frames[s][cols] for s in stamps])
         else:
             window = np.zeros((0, len(cols), N_COLUMNS))
-        expected = max(1, round((end - trial.start_ns) / _NS * self.config.frame_rate_hz))
-        missing = min(1.0, max(0.0, 1.0 - len(stamps) / expected))
+        missing = _missing_fraction(stamps, trial.start_ns, end, _NS / self.config.frame_rate_hz)
         self.stats.trials_emitted += 1
         return TrialWindow(
             window=window,
@@ -233,3 +237,14 @@ class TrialAssembler:
             source=self.source,
             stamps_ns=np.asarray(stamps, dtype=np.int64),
         )
+
+
+def _missing_fraction(stamps: list[int], start_ns: int, end_ns: int, period_ns: float) -> float:
+    """Share of the frames a window [start, end] should hold that never arrived."""
+    if not stamps:
+        return 1.0
+    steps = np.diff(np.asarray(stamps, dtype=np.int64)) / period_ns
+    lost = float(np.maximum(np.rint(steps) - 1.0, 0.0).sum())
+    lost += math.floor((stamps[0] - start_ns) / period_ns + 0.1)
+    lost += math.floor((end_ns - stamps[-1]) / period_ns + 0.1)
+    return lost / (lost + len(stamps))
