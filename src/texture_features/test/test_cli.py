@@ -146,3 +146,25 @@ def test_table_validation():
             np.zeros(1),
             ("s",),
         )
+
+
+def test_table_save_is_atomic(tmp_path, monkeypatch):
+    """A save that fails at the rename leaves the previous table whole and no temp file."""
+    import os
+
+    def table(value):
+        return DescriptorTable(
+            np.full((1, 2), value), ("a", "b"), ("x", "x"), ("cork",), np.zeros(1, np.int64),
+            ("ff",), np.zeros(1), ("s",))
+
+    path = table(1.0).save(tmp_path / "t.npz")
+
+    def fail(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(OSError, match="disk full"):
+        table(2.0).save(path)
+    monkeypatch.undo()
+    np.testing.assert_array_equal(DescriptorTable.load(path).values, [[1.0, 1.0]])
+    assert [p.name for p in tmp_path.iterdir()] == ["t.npz"]

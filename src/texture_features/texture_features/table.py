@@ -6,6 +6,7 @@ plus unicode string arrays, no objects.
 
 from __future__ import annotations
 
+import io
 import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ from typing import Final
 import numpy as np
 import numpy.typing as npt
 
+from texture_features.atomic_io import atomic_write
 from texture_features.descriptors import (
     DEFAULT_CONFIG,
     DescriptorConfig,
@@ -105,15 +107,16 @@ class DescriptorTable:
         )
 
     def save(self, path: str | Path) -> Path:
-        """Write the table as an uncompressed npz of plain arrays; returns the file written.
+        """Write the table atomically as an uncompressed npz of plain arrays; returns the file.
 
         numpy appends ``.npz`` to a name without it; the returned path says so.
         """
         out = Path(path)
         if out.suffix != ".npz":
             out = out.with_name(out.name + ".npz")
+        buf = io.BytesIO()
         np.savez(
-            out,
+            buf,
             values=np.asarray(self.values, dtype=np.float64),
             names=_strings(self.names),
             blocks=_strings(self.blocks),
@@ -123,6 +126,7 @@ class DescriptorTable:
             missing_fraction=np.asarray(self.missing_fraction, dtype=np.float64),
             sources=_strings(self.sources),
         )
+        atomic_write(out, buf.getvalue())
         return out
 
     @classmethod

@@ -13,22 +13,21 @@ checksum, the member list with shapes and dtypes, and the content, and builds a 
 learner; nothing is installed unless all of that succeeds.
 """
 
-
+from __future__ import annotations
 
 import contextlib
 import hashlib
 import io
 import json
-import os
 import re
 import secrets
-import tempfile
 import zipfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
+from texture_features.atomic_io import atomic_write
 
 from transfer_learner.errors import ModelFileError
 
@@ -44,37 +43,13 @@ MAX_STATE_BYTES = 4 * 1024 * 1024 * 1024
 _NPZ_NAME = re.compile(r"^state-\d+-[0-9a-f]{16}\.npz$")
 
 
-def _fsync_dir(directory: Path) -> None:
-    fd = os.open(directory, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write bytes to path atomically: temp file in the same directory, fsync, rename, fsync dir."""
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    _fsync_dir(path.parent)
-
-
 def _encode_npz(arrays: dict[str, NDArray[Any]]) -> bytes:
     buf = io.BytesIO()
     np.savez(buf, allow_pickle=False, **arrays)
     return buf.getvalue()
 
 
-def save_learner(learner: "TransferLearner", directory: str | Path) -> Path:
+def save_learner(learner: TransferLearner, directory: str | Path) -> Path:
     """Save the learner's whole state into directory (created if needed); returns the manifest."""
     root = Path(directory)
     try:
@@ -197,7 +172,7 @@ def read_state(directory: str | Path) -> tuple[dict[str, NDArray[Any]], dict[str
     return arrays, meta
 
 
-def load_learner(directory: str | Path) -> "TransferLearner":
+def load_learner(directory: str | Path) -> TransferLearner:
     """A new learner rebuilt from a saved model (raises ModelFileError, never half-loads)."""
     from transfer_learner.learner import TransferLearner
 
