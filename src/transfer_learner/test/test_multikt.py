@@ -137,6 +137,12 @@ def test_subgradient_reaches_the_convex_optimum(prior_world, blobs):
         assert np.all(sg.loo_loss <= sg.loo_loss_zero + 1e-12)  # λ = 0 is kept if best
         assert sg.loo_loss.sum() <= 1.01 * exact.loo_loss.sum() + 1e-9
         assert np.all(np.linalg.norm(sg.lam, axis=1) <= 1.0 + 1e-12)
+        # The stopping tolerance trades loss for time, never beyond λ = 0's loss.
+        full = fit_multikt(*args, MultiKTConfig(tol=0.0, patience=10)).loo_loss.sum()
+        coarse = fit_multikt(*args, MultiKTConfig(tol=0.5, patience=1)).loo_loss.sum()
+        assert full <= sg.loo_loss.sum() + 1e-12
+        assert sg.loo_loss.sum() <= coarse <= sg.loo_loss_zero.sum() + 1e-12
+        assert coarse > full  # it did stop early
 
 
 def test_preselection_finds_the_relevant_prior_among_thousands(prior_world, blobs):
@@ -203,6 +209,8 @@ def test_input_and_config_errors():
         MultiKTConfig(solver="newton")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="top_k"):
         MultiKTConfig(top_k=0)
+    with pytest.raises(ConfigError, match="tol"):
+        MultiKTConfig(tol=1.0)
     with pytest.raises(ConfigError, match="min_relevance"):
         MultiKTConfig(min_relevance=3.0)
     with pytest.raises(ShapeError):

@@ -51,7 +51,8 @@ class MultiKTConfig:
     optimize_lambda: bool = True
     solver: LambdaSolver = "subgradient"
     max_iter: int = 50
-    patience: int = 10
+    patience: int = 5
+    tol: float = 0.01
     step0: float = 0.5
     radius: float = 1.0
     top_k: int | None = 50
@@ -69,6 +70,8 @@ class MultiKTConfig:
             raise ConfigError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
         if not isinstance(self.patience, int) or self.patience < 1:
             raise ConfigError(f"patience must be an integer >= 1, got {self.patience!r}")
+        if not (np.isfinite(self.tol) and 0.0 <= self.tol < 1.0):
+            raise ConfigError(f"tol must be in [0, 1), got {self.tol!r}")
         positive_float(self.step0, "step0")
         positive_float(self.radius, "radius")
         if self.top_k is not None and (not isinstance(self.top_k, int) or self.top_k < 1):
@@ -198,7 +201,7 @@ def _solve_subgradient(
 
     Step ``step0/sqrt(t)`` along the unit subgradient, projection onto the ball of
     radius ``radius``. Stops early when every class has zero loss or no class has
-    improved its best loss for ``patience`` steps.
+    improved its best loss by more than the fraction ``tol`` for ``patience`` steps.
     """
     M, _, k = R.shape
     wR = w[:, None, :] * np.transpose(R, (0, 2, 1))  # (M, k, n): gradient weights
@@ -207,18 +210,21 @@ def _solve_subgradient(
     best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
     stall = 0
     patience = config.patience
+    tol = max(config.tol, 1e-12)
     rad = config.radius
     for t in range(1, config.max_iter + 1):
         margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
         viol = margins > 0.0
         loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
         better = loss < best_loss * (1.0 - 1e-12)
+        significant = bool(np.any(loss < best_loss * (1.0 - tol)))
         if better.any():
             np.copyto(best, lam, where=better[:, None])
             np.copyto(best_loss, loss, where=better)
-            stall = 0
             if not best_loss.any():
                 break
+        if significant:
+            stall = 0
         else:
             stall += 1
             if stall >= patience:
