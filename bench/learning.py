@@ -387,3 +387,48 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
         out[name]["goal_met"] = (out[name]["speedup_vs_sklearn"] > 1.0
                                  and out[name]["accuracy_minus_sklearn"] >= 0.0)
     return out
+
+
+# -- long tasks: the refit default's cost as the task grows -----------------------------
+def _grown_stream(p: Prepared, n: int, rng: np.random.Generator) -> tuple[NDArray[np.float64],
+                                                                         list[str]]:
+    """n task samples: the new training samples cycled with small jitter (timing only)."""
+    idx = np.resize(p.stream, n)
+    labels = [str(p.data.new.y_train[i]) for i in idx]
+    return p.Zn[idx] + 0.05 * rng.standard_normal((n, p.Zn.shape[1])), labels
+
+
+def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[str, Any]:
+    """Per-sample cost of predict-then-learn (what add_sample does) once the task holds n.
+
+    Contenders: the façade's hybrid (refit mode, refit_max_samples 300), the same without
+    the cap (a refit at every sample), and the paper's PA-step hybrid. Each learner first
+    holds n samples (its model up to date, untimed), then learns the next ``window``
+    samples, each timed: the mean is the amortised cost, the max the worst request.
+    """
+    rng = np.random.default_rng(0)
+    capped = LearnerConfig().hybrid
+    configs = {"refit_capped": capped, "refit_every_sample": replace(capped,
+                                                                     refit_max_samples=None),
+               "pa_steps": replace(capped, refit_each_sample=False)}
+    out: dict[str, Any] = {"sizes": list(sizes), "cap": capped.refit_max_samples,
+                           "growth": capped.refit_growth, "results": {}}
+    for n in sizes:
+        window = max(10, int(np.ceil(n * capped.refit_growth)) + 1)
+        X, labels = _grown_stream(p, n + window, rng)
+        row: dict[str, Any] = {}
+        for name, cfg in configs.items():
+            h = HybridLearner(p.bank, cfg)
+            h.partial_fit(X[:n], labels[:n])
+            h.decision_function(X[:1])
+            w = window if name != "refit_every_sample" or n <= 300 else 3
+            times = []
+            for i in range(n, n + w):
+                t0 = time.perf_counter()
+                h.learn_one(X[i], labels[i], return_prediction=True)
+                times.append(time.perf_counter() - t0)
+            row[name] = {"samples_timed": w, "mean_ms": 1e3 * float(np.mean(times)),
+                         "median_ms": 1e3 * float(np.median(times)),
+                         "max_ms": 1e3 * float(np.max(times))}
+        out["results"][str(n)] = row
+    return out

@@ -149,6 +149,15 @@ def summary_rows(r: dict[str, Any]) -> list[list[str]]:
                      f"{num(ts['facade_add_sample_ms']['median'])} ms via add_sample",
                      "paper: 360 ms (i7-4510U)", f"{num(ts['speedup_vs_paper'])}× faster",
                      verdict(ts["goal_met"])])
+    tg = r.get("task_growth")
+    if tg:
+        big = str(max(tg["sizes"]))
+        cap, every = tg["results"][big]["refit_capped"], tg["results"][big]["refit_every_sample"]
+        rows.append([f"add_sample at n = {big} task samples (refit default)", "–",
+                     f"{num(cap['mean_ms'])} ms mean, {num(cap['max_ms'])} ms worst "
+                     f"(refit_max_samples {tg['cap']})",
+                     f"refit at every sample: {num(every['median_ms'])} ms",
+                     f"{num(every['median_ms'] / cap['mean_ms'])}× less on average", "–"])
     pt = r.get("prior_training")
     if pt:
         a, k = pt["lssvm_loo"], pt["sklearn_kernelridge_gridsearchcv"]
@@ -457,6 +466,26 @@ def transfer(r: dict[str, Any]) -> str:
     return out
 
 
+def task_growth(r: dict[str, Any]) -> str:
+    miss = _missing(r, "task_growth")
+    if miss:
+        return miss
+    tg = r["task_growth"]
+    names = {"refit_capped": f"refit, capped at {tg['cap']} (default)",
+             "refit_every_sample": "refit at every sample (no cap)",
+             "pa_steps": "the paper's PA-I steps"}
+    rows = []
+    for n in tg["sizes"]:
+        for key, label in names.items():
+            x = tg["results"][str(n)][key]
+            rows.append([str(n), label, num(x["mean_ms"]), num(x["median_ms"]),
+                         num(x["max_ms"]), str(x["samples_timed"])])
+    return (f"Predict then learn one sample (what `add_sample` does) once the task holds n "
+            f"samples; the hybrid library (`HybridLearner`), 12 classes, 10 priors; beyond "
+            f"the cap Multi-KT re-runs when the task grew by {pct(tg['growth'])}; ms.\n\n"
+            + table(["n", "learner", "mean", "median", "max", "samples timed"], rows))
+
+
 def prior_training(r: dict[str, Any]) -> str:
     miss = _missing(r, "prior_training")
     if miss:
@@ -578,7 +607,8 @@ def learner_ros(r: dict[str, Any]) -> str:
 BLOCKS: dict[str, Callable[[dict[str, Any]], str]] = {
     "environment": environment, "summary": summary, "simulator": simulator,
     "ros_stream": ros_stream, "features": features, "feature_node": feature_node,
-    "online": online, "transfer": transfer, "prior_training": prior_training,
+    "online": online, "transfer": transfer, "task_growth": task_growth,
+    "prior_training": prior_training,
     "prior_scale": prior_scale, "learner_ros": learner_ros,
 }
 

@@ -23,7 +23,8 @@ from bench.common import ROOT, environment, loadavg
 RESULTS = ROOT / "results" / "bench.json"
 REPORT = ROOT / "docs" / "performance.md"
 SECTIONS: tuple[str, ...] = ("simulator_core", "features_core", "online_update",
-                             "transfer_step", "prior_training", "prior_scale", "ros")
+                             "transfer_step", "task_growth", "prior_training", "prior_scale",
+                             "ros")
 
 
 def _json_safe(value: Any) -> Any:
@@ -81,6 +82,8 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any
         "features_core": lambda: bench_features_core.run(50 if quick else 300),
         "online_update": lambda: learning.online_updates(prepared(), 3 if quick else 15),
         "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
+        "task_growth": lambda: learning.task_growth(prepared(), (100, 300) if quick
+                                                    else (100, 300, 1000)),
         "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
         "prior_scale": scale,
         "ros": ros,

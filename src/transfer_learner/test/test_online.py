@@ -2,6 +2,7 @@
 
 import copy
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -242,6 +243,52 @@ def test_refit_variant_is_multikt_on_all_samples_so_far(prior_world, blobs):
             cols = [list(mkt.classes_).index(c) for c in learner.classes]
             assert np.allclose(learner.decision_function(probe),
                                mkt.decision_function(probe)[:, cols], atol=1e-9)
+
+
+def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, monkeypatch):
+    import transfer_learner.online as online
+
+    cfg = HybridConfig(refit_each_sample=True, refit_max_samples=8, refit_growth=0.5,
+                       sigma_init="zeros")
+    assert [n for n in range(1, 31) if cfg.refit_due(n)] == [*range(1, 9), 12, 18, 27]
+    assert all(HybridConfig(refit_each_sample=True, refit_max_samples=None).refit_due(n)
+               for n in range(1, 500))
+    bank = prior_world["bank"]
+    rng = np.random.default_rng(12)
+    centres = prior_world["new_centres"]
+    X, y = blobs(centres, 5, rng, prefix="n")
+    by_class = [np.flatnonzero(y == c) for c in sorted(set(y))]
+    order = np.concatenate([rng.permutation([ix[t] for ix in by_class]) for t in range(5)])
+    calls = []
+    real_fit = online.fit_multikt
+    monkeypatch.setattr(online, "fit_multikt", lambda *a, **k: calls.append(1) or real_fit(*a, **k))
+    learner = HybridLearner(bank, cfg)
+    probe = rng.normal(size=(10, 6)) * 2.0
+    differs = 0
+    for t, i in enumerate(order):
+        learner.learn_one(X[i], str(y[i]))
+        seen = order[: t + 1]
+        scores = learner.decision_function(probe)
+        if len(set(y[seen])) >= 2:
+            mkt = MultiKTClassifier(bank, config=cfg.multikt).fit(X[seen], y[seen])
+            cols = [list(mkt.classes_).index(c) for c in learner.classes]
+            same = np.allclose(scores, mkt.decision_function(probe)[:, cols], atol=1e-9)
+            assert same or not cfg.refit_due(t + 1), f"no refit at n = {t + 1}"
+            differs += not same
+        if t == 13:
+            saved = copy.deepcopy(learner.state())
+    assert len(calls) == 8 + 3 and differs >= 10  # samples between refits wait
+    Xt, yt = blobs(centres, 20, rng, prefix="n")
+    every = HybridLearner(bank, replace(cfg, refit_max_samples=None)).partial_fit(
+        X[order], [str(v) for v in y[order]])
+    acc = [np.mean(np.array(m.predict(Xt)) == yt) for m in (learner, every)]
+    assert acc[0] >= acc[1] - 0.05
+    resumed = HybridLearner.from_state(saved, bank)
+    for i in order[14:]:
+        resumed.learn_one(X[i], str(y[i]))
+    assert np.array_equal(resumed.decision_function(probe), learner.decision_function(probe))
+    with pytest.raises(ConfigError, match="refit_max_samples"):
+        HybridConfig(refit_max_samples=0)
 
 
 def test_open_ended_classes_and_learning(prior_world, blobs):

@@ -76,7 +76,9 @@ class TransferLearnerNode(Node):
             max_features=int(self.get_parameter("max_descriptor_dim").value),
             hybrid=dataclasses.replace(
                 defaults.hybrid,
-                refit_each_sample=bool(self.get_parameter("refit_each_sample").value)),
+                refit_each_sample=bool(self.get_parameter("refit_each_sample").value),
+                refit_max_samples=int(self.get_parameter("refit_max_samples").value) or None,
+                refit_growth=float(self.get_parameter("refit_growth").value)),
         )
         self._learner = TransferLearner(config)
         if self._model_dir and (Path(self._model_dir) / MANIFEST).is_file():
@@ -142,6 +144,20 @@ class TransferLearnerNode(Node):
             _descriptor("refit_each_sample", "Hybrid: re-run Multi-KT on all task samples at "
                         "each step (most accurate; O(n^3) per sample) instead of PA-I updates.",
                         read_only=True))
+        cap = ParameterDescriptor(
+            name="refit_max_samples", read_only=True,
+            description="Hybrid refit mode: task size up to which Multi-KT is re-run at every "
+                        "sample; beyond, only when the task grew by refit_growth (0: always).")
+        cap.integer_range = [IntegerRange(from_value=0, to_value=1_000_000, step=1)]
+        self.declare_parameter(
+            "refit_max_samples", LearnerConfig().hybrid.refit_max_samples or 0, cap)
+        growth = ParameterDescriptor(
+            name="refit_growth", read_only=True,
+            description="Hybrid refit mode beyond refit_max_samples: relative task growth "
+                        "between refits.")
+        growth.floating_point_range = [
+            FloatingPointRange(from_value=0.01, to_value=10.0, step=0.0)]
+        self.declare_parameter("refit_growth", LearnerConfig().hybrid.refit_growth, growth)
         max_dim = ParameterDescriptor(
             name="max_descriptor_dim", description="Largest descriptor accepted.",
             read_only=True)

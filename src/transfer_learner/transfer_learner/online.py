@@ -24,6 +24,7 @@ without its Multi-KT φ-part (``Λ_c·ĝ + α_c·k + b_c``).
 # ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
@@ -81,7 +82,11 @@ class HybridConfig:
 
     ``sigma_scale`` None means ``1/sqrt(number of σ features)``.
     ``refit_each_sample`` keeps the model equal to Multi-KT on all samples so far
-    (the batch variant; no PA steps).
+    (the batch variant; no PA steps). A refit costs O(M·n³), so beyond
+    ``refit_max_samples`` samples (None: never) Multi-KT is re-run only when the task
+    has grown by the fraction ``refit_growth`` since the schedule's last refit, or a
+    new label arrives; samples in between wait for the next refit (PA-I steps there
+    cost accuracy, measured). The amortised cost per sample stays O(M·n²/growth).
     ``C`` None means the priors' C.
     """
 
@@ -92,6 +97,8 @@ class HybridConfig:
     init_phi: InitPhi = "multikt"
     init_in_margin: bool = True
     refit_each_sample: bool = False
+    refit_max_samples: int | None = 300
+    refit_growth: float = 0.1
     C: float | None = None
     multikt: MultiKTConfig = field(default_factory=MultiKTConfig)
 
@@ -104,6 +111,25 @@ class HybridConfig:
             positive_float(self.sigma_scale, "sigma_scale")
         if self.C is not None:
             positive_float(self.C, "C")
+        cap = self.refit_max_samples
+        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
+            raise ConfigError(f"refit_max_samples must be None or an integer >= 1, got {cap!r}")
+        positive_float(self.refit_growth, "refit_growth")
+
+    def refit_due(self, n: int) -> bool:
+        """Whether refit mode re-runs Multi-KT once the task holds n samples.
+
+        Always up to ``refit_max_samples``; beyond, at the schedule's sample counts
+        ``t_0 = refit_max_samples``, ``t_(k+1) = max(t_k + 1, ceil(t_k·(1 + growth)))``.
+        Stateless, so a reloaded learner keeps the same schedule.
+        """
+        cap = self.refit_max_samples
+        if cap is None or n <= cap:
+            return True
+        t = cap
+        while t < n:
+            t = max(t + 1, math.ceil(t * (1.0 + self.refit_growth)))
+        return t == n
 
     def to_json(self) -> str:
         """The options as JSON (for the model file)."""
@@ -616,11 +642,16 @@ class HybridLearner(_OnlineBase):
         c = self._index.get(lab)
         cfg = self.config
         if cfg.refit_each_sample:
+            self._init_phase = False
+            due = c is None or cfg.refit_due(self._n + 1)
+            if not due:
+                # A pending refit covers exactly the samples up to its due point, so the
+                # model never depends on when it was queried.
+                self._ensure_init()
             if c is None:
                 c = self._open_class(lab)
-            self._store(xv, xsq, c)
-            self._init_phase = False
-            self._dirty = True
+            self._store(xv, xsq, c)  # zero coefficients: it waits for the next refit
+            self._dirty = self._dirty or due
             return pred
         if self._init_phase:
             if c is None:
