@@ -51,7 +51,8 @@ class Prepared:
 
 def prepare(data: BenchData, seed: int = 0) -> Prepared:
     """Standardise on the prior training set, train the priors (LOO grid), build the stream."""
-    std = Standardizer.fit(data.prior.X_train)
+    std = Standardizer.fit(data.prior.X_train, labels=[str(v) for v in data.prior.y_train],
+                           metric=LearnerConfig().metric)
     Zp = std.transform(data.prior.X_train)
     search = LSSVMGridSearch().fit(Zp, data.prior.y_train)
     bank = PriorBank([search.model_])

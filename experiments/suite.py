@@ -8,6 +8,7 @@ the three real-data runs share their texture draws repetition by repetition.
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 import zlib
@@ -32,6 +33,9 @@ from experiments.similarity import (
     dissimilar_to_priors,
     prior_confusion_mass,
 )
+
+PLAIN_METRIC_METHODS = ("hybrid_standard_metric", "no_transfer_standard_metric")
+"""The default learners in the plain standardised space, beside a learned-metric default."""
 
 FloatArray = NDArray[np.float64]
 Dataset = Literal["simulator", "real"]
@@ -208,6 +212,10 @@ def run_curves(
     curves = {m.name: np.zeros((reps, T)) for m in methods}
     cost = {m.name: 0.0 for m in methods}
     reference = np.zeros((reps, T)) if spec.shuffle_prior_labels else None
+    # With a learned metric, the same two learners in the plain standardised space show
+    # what the metric adds (and give a no-transfer baseline that takes nothing from priors).
+    plain_config = replace(config, metric="standard") if config.metric != "standard" else None
+    plain_curves = {name: np.zeros((reps, T)) for name in PLAIN_METRIC_METHODS}
     prior_acc = np.zeros(reps)
     gammas = np.zeros(reps)
     cs = np.zeros(reps)
@@ -217,6 +225,7 @@ def run_curves(
             streams = _rep_streams(ctx.seed, spec.dataset, r)
             priors, new = choose(streams)
             split: Split = draw_split(data, priors, new, ctx.protocol, streams[1])
+            shuffle = copy.deepcopy(streams[2]) if spec.shuffle_prior_labels else None
             trained = train_priors(
                 data, split, config, streams[2] if spec.shuffle_prior_labels else None
             )
@@ -227,6 +236,12 @@ def run_curves(
                 curves[m.name][r] = learning_curve(m.build(trained), data, split,
                                                    trained.standardizer)
                 cost[m.name] += time.perf_counter() - t0
+            if plain_config is not None:
+                plain = train_priors(data, split, plain_config, shuffle)
+                for name, m in zip(PLAIN_METRIC_METHODS, default_methods(plain_config),
+                                   strict=True):
+                    plain_curves[name][r] = learning_curve(m.build(plain), data, split,
+                                                           plain.standardizer)
             if reference is not None:
                 clean = train_priors(data, split, config)
                 pa = default_methods(config)[1]
@@ -269,6 +284,15 @@ def run_curves(
     if "batch_lssvm" in curves:
         # What transfer adds on top of the same batch learner without priors (paired).
         result["hybrid_minus_batch_lssvm"] = _summary(curves["hybrid"] - curves["batch_lssvm"])
+    if plain_config is not None:
+        for name, m in zip(PLAIN_METRIC_METHODS, default_methods(plain_config), strict=True):
+            result["variants"][name] = _summary(plain_curves[name])
+            result["methods"][name] = {
+                **m.as_dict(),
+                "description": f"{m.description}, in the plain standardised space "
+                               "(metric 'standard': priors trained there too)"}
+        result["hybrid_minus_hybrid_standard_metric"] = _summary(
+            curves["hybrid"] - plain_curves["hybrid_standard_metric"])
     if reference is not None:
         result["variants"]["no_transfer_true_kernel"] = _summary(reference)
         result["methods"]["no_transfer_true_kernel"] = {

@@ -22,6 +22,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 from transfer_learner.learner import LearnerConfig
 from transfer_learner.online import HybridConfig
+from transfer_learner.standardize import METRICS
 
 from experiments.methods import PAPER_HYBRID, MethodSpec
 from experiments.protocol import Protocol
@@ -86,6 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--reps", type=int, default=None)
     parser.add_argument("--selection", choices=["loo", "kfold"], default=None,
                         help="prior (gamma, C) selection rule (default: LearnerConfig's)")
+    parser.add_argument("--metric", choices=list(METRICS), default=None,
+                        help="feature metric learned from the priors (default: LearnerConfig's)")
     parser.add_argument("--only", default="",
                         help="comma-separated name prefixes of the candidates to run")
     args = parser.parse_args(argv)
@@ -96,6 +99,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     learner = LearnerConfig()
     if args.selection is not None:
         learner = replace(learner, selection=args.selection)
+    if args.metric is not None:
+        learner = replace(learner, metric=args.metric)
     ctx = RunContext(out=args.out, seed=args.seed, protocol=Protocol(),
                      cache_dir=args.out / "cache", learner=learner)
     prefixes = tuple(p for p in args.only.split(",") if p)

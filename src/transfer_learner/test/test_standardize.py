@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from transfer_learner.errors import NonFiniteError, ShapeError
+from transfer_learner.errors import ConfigError, NonFiniteError, ShapeError
 from transfer_learner.standardize import Standardizer
 
 
@@ -39,3 +39,53 @@ def test_errors():
         s.transform(np.zeros(4))
     with pytest.raises(NonFiniteError):
         Standardizer(np.zeros(2), np.full(2, 1e-300)).transform(np.array([1e300, 0.0]))
+
+
+def _labelled(rng, n_classes=4, per=40, d=5):
+    centres = rng.normal(size=(n_classes, d)) * 4.0
+    mix = rng.normal(size=(d, d))  # correlated within-class noise
+    X = np.vstack([c + rng.normal(size=(per, d)) @ mix for c in centres])
+    labels = [f"c{k}" for k in range(n_classes) for _ in range(per)]
+    return X * rng.uniform(0.5, 50.0, size=d), labels
+
+
+def _within(Z, labels):
+    y = np.asarray(labels)
+    C = Z.copy()
+    for c in np.unique(y):
+        C[y == c] -= Z[y == c].mean(axis=0)
+    return C.T @ C / Z.shape[0]
+
+
+def test_within_class_whitening_shrinks_towards_the_mean_variance():
+    from transfer_learner.standardize import WHITEN_SHRINKAGE
+
+    rng = np.random.default_rng(4)
+    X, labels = _labelled(rng)
+    s = Standardizer.fit(X, labels=labels, metric="within_class")
+    var = np.linalg.eigvalsh(_within(Standardizer.fit(X).transform(X), labels))
+    shrunk = (1 - WHITEN_SHRINKAGE) * var + WHITEN_SHRINKAGE * var.mean()
+    W = _within(s.transform(X), labels)
+    assert np.allclose(np.sort(np.diag(W)), np.sort(var / shrunk))
+    assert np.allclose(W, np.diag(np.diag(W)), atol=1e-10)  # principal within-class axes
+    plain = Standardizer.fit(X)
+    assert np.allclose(s.transform(X[:3]), plain.transform(X[:3]) @ s.projection)
+    # the map is invariant to the descriptors' units: rescaling a feature changes nothing
+    Xs = X * np.array([10.0, 1.0, 1.0, 0.1, 1.0])
+    again = Standardizer.fit(Xs, labels=labels, metric="within_class")
+    assert np.allclose(again.transform(Xs[:5]), s.transform(X[:5]))
+
+
+def test_metric_errors_and_degenerate_input():
+    X = np.column_stack([np.arange(6.0), np.full(6, 2.0)])
+    labels = ["a", "a", "a", "b", "b", "b"]
+    with pytest.raises(ShapeError, match="label"):
+        Standardizer.fit(X, metric="within_class")
+    with pytest.raises(ConfigError, match="metric"):
+        Standardizer.fit(X, labels=labels, metric="lda")  # type: ignore[arg-type]
+    Z = Standardizer.fit(X, labels=labels, metric="within_class").transform(X)
+    assert np.all(np.isfinite(Z))
+    with pytest.raises(ShapeError, match="projection"):
+        Standardizer(np.zeros(2), np.ones(2), np.eye(3))
+    with pytest.raises(NonFiniteError, match="projection"):
+        Standardizer(np.zeros(2), np.ones(2), np.full((2, 2), np.nan))

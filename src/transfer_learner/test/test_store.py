@@ -13,11 +13,11 @@ from transfer_learner.online import HybridConfig
 from transfer_learner.store import FORMAT_VERSION, MANIFEST, load_learner, read_state, save_learner
 
 
-def _learner(method="hybrid", n_task=10, seed=0, hybrid=None):
+def _learner(method="hybrid", n_task=10, seed=0, hybrid=None, metric="standard"):
     rng = np.random.default_rng(seed)
     centres = rng.normal(size=(8, 5)) * 3.0
     learner = TransferLearner(LearnerConfig(gammas=(0.02, 0.1), cs=(1.0, 10.0),
-                                            hybrid=hybrid or HybridConfig()))
+                                            hybrid=hybrid or HybridConfig(), metric=metric))
     X = np.vstack([centres[c] + rng.normal(size=(12, 5)) for c in range(4)])
     learner.add_prior_samples(X, [f"p{c}" for c in range(4) for _ in range(12)],
                               [f"d{i}" for i in range(5)])
@@ -39,9 +39,11 @@ def _state_file(directory):
                HybridConfig(multiclass="crammer", refit_each_sample=True)],
     ids=["paper", "lambda", "crammer-refit"],
 )
-def test_round_trip_gives_identical_predictions_and_continues_identically(tmp_path, hybrid):
+@pytest.mark.parametrize("metric", ["standard", "within_class"])
+def test_round_trip_gives_identical_predictions_and_continues_identically(tmp_path, hybrid,
+                                                                          metric):
     for method in ("hybrid", "no_transfer"):
-        learner, probe = _learner(method, hybrid=hybrid)
+        learner, probe = _learner(method, hybrid=hybrid, metric=metric)
         path = save_learner(learner, tmp_path / method)
         assert path.name == MANIFEST
         loaded = load_learner(tmp_path / method)
@@ -158,6 +160,11 @@ def _damage_cases():
             a["priors.alpha"][0, 0] = np.nan
         rewrite_state(d, edit)
 
+    def bad_projection(d):
+        def edit(a):
+            a["standardizer.projection"] = a["standardizer.projection"][:, :2]
+        rewrite_state(d, edit)
+
     def garbage_manifest(d):
         (d / MANIFEST).write_bytes(b"\x00\xff not json")
 
@@ -179,6 +186,7 @@ def _damage_cases():
         "member missing from npz": (missing_from_npz_only, "missing"),
         "inconsistent shapes": (inconsistent_shapes, "shape"),
         "non-finite": (nan_values, "non-finite"),
+        "bad metric projection": (bad_projection, "projection"),
         "garbage manifest": (garbage_manifest, "JSON"),
         "missing state file": (missing_state, "cannot read"),
         "path traversal": (path_traversal, "invalid state file"),
@@ -188,7 +196,7 @@ def _damage_cases():
 @pytest.mark.parametrize("case", list(_damage_cases()))
 def test_damaged_files_are_refused(tmp_path, case):
     damage, message = _damage_cases()[case]
-    learner, _probe = _learner()
+    learner, _probe = _learner(metric="within_class")
     save_learner(learner, tmp_path)
     damage(tmp_path)
     with pytest.raises(ModelFileError, match=message):
@@ -224,3 +232,4 @@ def test_unwritable_directory_is_a_clear_error(tmp_path):
     target.write_text("not a directory")
     with pytest.raises(ModelFileError):
         save_learner(learner, target)
+

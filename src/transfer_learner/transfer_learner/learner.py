@@ -34,7 +34,7 @@ from transfer_learner.lssvm import SELECTIONS, LSSVMGridSearch, LSSVMModel, Sele
 from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
 from transfer_learner.priors import PriorBank
-from transfer_learner.standardize import Standardizer
+from transfer_learner.standardize import METRICS, Metric, Standardizer
 from transfer_learner.validation import (
     FloatArray,
     as_labels,
@@ -60,6 +60,8 @@ class LearnerConfig:
     n_folds: int = 5
     seed: int = 0
     method: Method = "hybrid"
+    # Chosen by the experiments (docs/results.md): the prior classes' within-class metric.
+    metric: Metric = "within_class"
     # Chosen by the experiments (docs/results.md): Multi-KT re-run on all samples before
     # each use, λ in the ball of radius 0.25; HybridConfig() itself stays the paper's.
     hybrid: HybridConfig = field(
@@ -82,6 +84,8 @@ class LearnerConfig:
             raise ConfigError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
         if self.method not in METHODS:
             raise ConfigError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.metric not in METRICS:
+            raise ConfigError(f"metric must be one of {METRICS}, got {self.metric!r}")
         if not np.isfinite(self.unknown_threshold):
             raise ConfigError("unknown_threshold must be finite")
         positive_float(self.confidence_temperature, "confidence_temperature")
@@ -378,7 +382,7 @@ class TransferLearner:
             raise ClassCountError(
                 f"{Xa.shape[0]} samples are too few for {self.config.n_folds}-fold CV"
             )
-        standardizer = Standardizer.fit(Xa)
+        standardizer = Standardizer.fit(Xa, labels=labs, metric=self.config.metric)
         Z = standardizer.transform(Xa)
         search = LSSVMGridSearch(
             gammas=grids["gammas"], cs=grids["cs"], selection=sel,
@@ -535,6 +539,8 @@ class TransferLearner:
             arrays.update({
                 "standardizer.mean": self._standardizer.mean,
                 "standardizer.scale": self._standardizer.scale,
+                **({} if self._standardizer.projection is None else
+                   {"standardizer.projection": self._standardizer.projection}),
                 "priors.support": m.support,
                 "priors.alpha": m.alpha,
                 "priors.bias": m.bias,
@@ -613,7 +619,10 @@ class TransferLearner:
                 None if auc is None else _finite(auc, "priors.loo_auc"),
                 None if auc_z is None else _finite(auc_z, "priors.loo_auc_z"),
             )
-            std = Standardizer(arrays["standardizer.mean"], arrays["standardizer.scale"])
+            projection = arrays.get("standardizer.projection")
+            std = Standardizer(arrays["standardizer.mean"], arrays["standardizer.scale"],
+                               None if projection is None else
+                               _finite(projection, "standardizer.projection"))
             if std.n_features != model.n_features or (
                 learner._dim is not None and learner._dim != model.n_features
             ):

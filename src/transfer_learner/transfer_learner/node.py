@@ -47,6 +47,7 @@ from tactile_interfaces.srv import (
 )
 from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.standardize import METRICS
 from transfer_learner.store import MANIFEST
 
 TOPIC_LEARNING = ("auto", "priors", "task", "none")
@@ -72,6 +73,7 @@ class TransferLearnerNode(Node):
         defaults = LearnerConfig()
         config = LearnerConfig(
             method=str(self.get_parameter("method").value),  # type: ignore[arg-type]
+            metric=str(self.get_parameter("feature_metric").value),  # type: ignore[arg-type]
             unknown_threshold=float(self.get_parameter("unknown_threshold").value),
             max_features=int(self.get_parameter("max_descriptor_dim").value),
             hybrid=dataclasses.replace(
@@ -130,6 +132,11 @@ class TransferLearnerNode(Node):
         self.declare_parameter(
             "method", "hybrid", _descriptor("method", "Task learner of the next reset_task.",
                                             choices=("hybrid", "no_transfer"), read_only=True))
+        self.declare_parameter(
+            "feature_metric", LearnerConfig().metric,
+            _descriptor("feature_metric", "Metric the next train_priors learns from the "
+                        "labelled prior samples (docs/results.md).", choices=METRICS,
+                        read_only=True))
         self.declare_parameter(
             "topic_learning", "auto",
             _descriptor("topic_learning", "What labelled descriptors on "
