@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import time
 import tracemalloc
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.stats import rankdata
+from transfer_learner.learner import LearnerConfig
 from transfer_learner.lssvm import EigenSystem, LSSVMModel
 from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online import HybridConfig, HybridLearner
@@ -100,12 +102,16 @@ def _eligible(bank: PriorBank) -> int:
     return bank.n_priors if ok is None else int(np.count_nonzero(ok))
 
 
-def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int | None
-            ) -> tuple[HybridLearner, float]:
+CONFIGS: dict[str, HybridConfig] = {"default": LearnerConfig().hybrid, "paper": HybridConfig()}
+"""The shipped hybrid (λ radius 0.25, refit) and the paper's (radius 1, PA steps)."""
+
+
+def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int | None,
+            base: HybridConfig = CONFIGS["default"]) -> tuple[HybridLearner, float]:
     """Multi-KT over the bank on the first sample of each new class; (learner, seconds)."""
     M = len(p.classes)
     labels = p.data.new.y_train
-    cfg = HybridConfig(multikt=MultiKTConfig(top_k=top_k))
+    cfg = replace(base, multikt=replace(base.multikt, top_k=top_k))
     t0 = time.perf_counter()
     h = HybridLearner(bank, cfg)
     for i in stream[:M]:
@@ -173,27 +179,30 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
         row["select_over_floor"] = ratio(row["select_top50_s"]["median"],
                                          row["evaluate_all_priors_floor_s"]["median"])
         row["select_peak_alloc_mb"] = _peak_alloc_mb(p, bank, streams[0], 50)
-        acc_top: list[float] = []
-        acc_all: list[float] = []
-        ex_times: list[float] = []
-        for s in streams:
-            h, _ = _select(p, bank, s, 50)
-            acc_top.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
-            if exhaustive_ok:
-                if s is streams[0]:
-                    row["exhaustive_peak_alloc_mb"] = _peak_alloc_mb(p, bank, s, None)
-                h, dt = _select(p, bank, s, None)
-                ex_times.append(dt)
-                acc_all.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
-        row["accuracy_t1_top50"] = float(np.mean(acc_top))
-        row["accuracy_t1_top50_per_draw"] = acc_top
-        if acc_all:
-            row["accuracy_t1_exhaustive"] = float(np.mean(acc_all))
-            row["accuracy_t1_exhaustive_per_draw"] = acc_all
-            row["select_exhaustive_s"] = quantiles(ex_times)
-            row["accuracy_top50_minus_exhaustive"] = row["accuracy_t1_top50"] - row[
-                "accuracy_t1_exhaustive"]
-            exhaustive_ok = float(np.median(ex_times)) < EXHAUSTIVE_BUDGET_S
+        for name, base in CONFIGS.items():
+            tag = "" if name == "default" else f"{name}_"
+            acc_top: list[float] = []
+            acc_all: list[float] = []
+            ex_times: list[float] = []
+            for s in streams:
+                h, _ = _select(p, bank, s, 50, base)
+                acc_top.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
+                if exhaustive_ok:
+                    if s is streams[0] and name == "default":
+                        row["exhaustive_peak_alloc_mb"] = _peak_alloc_mb(p, bank, s, None)
+                    h, dt = _select(p, bank, s, None, base)
+                    ex_times.append(dt)
+                    acc_all.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
+            row[f"{tag}accuracy_t1_top50"] = float(np.mean(acc_top))
+            row[f"{tag}accuracy_t1_top50_per_draw"] = acc_top
+            if acc_all:
+                row[f"{tag}accuracy_t1_exhaustive"] = float(np.mean(acc_all))
+                row[f"{tag}accuracy_t1_exhaustive_per_draw"] = acc_all
+                row[f"{tag}select_exhaustive_s"] = quantiles(ex_times)
+                row[f"{tag}accuracy_top50_minus_exhaustive"] = (
+                    row[f"{tag}accuracy_t1_top50"] - row[f"{tag}accuracy_t1_exhaustive"])
+        if "select_exhaustive_s" in row:
+            exhaustive_ok = row["select_exhaustive_s"]["median"] < EXHAUSTIVE_BUDGET_S
         rows.append(row)
     last = rows[-1]
     out = {

@@ -525,17 +525,21 @@ def prior_scale(r: dict[str, Any]) -> str:
                      f"{num(x['select_over_floor'])}×", num(x["select_peak_alloc_mb"]),
                      num(1e3 * x["select_exhaustive_s"]["median"]) if "select_exhaustive_s" in x
                      else "not run", pct(x["accuracy_t1_top50"]),
-                     pct(x.get("accuracy_t1_exhaustive"))])
+                     pct(x.get("accuracy_t1_exhaustive")),
+                     pct(x.get("paper_accuracy_t1_top50")),
+                     pct(x.get("paper_accuracy_t1_exhaustive"))])
     out = (f"How the priors are made: {ps['how']} ({num(ps['synthesis_s'])} s for all). "
            f"Selection = the hybrid learner's Multi-KT on the first sample of each of the 12 new "
            f"classes (top_k = 50 pre-selection, the default), {ps['timing_repeats']} timed "
-           f"repetitions; accuracy = test accuracy right after it (t = 1), mean over "
+           f"repetitions, with the shipped hybrid (`LearnerConfig().hybrid`: λ radius 0.25); "
+           f"accuracy = test accuracy right after it (t = 1), mean over "
            f"{ps['task_draws']} draws of the first samples; exhaustive = the same with "
-           "top_k = None (every eligible prior a candidate). Eligible = passes the default "
-           "reliability filter (own LOO AUC ≥ 0.8, z ≥ 3).\n\n" + table(
+           "top_k = None (every eligible prior a candidate); the paper's columns repeat the "
+           "accuracy with the paper's hybrid (`HybridConfig()`: radius 1). Eligible = passes "
+           "the default reliability filter (own LOO AUC ≥ 0.8, z ≥ 3).\n\n" + table(
                ["priors", "eligible", "bank MB", "select ms (top-50)", "floor: evaluate all ms",
                 "over floor", "peak alloc MB", "exhaustive ms", "accuracy top-50",
-                "accuracy exhaustive"], rows))
+                "accuracy exhaustive", "paper's: top-50", "paper's: exhaustive"], rows))
     mem = _get(r, "ros", "in_process_memory")
     mp = _get(r, "ros", "learner", "many_priors")
     extra = [f"Bench process RSS before the synthesis {num(ps['rss_mb_before'])} MB, with the "

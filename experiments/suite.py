@@ -182,7 +182,7 @@ def _goals(name: str, hybrid: FloatArray, pa: FloatArray) -> list[dict[str, Any]
 
 def _learner_defaults(config: LearnerConfig) -> dict[str, Any]:
     full = json.loads(config.to_json())
-    keep = ("selection", "gammas", "cs", "n_folds", "seed", "hybrid", "pa")
+    keep = ("metric", "selection", "gammas", "cs", "n_folds", "seed", "hybrid", "pa")
     return {k: full[k] for k in keep}
 
 

@@ -82,6 +82,11 @@ def _check_curve_result(result, out, name):
     for block in on_disk["variants"].values():
         _check_curve(block, 3)
     assert on_disk["protocol"]["reps"] == 2
+    # The default learns a metric from the priors; the plain-metric learners sit beside it.
+    assert on_disk["protocol"]["learner_defaults"]["metric"] == "within_class"
+    assert {"hybrid_standard_metric", "no_transfer_standard_metric"} <= set(on_disk["variants"])
+    gain = np.asarray(on_disk["hybrid_minus_hybrid_standard_metric"]["mean"], dtype=float)
+    assert gain.shape == (3,) and np.all(np.abs(gain) <= 1.0)
     assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -121,6 +126,22 @@ def test_fig3c_uses_the_dissimilar_set_of_fig4(sim_out):
     assert proto["new_objects"] == fig4["dissimilar"]
     assert proto["dissimilar_source"] == str(out / "fig4.json")
     assert results["fig3c"]["protocol"]["n_new"] == len(fig4["dissimilar"])
+
+
+def test_plain_metric_references_are_the_plain_metric_learners(tmp_path, sim_out):
+    """The *_standard_metric rows equal a run whose learner uses the plain metric."""
+    from transfer_learner.learner import LearnerConfig
+
+    from experiments.suite import RunContext, run_named
+
+    _, results = sim_out
+    ctx = RunContext(tmp_path, 0, TINY, None, progress=False,
+                     learner=LearnerConfig(metric="standard"))
+    plain = run_named("fig3b", ctx, reps=2, variant_names=())
+    ref = results["fig3b"]["variants"]
+    assert plain["hybrid"] == ref["hybrid_standard_metric"]
+    assert plain["no_transfer"] == ref["no_transfer_standard_metric"]
+    assert "hybrid_standard_metric" not in plain["variants"]
 
 
 def test_fig3b_uses_five_of_the_ten_priors(sim_out):

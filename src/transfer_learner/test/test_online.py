@@ -1,4 +1,4 @@
-# ruff: noqa: RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
+# ruff: noqa: RUF002, RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
 
 import copy
 import warnings
@@ -289,6 +289,34 @@ def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, m
     assert np.array_equal(resumed.decision_function(probe), learner.decision_function(probe))
     with pytest.raises(ConfigError, match="refit_max_samples"):
         HybridConfig(refit_max_samples=0)
+
+
+def test_sigma_weights_start_equal_for_every_class_under_preselection(prior_world, blobs):
+    """With many priors each class pre-selects its own candidates; the σ term must not
+    shift one class's score against another's (it did: ones on own candidates only)."""
+    from transfer_learner.lssvm import LSSVMModel
+    from transfer_learner.priors import PriorBank
+
+    real = prior_world["bank"].groups[0]
+    rng = np.random.default_rng(13)
+    n_noise = 500
+    noise = LSSVMModel(
+        real.kernel, real.C, real.support, rng.normal(size=(real.support.shape[0], n_noise)),
+        rng.normal(size=n_noise) * 0.5, tuple(f"noise{i}" for i in range(n_noise)),
+    )
+    big = PriorBank([noise, real])
+    Xn, yn = blobs(prior_world["centres"][[1, 3, 5, 11]], 1, rng, prefix="n")
+    probe = rng.normal(size=(20, 6)) * 2.0
+    scores = {}
+    for init in ("ones", "zeros"):
+        cfg = HybridConfig(sigma_init=init, multikt=MultiKTConfig(top_k=5, min_prior_auc=None,
+                                                                  min_prior_z=None))
+        h = HybridLearner(big, cfg).partial_fit(Xn, [str(v) for v in yn])
+        scores[init] = h.decision_function(probe)
+        assert len(h.active_priors) > 5  # the classes did pick different candidates
+    sigma_term = scores["ones"] - scores["zeros"]
+    assert np.allclose(sigma_term, sigma_term[:, :1], atol=1e-12)
+    assert np.abs(sigma_term).max() > 0.1  # the term is there, just class-independent
 
 
 def test_open_ended_classes_and_learning(prior_world, blobs):

@@ -12,7 +12,7 @@ the active priors and s the σ-feature scale::
 
 At initialisation (Multi-KT) ``Λ_c = λ_c`` (``init_phi="multikt"``, the paper's
 ``w_1 = Σλŵ + Σαφ``) or 0, ``A_:c = α_c`` (or 0 for ``init_phi="none"``),
-``U_c = 1`` on the class's candidate priors (``sigma_init="ones"``, the paper),
+``U_c = 1`` on every active prior, the same for all classes (``sigma_init="ones"``, the paper),
 ``λ_c`` (``"lambda"``) or 0 (``"zeros"``). A PA-I step on sample (x, y_c) with
 augmented kernel ``k'(x, z) = k(x, z) + s² σ(x)·σ(z)`` then adds
 ``θ_c y_c`` to ``A_tc`` and ``θ_c y_c s² σ(x)`` to ``U_c``, where
@@ -21,7 +21,7 @@ the margin score ``m_c`` is ``f_c`` or, with ``init_in_margin=False``, ``f_c``
 without its Multi-KT φ-part (``Λ_c·ĝ + α_c·k + b_c``).
 """
 
-# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002, RUF003 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
 import json
 import math
@@ -534,7 +534,10 @@ class HybridLearner(_OnlineBase):
         k = active.shape[0]
         for name in ("_L", "_lam", "_U"):
             cur = getattr(self, name)
-            new = np.zeros((self._mcap, k))
+            # σ weights start at one on every active prior, for every class ("ones"), so
+            # a prior that joins later does not favour the class it was selected for.
+            fill = 1.0 if name == "_U" and self.config.sigma_init == "ones" else 0.0
+            new = np.full((self._mcap, k), fill)
             if old.shape[0]:
                 new[:, pos] = cur
             setattr(self, name, new)
@@ -576,11 +579,15 @@ class HybridLearner(_OnlineBase):
             self._Ainit[:n, c] = sol.alpha[:, j] if use_kernel else 0.0
             self._A[:n, c] = self._Ainit[:n, c]
             self._b[c] = sol.bias[j] if use_kernel else 0.0
-            u = np.zeros(self._active.shape[0])
+            # "ones": the paper's w_σ = 1 over the whole σ vector, the same for every class
+            # (ones on each class's own candidates only would add a different sum of prior
+            # outputs to each class's score whenever pre-selection picks different priors).
             if cfg.sigma_init == "ones":
-                u[pos] = 1.0
+                u = np.ones(self._active.shape[0])
             elif cfg.sigma_init == "lambda":
                 u = lam.copy()
+            else:
+                u = np.zeros(self._active.shape[0])
             self._U[c] = u
 
     def _ensure_init(self) -> None:
