@@ -56,7 +56,11 @@ class BagRecorderNode(Node):
     def close(self) -> None:
         """Finish the bag."""
         self.recorder.close()
-        self.get_logger().info(f"bag closed: {self.recorder.counts}")
+        text = f"bag closed: {self.recorder.counts}"
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:  # after Ctrl-C the context is down and /rosout with it
+            print(f"bag_recorder: {text}", file=sys.stderr)
 
 
 def main(args: list[str] | None = None) -> None:
