@@ -94,10 +94,10 @@ def _variants() -> dict[str, MethodSpec]:
                    replace(dflt, multikt=replace(dflt.multikt, min_prior_auc=None,
                                                  min_prior_z=None))),
         MethodSpec("batch_lssvm",
-                   "batch reference without transfer: class-balanced LS-SVM (lambda = 0) on all "
-                   "samples so far, the priors' kernel and C",
-                   replace(p, refit_each_sample=True, sigma_init="zeros",
-                           multikt=replace(p.multikt, optimize_lambda=False))),
+                   "batch reference without prior models: the default's LS-SVM (lambda = 0, "
+                   "same class weighting) on all samples so far, the priors' kernel and C",
+                   replace(dflt, sigma_init="zeros",
+                           multikt=replace(dflt.multikt, optimize_lambda=False))),
     ]
     return {s.name: s for s in specs}
 

@@ -63,10 +63,11 @@ class LearnerConfig:
     # Chosen by the experiments (docs/results.md): the prior classes' within-class metric.
     metric: Metric = "within_class"
     # Chosen by the experiments (docs/results.md): Multi-KT re-run on all samples before
-    # each use, λ in the ball of radius 0.25; HybridConfig() itself stays the paper's.
+    # each use, λ in the ball of radius 0.25, no class balancing (equal accuracy, one
+    # shared inverse instead of one per class); HybridConfig() itself stays the paper's.
     hybrid: HybridConfig = field(
         default_factory=lambda: HybridConfig(
-            refit_each_sample=True, multikt=MultiKTConfig(radius=0.25)
+            refit_each_sample=True, multikt=MultiKTConfig(radius=0.25, class_balance=False)
         )
     )
     pa: PAConfig = field(default_factory=PAConfig)
