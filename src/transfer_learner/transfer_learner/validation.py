@@ -25,7 +25,7 @@ def as_matrix(X: ArrayLike, name: str = "X", n_features: int | None = None) -> F
         raise ShapeError(f"{name} has no features")
     if n_features is not None and arr.shape[1] != n_features:
         raise ShapeError(f"{name} has {arr.shape[1]} features, expected {n_features}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise NonFiniteError(f"{name} contains {bad} non-finite value(s) (NaN or inf)")
     return arr
@@ -43,7 +43,7 @@ def as_vector(x: ArrayLike, name: str = "x", n_features: int | None = None) -> F
         raise ShapeError(f"{name} is empty")
     if n_features is not None and arr.shape[0] != n_features:
         raise ShapeError(f"{name} has {arr.shape[0]} values, expected {n_features}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise NonFiniteError(f"{name} contains non-finite value(s) (NaN or inf)")
     return arr
 
