@@ -404,7 +404,7 @@ def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[
 
     Contenders: the façade's hybrid (refit mode, refit_max_samples 300), the same without
     the cap (a refit at every sample), and the paper's PA-step hybrid. Each learner first
-    holds n samples (its model up to date, untimed), then learns the next ``window``
+    holds n samples and learns one more (untimed), then learns the next ``window``
     samples, each timed: the mean is the amortised cost, the max the worst request.
     """
     rng = np.random.default_rng(0)
@@ -416,15 +416,16 @@ def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[
                            "growth": capped.refit_growth, "results": {}}
     for n in sizes:
         window = max(10, int(np.ceil(n * capped.refit_growth)) + 1)
-        X, labels = _grown_stream(p, n + window, rng)
+        X, labels = _grown_stream(p, n + 1 + window, rng)
         row: dict[str, Any] = {}
         for name, cfg in configs.items():
             h = HybridLearner(p.bank, cfg)
             h.partial_fit(X[:n], labels[:n])
-            h.decision_function(X[:1])
+            # One untimed step first: a refit is lazy, so sample i's refit runs in call i + 1.
+            h.learn_one(X[n], labels[n], return_prediction=True)
             w = window if name != "refit_every_sample" or n <= 300 else 3
             times = []
-            for i in range(n, n + w):
+            for i in range(n + 1, n + 1 + w):
                 t0 = time.perf_counter()
                 h.learn_one(X[i], labels[i], return_prediction=True)
                 times.append(time.perf_counter() - t0)

@@ -101,6 +101,24 @@ def test_every_lost_frame_is_counted(lost):
     assert t.missing_fraction == pytest.approx(len(lost) / 300)
 
 
+def test_events_off_the_frame_grid_count_no_phantom_loss():
+    rng = np.random.default_rng(6)
+    stamps, frames = random_frames(rng, 100)
+    for before, after in ((0.5, 0.85), (0.85, 0.5), (0.01, 0.3)):
+        asm = TrialAssembler()
+        asm.add_event(start(0, stamps[0] - before * 10 * MS))
+        for s, f in zip(stamps, frames, strict=True):
+            asm.add_frame(s, f)
+        (t,) = asm.add_event(end(0, stamps[-1] + after * 10 * MS)) or asm.flush()
+        assert t.missing_fraction == 0.0, (before, after)
+    asm = TrialAssembler()  # 1.5 periods before the first frame: one frame was lost
+    asm.add_event(start(0, stamps[0] - 15 * MS))
+    for s, f in zip(stamps, frames, strict=True):
+        asm.add_frame(s, f)
+    (t,) = asm.add_event(end(0, stamps[-1])) or asm.flush()
+    assert t.missing_fraction == pytest.approx(1 / 101)
+
+
 def test_duplicates_ignored_and_counted():
     rng = np.random.default_rng(2)
     stamps, frames = random_frames(rng, 30)

@@ -168,3 +168,6 @@ def test_table_save_is_atomic(tmp_path, monkeypatch):
     monkeypatch.undo()
     np.testing.assert_array_equal(DescriptorTable.load(path).values, [[1.0, 1.0]])
     assert [p.name for p in tmp_path.iterdir()] == ["t.npz"]
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask  # what open() would give, not 0o600

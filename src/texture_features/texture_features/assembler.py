@@ -7,11 +7,13 @@ end + grace arrived, or ``poll(now)`` says so, or ``flush()``), so frames that
 arrive late but are stamped inside the trial are still used. The window is
 the sliding fingers' frames with stamps in [start, end], sorted by stamp.
 ``missing_fraction`` counts lost frames from the stamps themselves: a gap of k
-frame periods between neighbours lost k - 1 frames, and a gap of k periods
-(within a tenth) between the trial's start or end and its first or last frame
-lost k; the fraction is lost / (lost + received). One lost frame is therefore
-always seen, whatever the trial's length (a window [start, end] on the frame
-grid holds duration x rate + 1 frames).
+frame periods between neighbours lost k - 1 frames, and a gap of at least k
+periods (less ``EDGE_TOLERANCE`` of one, for stamp jitter) between the trial's start
+or end and its first or last frame lost k, so events off the frame grid count no
+phantom loss unless they fall just before a frame slot; the fraction is
+lost / (lost + received). One lost frame is therefore always seen, whatever the
+trial's length (a window [start, end] on the frame grid holds duration x rate + 1
+frames).
 
 Memory stays bounded: frames older than every open trial and older than
 ``retention_s`` before the newest frame are dropped, and a trial open longer
@@ -34,6 +36,10 @@ from texture_features.events import TrialEvent
 from texture_features.trial import TrialWindow
 
 _NS: Final[int] = 1_000_000_000
+EDGE_TOLERANCE: Final[float] = 0.1
+"""Fraction of a period by which an edge gap may fall short of k periods and still count k:
+frame stamps jitter by up to this much; an event stamped off the frame grid less than this
+before a frame slot counts that slot as lost (the simulator stamps events on frames)."""
 
 
 @dataclass(frozen=True)
@@ -245,6 +251,6 @@ def _missing_fraction(stamps: list[int], start_ns: int, end_ns: int, period_ns: 
         return 1.0
     steps = np.diff(np.asarray(stamps, dtype=np.int64)) / period_ns
     lost = float(np.maximum(np.rint(steps) - 1.0, 0.0).sum())
-    lost += math.floor((stamps[0] - start_ns) / period_ns + 0.1)
-    lost += math.floor((end_ns - stamps[-1]) / period_ns + 0.1)
+    lost += math.floor((stamps[0] - start_ns) / period_ns + EDGE_TOLERANCE)
+    lost += math.floor((end_ns - stamps[-1]) / period_ns + EDGE_TOLERANCE)
     return lost / (lost + len(stamps))

@@ -21,10 +21,26 @@ def fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
+def _umask() -> int:
+    """The process umask, read without changing it (os.umask would race other threads)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0o022
+
+
 def atomic_write(path: Path, data: bytes) -> None:
-    """Write bytes to path atomically: temp file in the same directory, fsync, rename, fsync dir."""
+    """Write bytes to path atomically: temp file in the same directory, fsync, rename, fsync dir.
+
+    The file gets the mode a plain ``open(path, "w")`` would give it (0o666 minus the umask),
+    not mkstemp's private 0o600.
+    """
     fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

@@ -211,6 +211,8 @@ def test_input_and_config_errors():
         MultiKTConfig(top_k=0)
     with pytest.raises(ConfigError, match="tol"):
         MultiKTConfig(tol=1.0)
+    with pytest.raises(ConfigError, match="tol"):
+        MultiKTConfig(tol="0.1")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="min_relevance"):
         MultiKTConfig(min_relevance=3.0)
     with pytest.raises(ShapeError):

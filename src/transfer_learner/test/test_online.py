@@ -289,6 +289,8 @@ def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, m
     assert np.array_equal(resumed.decision_function(probe), learner.decision_function(probe))
     with pytest.raises(ConfigError, match="refit_max_samples"):
         HybridConfig(refit_max_samples=0)
+    with pytest.raises(ConfigError, match="refit_growth"):
+        HybridConfig(refit_growth=1e308)
 
 
 def test_sigma_weights_start_equal_for_every_class_under_preselection(prior_world, blobs):

@@ -89,3 +89,15 @@ def test_metric_errors_and_degenerate_input():
         Standardizer(np.zeros(2), np.ones(2), np.eye(3))
     with pytest.raises(NonFiniteError, match="projection"):
         Standardizer(np.zeros(2), np.ones(2), np.full((2, 2), np.nan))
+
+
+def test_axes_without_prior_variation_keep_unit_weight():
+    """A feature constant over the prior set is not amplified by the whitening."""
+    rng = np.random.default_rng(5)
+    X, labels = _labelled(rng, d=4)
+    X = np.column_stack([X, np.full(X.shape[0], 3.0)])
+    s = Standardizer.fit(X, labels=labels, metric="within_class")
+    x = X[0].copy()
+    moved = x.copy()
+    moved[4] += 2.0
+    assert np.linalg.norm(s.transform(moved) - s.transform(x)) == pytest.approx(2.0)

@@ -165,6 +165,9 @@ def _damage_cases():
             a["standardizer.projection"] = a["standardizer.projection"][:, :2]
         rewrite_state(d, edit)
 
+    def projection_dropped(d):
+        rewrite_state(d, lambda a: a.pop("standardizer.projection"))
+
     def garbage_manifest(d):
         (d / MANIFEST).write_bytes(b"\x00\xff not json")
 
@@ -187,6 +190,7 @@ def _damage_cases():
         "inconsistent shapes": (inconsistent_shapes, "shape"),
         "non-finite": (nan_values, "non-finite"),
         "bad metric projection": (bad_projection, "projection"),
+        "metric without its projection": (projection_dropped, "disagrees"),
         "garbage manifest": (garbage_manifest, "JSON"),
         "missing state file": (missing_state, "cannot read"),
         "path traversal": (path_traversal, "invalid state file"),
@@ -233,3 +237,41 @@ def test_unwritable_directory_is_a_clear_error(tmp_path):
     with pytest.raises(ModelFileError):
         save_learner(learner, target)
 
+
+
+def test_a_format_1_file_loads_with_its_old_behaviour(tmp_path):
+    """Version 1 had no learned metric, no refit cap and no λ-search tolerance."""
+    learner, probe = _learner(metric="standard",
+                              hybrid=HybridConfig(refit_each_sample=True))
+    save_learner(learner, tmp_path)
+    f, m = _state_file(tmp_path)
+    with np.load(f, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta.json"]))
+    config = json.loads(meta["config"])
+    for key in ("metric",):
+        config.pop(key)
+    for cfg in (config["hybrid"], json.loads(str(arrays["task.config"]))):
+        cfg.pop("refit_max_samples")
+        cfg.pop("refit_growth")
+        cfg["multikt"].pop("tol")
+    task = json.loads(str(arrays["task.config"]))
+    task.pop("refit_max_samples"), task.pop("refit_growth"), task["multikt"].pop("tol")
+    arrays["task.config"] = np.asarray(json.dumps(task))
+    config["hybrid"].pop("refit_growth", None)
+    meta["config"] = json.dumps(config)
+    arrays["meta.json"] = np.asarray(json.dumps(meta))
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    data = buf.getvalue()
+    f.write_bytes(data)
+    m.update(format_version=1, sha256=hashlib.sha256(data).hexdigest(), state_bytes=len(data),
+             members={k: {"shape": list(v.shape), "dtype": v.dtype.str}
+                      for k, v in arrays.items()})
+    (tmp_path / MANIFEST).write_text(json.dumps(m))
+    old = load_learner(tmp_path)
+    assert old.config.metric == "standard"
+    assert old.config.hybrid.refit_max_samples is None
+    assert old.config.hybrid.multikt.tol == 0.0
+    for x in probe[:5]:
+        assert old.classify(x) == learner.classify(x)

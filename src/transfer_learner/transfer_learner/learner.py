@@ -111,9 +111,8 @@ class LearnerConfig:
         """Inverse of :meth:`to_json`."""
         try:
             raw = json.loads(text)
-            hyb = raw.pop("hybrid")
-            mk = MultiKTConfig(**hyb.pop("multikt"))
-            raw["hybrid"] = HybridConfig(multikt=mk, **hyb)
+            raw.setdefault("metric", "standard")  # format 1 had no learned metric
+            raw["hybrid"] = HybridConfig.from_dict(raw.pop("hybrid"))
             raw["pa"] = PAConfig(**raw.pop("pa"))
             for name in ("gammas", "cs"):
                 if raw.get(name) is not None:
@@ -621,6 +620,11 @@ class TransferLearner:
                 None if auc_z is None else _finite(auc_z, "priors.loo_auc_z"),
             )
             projection = arrays.get("standardizer.projection")
+            if (learner.config.metric == "standard") != (projection is None):
+                raise ModelFileError(
+                    f"the model's metric {learner.config.metric!r} disagrees with its "
+                    f"standardiser ({'no' if projection is None else 'a'} projection stored)"
+                )
             std = Standardizer(arrays["standardizer.mean"], arrays["standardizer.scale"],
                                None if projection is None else
                                _finite(projection, "standardizer.projection"))

@@ -70,8 +70,9 @@ class MultiKTConfig:
             raise ConfigError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
         if not isinstance(self.patience, int) or self.patience < 1:
             raise ConfigError(f"patience must be an integer >= 1, got {self.patience!r}")
-        if not (np.isfinite(self.tol) and 0.0 <= self.tol < 1.0):
-            raise ConfigError(f"tol must be in [0, 1), got {self.tol!r}")
+        tol = self.tol
+        if isinstance(tol, bool) or not isinstance(tol, int | float) or not 0.0 <= tol < 1.0:
+            raise ConfigError(f"tol must be a number in [0, 1), got {tol!r}")
         positive_float(self.step0, "step0")
         positive_float(self.radius, "radius")
         if self.top_k is not None and (not isinstance(self.top_k, int) or self.top_k < 1):

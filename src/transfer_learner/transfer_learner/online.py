@@ -115,6 +115,8 @@ class HybridConfig:
         if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
             raise ConfigError(f"refit_max_samples must be None or an integer >= 1, got {cap!r}")
         positive_float(self.refit_growth, "refit_growth")
+        if self.refit_growth > 10.0:
+            raise ConfigError(f"refit_growth must be at most 10, got {self.refit_growth!r}")
 
     def refit_due(self, n: int) -> bool:
         """Whether refit mode re-runs Multi-KT once the task holds n samples.
@@ -136,12 +138,20 @@ class HybridConfig:
         return json.dumps(asdict(self), sort_keys=True)
 
     @classmethod
+    def from_dict(cls, raw: dict[str, Any]) -> "HybridConfig":
+        """Options from their stored form; those a format-1 file lacks keep their old meaning
+        (refit at every sample, λ search without a relative tolerance)."""
+        raw = dict(raw)
+        mk = dict(raw.pop("multikt"))
+        mk.setdefault("tol", 0.0)
+        raw.setdefault("refit_max_samples", None)
+        return cls(multikt=MultiKTConfig(**mk), **raw)
+
+    @classmethod
     def from_json(cls, text: str) -> "HybridConfig":
         """Inverse of :meth:`to_json`, with a clear error for unknown content."""
         try:
-            raw = json.loads(text)
-            mk = MultiKTConfig(**raw.pop("multikt"))
-            return cls(multikt=mk, **raw)
+            return cls.from_dict(json.loads(text))
         except (ValueError, TypeError, KeyError, AttributeError) as exc:
             raise ModelFileError(f"invalid hybrid configuration in model file: {exc}") from None
 

@@ -129,6 +129,12 @@ def _within_class_map(Z: FloatArray, labels: Sequence[str]) -> FloatArray:
     var, axes = np.linalg.eigh(within)
     var = np.maximum(var, 0.0)
     spread = (1.0 - WHITEN_SHRINKAGE) * var + WHITEN_SHRINKAGE * float(var.mean())
+    # An axis along which the prior set does not vary at all (constant features, or more
+    # features than prior samples) carries no evidence for a weight: it keeps weight 1, as
+    # the standardiser treats constant features, instead of the largest amplification.
+    total = (Z @ axes).var(axis=0)
+    flat = total <= 1e-12 * max(float(total.max()), 1e-300)
     tiny = 1e-12 * max(float(spread.max()), 1e-300)
-    projection: FloatArray = axes / np.sqrt(np.where(spread > tiny, spread, 1.0))
+    spread = np.where(flat | (spread <= tiny), 1.0, spread)
+    projection: FloatArray = axes / np.sqrt(spread)
     return projection

@@ -35,7 +35,10 @@ if TYPE_CHECKING:
     from transfer_learner.learner import TransferLearner
 
 FORMAT_NAME = "transfer_learner.model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
+"""Version 2 added the learned metric (``standardizer.projection``, config ``metric``) and the
+refit schedule and λ-search stop options; a version-1 file loads with their old behaviour."""
 MANIFEST = "manifest.json"
 META_MEMBER = "meta.json"
 MAX_MANIFEST_BYTES = 4 * 1024 * 1024
@@ -108,10 +111,10 @@ def read_manifest(directory: str | Path) -> dict[str, Any]:
             f"{path} is not a {FORMAT_NAME} manifest (format {manifest.get('format')!r})"
         )
     version = manifest.get("format_version")
-    if version != FORMAT_VERSION:
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
         raise ModelFileError(
             f"model format version {version!r} is not supported "
-            f"(this library reads {FORMAT_VERSION})"
+            f"(this library reads {', '.join(map(str, READABLE_VERSIONS))})"
         )
     for key, kind in (("state_file", str), ("sha256", str), ("state_bytes", int),
                       ("members", dict), ("model_version", int)):
