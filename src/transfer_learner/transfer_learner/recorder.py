@@ -41,6 +41,7 @@ class BagRecorderNode(Node):
             raise BagError(f"cannot record unknown topics {unknown}; known: {list(GRAPH_TOPICS)}")
         topics = {t: GRAPH_TOPICS[t] for t in names}
         self.recorder = BagRecorder(path, topics, str(self.get_parameter("storage").value))
+        self._unclocked = 0
         for topic, spec in topics.items():
             self.create_subscription(
                 message_class(spec.msgtype), topic, self._writer_for(topic), qos_for(spec),
@@ -49,7 +50,13 @@ class BagRecorderNode(Node):
 
     def _writer_for(self, topic: str) -> Callable[[bytes], None]:
         def _write(data: bytes) -> None:
-            self.recorder.write(topic, self.get_clock().now().nanoseconds, data)
+            stamp = self.get_clock().now().nanoseconds
+            if stamp <= 0:
+                # use_sim_time before the first /clock: the clock reads 0, and filing the
+                # message at time 0 would put a gap of the whole epoch into the bag.
+                self._unclocked += 1
+                return
+            self.recorder.write(topic, stamp, data)
 
         return _write
 
@@ -57,6 +64,8 @@ class BagRecorderNode(Node):
         """Finish the bag."""
         self.recorder.close()
         text = f"bag closed: {self.recorder.counts}"
+        if self._unclocked:
+            text += f"; {self._unclocked} message(s) before the first /clock not recorded"
         if self.context.ok():
             self.get_logger().info(text)
         else:  # after Ctrl-C the context is down and /rosout with it
