@@ -106,3 +106,13 @@ def rclpy_context(domain_id: int) -> Iterator[object]:
     rclpy.init(context=context, domain_id=domain_id)
     yield context
     context.try_shutdown()
+
+
+@pytest.fixture
+def client(rclpy_context: object) -> Iterator[object]:
+    """A test-side ROS client (tests/ros_client.py) on the test's context, closed afterwards."""
+    from ros_client import RosClient
+
+    c = RosClient(rclpy_context)
+    yield c
+    c.close()

@@ -11,15 +11,6 @@ import pytest
 pytestmark = pytest.mark.ros
 
 
-@pytest.fixture
-def client(rclpy_context):
-    from ros_client import RosClient
-
-    c = RosClient(rclpy_context)
-    yield c
-    c.close()
-
-
 def _frame_msg(frame, stamp_ns):
     from biotac_driver_sim.layout import ELECTRODES, PAC, PDC, TAC, TDC
 

@@ -18,15 +18,6 @@ SIM = ("-p", "time_scale:=4.0", "-p", "sliding_duration_s:=1.5", "-p", "rest_s:=
 SIM_TIME = ("-p", "use_sim_time:=true")
 
 
-@pytest.fixture
-def client(rclpy_context):
-    from ros_client import RosClient
-
-    c = RosClient(rclpy_context)
-    yield c
-    c.close()
-
-
 def _stop(proc):
     proc.send_signal(signal.SIGINT)
     proc.wait(timeout=20)

@@ -32,15 +32,6 @@ def data(tmp_path_factory):
     return {"table": str(path), "names": list(names), "X_new": Xn, "labels_new": ln}
 
 
-@pytest.fixture
-def client(rclpy_context):
-    from ros_client import RosClient
-
-    c = RosClient(rclpy_context)
-    yield c
-    c.close()
-
-
 def _srv(name):
     import tactile_interfaces.srv as srv
 

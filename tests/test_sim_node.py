@@ -9,15 +9,6 @@ import pytest
 pytestmark = pytest.mark.ros
 
 
-@pytest.fixture
-def client(rclpy_context):
-    from ros_client import RosClient
-
-    c = RosClient(rclpy_context)
-    yield c
-    c.close()
-
-
 def test_bad_explore_requests_are_refused_and_the_node_keeps_serving(start_node, client):
     from tactile_interfaces.srv import Explore
 

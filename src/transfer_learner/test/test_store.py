@@ -249,18 +249,15 @@ def test_a_format_1_file_loads_with_its_old_behaviour(tmp_path):
         arrays = {k: z[k] for k in z.files}
     meta = json.loads(str(arrays["meta.json"]))
     config = json.loads(meta["config"])
-    for key in ("metric",):
-        config.pop(key)
-    for cfg in (config["hybrid"], json.loads(str(arrays["task.config"]))):
-        cfg.pop("refit_max_samples")
-        cfg.pop("refit_growth")
-        cfg["multikt"].pop("tol")
     task = json.loads(str(arrays["task.config"]))
-    task.pop("refit_max_samples"), task.pop("refit_growth"), task["multikt"].pop("tol")
-    arrays["task.config"] = np.asarray(json.dumps(task))
-    config["hybrid"].pop("refit_growth", None)
+    config.pop("metric")
+    for hybrid in (config["hybrid"], task):  # the options format 2 added
+        hybrid.pop("refit_max_samples")
+        hybrid.pop("refit_growth")
+        hybrid["multikt"].pop("tol")
     meta["config"] = json.dumps(config)
     arrays["meta.json"] = np.asarray(json.dumps(meta))
+    arrays["task.config"] = np.asarray(json.dumps(task))
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     data = buf.getvalue()
