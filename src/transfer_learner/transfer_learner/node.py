@@ -126,6 +126,7 @@ class TransferLearnerNode(Node):
 
     # -- parameters ------------------------------------------------------------------
     def _declare_parameters(self) -> None:
+        defaults = LearnerConfig()
         self.declare_parameter(
             "model_dir", "", _descriptor("model_dir", "Directory the learner state persists "
                                          "in; empty keeps it in memory only.", read_only=True))
@@ -133,7 +134,7 @@ class TransferLearnerNode(Node):
             "method", "hybrid", _descriptor("method", "Task learner of the next reset_task.",
                                             choices=("hybrid", "no_transfer"), read_only=True))
         self.declare_parameter(
-            "feature_metric", LearnerConfig().metric,
+            "feature_metric", defaults.metric,
             _descriptor("feature_metric", "Metric the next train_priors learns from the "
                         "labelled prior samples (docs/results.md).", choices=METRICS,
                         read_only=True))
@@ -147,7 +148,7 @@ class TransferLearnerNode(Node):
             _descriptor("unknown_threshold", "A winning score below this marks the texture "
                         "unknown.", read_only=True))
         self.declare_parameter(
-            "refit_each_sample", LearnerConfig().hybrid.refit_each_sample,
+            "refit_each_sample", defaults.hybrid.refit_each_sample,
             _descriptor("refit_each_sample", "Hybrid: re-run Multi-KT on all task samples at "
                         "each step (most accurate; O(n^3) per sample) instead of PA-I updates.",
                         read_only=True))
@@ -157,14 +158,14 @@ class TransferLearnerNode(Node):
                         "sample; beyond, only when the task grew by refit_growth (0: always).")
         cap.integer_range = [IntegerRange(from_value=0, to_value=1_000_000, step=1)]
         self.declare_parameter(
-            "refit_max_samples", LearnerConfig().hybrid.refit_max_samples or 0, cap)
+            "refit_max_samples", defaults.hybrid.refit_max_samples or 0, cap)
         growth = ParameterDescriptor(
             name="refit_growth", read_only=True,
             description="Hybrid refit mode beyond refit_max_samples: relative task growth "
                         "between refits.")
         growth.floating_point_range = [
             FloatingPointRange(from_value=0.01, to_value=10.0, step=0.0)]
-        self.declare_parameter("refit_growth", LearnerConfig().hybrid.refit_growth, growth)
+        self.declare_parameter("refit_growth", defaults.hybrid.refit_growth, growth)
         max_dim = ParameterDescriptor(
             name="max_descriptor_dim", description="Largest descriptor accepted.",
             read_only=True)

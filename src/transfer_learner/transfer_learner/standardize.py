@@ -92,12 +92,13 @@ class Standardizer:
         scale = np.where(constant, 1.0, std)
         if not np.all(np.isfinite(scale)):
             raise NonFiniteError("feature statistics overflowed; rescale the descriptors")
+        plain = cls(mean=mean, scale=scale)
         if metric == "standard":
-            return cls(mean=mean, scale=scale)
+            return plain
         if labels is None or len(labels) != arr.shape[0]:
             raise ShapeError(f"metric {metric!r} needs one label per sample")
-        Z = (arr - mean) / scale
-        return cls(mean=mean, scale=scale, projection=_within_class_map(Z, labels))
+        projection = _within_class_map(plain.transform(arr), labels)
+        return cls(mean=mean, scale=scale, projection=projection)
 
     @classmethod
     def identity(cls, n_features: int) -> Standardizer:
