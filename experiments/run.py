@@ -96,7 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     parser = argparse.ArgumentParser(
         prog="python -m experiments.run",
-        description="Run the paper's experiments (issue 7) and write <out>/<name>.json/.png.",
+        description="Run the paper's experiments and the real-data runs; write "
+                    "<out>/<name>.json/.png.",
     )
     parser.add_argument("name", choices=[*EXPERIMENTS, "all"])
     parser.add_argument("--out", type=Path, default=Path("results"),

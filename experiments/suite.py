@@ -1,4 +1,4 @@
-"""The seven runs of issue 7: fig3a, fig3b, fig3c, fig4 (simulator) and real, real-5priors,
+"""The seven runs: fig3a, fig3b, fig3c, fig4 (simulator) and real, real-5priors,
 real-negative (the real BioTac dataset), each producing one JSON-ready dict.
 
 Every repetition draws its textures, splits and presentation order from
@@ -154,7 +154,10 @@ def _goal(text: str, value: float, met: bool) -> dict[str, Any]:
 
 
 def _goals(name: str, hybrid: FloatArray, pa: FloatArray) -> list[dict[str, Any]]:
-    """Issue 7's goals, evaluated on the mean curves (last t stands for t = 10)."""
+    """The accuracy goals (the paper's and the real-data targets) on the mean curves.
+
+    The last t stands for t = 10.
+    """
     h, p = hybrid.mean(axis=0), pa.mean(axis=0)
     diff = h - p
     out: list[dict[str, Any]] = []
