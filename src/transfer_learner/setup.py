@@ -26,6 +26,7 @@ setup(
             "transfer_learner_node = transfer_learner.node:main",
             "bag_replay = transfer_learner.replay:main",
             "bag_recorder = transfer_learner.recorder:main",
+            "bag_reindex = transfer_learner.bag_repair:main",
         ],
     },
 )

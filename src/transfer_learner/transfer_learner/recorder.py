@@ -1,8 +1,11 @@
 """ROS 2 node recording the tactile graph's topics into a rosbag2 bag.
 
 Subscribes raw (CDR bytes, no deserialisation) and stores each message under its receive
-time on the node's clock (sim time with use_sim_time), as rosbag2 does. The bag is closed,
-with its metadata.yaml, on a clean shutdown (Ctrl-C / SIGTERM / SIGINT).
+time on the node's clock (sim time with use_sim_time), as rosbag2 does. What is recorded is
+flushed to the storage file every ``flush_period_s`` of wall time (sqlite3 commits, MCAP
+chunks), so a kill (SIGKILL, a crash, power to the process cut) loses at most that last
+moment. The bag is closed, with its metadata.yaml, on a clean shutdown (Ctrl-C / SIGTERM /
+SIGINT); after a kill, ``bag_reindex BAG`` rebuilds metadata.yaml from the storage file.
 """
 
 from __future__ import annotations
@@ -13,11 +16,19 @@ from collections.abc import Callable
 from types import FrameType
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from transfer_learner.bags import GRAPH_TOPICS, STORAGES, BagError, BagRecorder
+from transfer_learner.bags import (
+    DEFAULT_FLUSH_PERIOD_S,
+    GRAPH_TOPICS,
+    STORAGES,
+    BagError,
+    BagRecorder,
+)
 from transfer_learner.ros_types import message_class, qos_for
 
 
@@ -32,6 +43,10 @@ class BagRecorderNode(Node):
             description=f"Storage plugin, one of: {', '.join(STORAGES)}.", read_only=True))
         self.declare_parameter("topics", list(GRAPH_TOPICS), ParameterDescriptor(
             description="Topics to record (of the graph's topics).", read_only=True))
+        self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S, ParameterDescriptor(
+            description="Wall-clock seconds between flushes to the storage file: the most a "
+                        "kill of the recorder can cost.", read_only=True,
+            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0, step=0.0)]))
         path = str(self.get_parameter("path").value)
         if not path:
             raise BagError("parameter 'path' is required")
@@ -40,13 +55,20 @@ class BagRecorderNode(Node):
         if unknown:
             raise BagError(f"cannot record unknown topics {unknown}; known: {list(GRAPH_TOPICS)}")
         topics = {t: GRAPH_TOPICS[t] for t in names}
-        self.recorder = BagRecorder(path, topics, str(self.get_parameter("storage").value))
+        flush_period = float(self.get_parameter("flush_period_s").value)
+        self.recorder = BagRecorder(path, topics, str(self.get_parameter("storage").value),
+                                    flush_period_s=flush_period)
         self._unclocked = 0
         for topic, spec in topics.items():
             self.create_subscription(
                 message_class(spec.msgtype), topic, self._writer_for(topic), qos_for(spec),
                 raw=True)
-        self.get_logger().info(f"recording {names} into {path}")
+        # Wall time (steady), not the node's clock: with use_sim_time a stalled /clock must
+        # not stop the flushes.
+        self.create_timer(flush_period / 2, self.recorder.flush_if_due,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f"recording {names} into {path} (flushed every {flush_period:g} s)")
 
     def _writer_for(self, topic: str) -> Callable[[bytes], None]:
         def _write(data: bytes) -> None:
@@ -81,7 +103,7 @@ def main(args: list[str] | None = None) -> None:
     signal.signal(signal.SIGTERM, _term)
     try:
         node = BagRecorderNode()
-    except BagError as exc:
+    except (BagError, InvalidParameterValueException) as exc:
         print(f"bag_recorder: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(1) from None

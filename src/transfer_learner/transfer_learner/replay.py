@@ -2,8 +2,9 @@
 
 The command-line twin of ``ros2 bag play --clock``: the stored CDR bytes are published as
 they are, so the graph downstream computes from a bag what it computed live. Run
-``bag_replay BAG [--rate R] [--topics T ...]``; nodes that should follow the bag's time
-take ``use_sim_time:=true``.
+``bag_replay BAG [--rate R] [--topics T ...] [--clock HZ | --no-clock]``; nodes that should
+follow the bag's time take ``use_sim_time:=true``. /clock is published at a bounded rate
+(40 Hz by default, as rosbag2's player), never ahead of the messages already published.
 """
 
 from __future__ import annotations
@@ -19,7 +20,16 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from transfer_learner.bags import GRAPH_TOPICS, BagError, TopicSpec, bag_topics, read_bag
+from transfer_learner.bags import (
+    DEFAULT_CLOCK_HZ,
+    GRAPH_TOPICS,
+    MAX_CLOCK_HZ,
+    BagError,
+    ClockPacer,
+    TopicSpec,
+    bag_topics,
+    read_bag,
+)
 from transfer_learner.bags import replay_offsets as offsets_of
 from transfer_learner.ros_types import message_class, qos_for
 
@@ -27,7 +37,9 @@ from transfer_learner.ros_types import message_class, qos_for
 class BagReplayNode(Node):
     """Publishes one bag; `play` blocks until every message is out."""
 
-    def __init__(self, bag: str, topics: Sequence[str] | None, rate: float, clock: bool) -> None:
+    def __init__(
+        self, bag: str, topics: Sequence[str] | None, rate: float, clock_hz: float | None
+    ) -> None:
         super().__init__("bag_replay")
         self.bag = bag
         self.rate = rate
@@ -43,7 +55,16 @@ class BagReplayNode(Node):
                 qos_for(GRAPH_TOPICS.get(t, TopicSpec(available[t], sensor=False))))
             for t in chosen
         }
-        self._clock_pub = self.create_publisher(Clock, "/clock", 10) if clock else None
+        self._clock_pacer: ClockPacer | None = None
+        if clock_hz is not None:
+            clock_pub = self.create_publisher(Clock, "/clock", 10)
+
+            def _publish_clock(stamp_ns: int) -> None:
+                msg = Clock()
+                msg.clock.sec, msg.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+                clock_pub.publish(msg)
+
+            self._clock_pacer = ClockPacer(_publish_clock, clock_hz)
 
     def play(self, start_delay_s: float = 1.0) -> int:
         """Publish every message on schedule; returns how many were published."""
@@ -51,15 +72,24 @@ class BagReplayNode(Node):
         due = offsets_of([m.stamp_ns for m in messages], self.rate)
         time.sleep(start_delay_s)  # let subscribers discover the publishers
         start = time.monotonic()
+        clock = self._clock_pacer
+        t0 = messages[0].stamp_ns if messages else 0
+        if clock is not None and messages:
+            clock.publish(t0)  # sim-time nodes (a recorder) have a time for the first message
         for message, offset in zip(messages, due, strict=True):
-            wait = start + offset - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
-            if self._clock_pub is not None:
-                stamp = Clock()
-                stamp.clock.sec, stamp.clock.nanosec = divmod(message.stamp_ns, 1_000_000_000)
-                self._clock_pub.publish(stamp)
+            while (wait := start + offset - (now := time.monotonic())) > 0:
+                if clock is None:
+                    time.sleep(wait)
+                    break
+                # Bag time so far: before this message's stamp, after every one published.
+                played = t0 + int((now - start) * self.rate * 1e9)
+                clock.offer(now, min(played, message.stamp_ns - 1))
+                time.sleep(max(0.0, min(wait, clock.next_due_s - time.monotonic())))
             self._pubs[message.topic].publish(message.data)
+            if clock is not None:
+                clock.offer(time.monotonic(), message.stamp_ns)
+        if clock is not None and messages:
+            clock.publish(messages[-1].stamp_ns)  # the bag's end, whatever the rate
         return len(messages)
 
 
@@ -70,16 +100,23 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("bag", help="rosbag2 bag directory")
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
     parser.add_argument("--topics", nargs="+", help="replay only these topics")
+    parser.add_argument("--clock", type=float, nargs="?", const=DEFAULT_CLOCK_HZ,
+                        default=DEFAULT_CLOCK_HZ, metavar="HZ",
+                        help=f"publish /clock at HZ (default {DEFAULT_CLOCK_HZ:g}, as rosbag2's "
+                             "player; the bag time of the messages sent so far)")
     parser.add_argument("--no-clock", action="store_true", help="do not publish /clock")
     parser.add_argument("--start-delay", type=float, default=1.0,
                         help="seconds to wait for subscribers before the first message")
     args = parser.parse_args(ros_args)
     if not args.rate > 0:
         parser.error("--rate must be positive")
+    if not 0 < args.clock <= MAX_CLOCK_HZ:
+        parser.error(f"--clock must be in (0, {MAX_CLOCK_HZ:g}] Hz")
     rclpy.init(args=["bag_replay", *argv])
     node = None
     try:
-        node = BagReplayNode(args.bag, args.topics, args.rate, not args.no_clock)
+        node = BagReplayNode(args.bag, args.topics, args.rate,
+                             None if args.no_clock else args.clock)
         count = node.play(args.start_delay)
         node.get_logger().info(f"replayed {count} messages from {args.bag}")
     except BagError as exc:
