@@ -509,7 +509,14 @@ class TransferLearner:
         """
         from transfer_learner.store import load_learner
 
-        fresh = load_learner(directory)
+        self.adopt(load_learner(directory))
+
+    def adopt(self, fresh: "TransferLearner") -> None:
+        """Take over the learned state of ``fresh`` (e.g. one :func:`load_learner` built).
+
+        The swap half of :meth:`load`: a caller can read and validate files without its
+        lock and swap under it. The live config and the version rule of :meth:`load` apply.
+        """
         version = fresh._version if self._version == 0 else max(fresh._version, self._version + 1)
         config = self.config
         self.__dict__.update(fresh.__dict__)

@@ -4,6 +4,11 @@ The node adds no learning logic of its own: it converts messages to arrays, call
 library under one lock, and turns every LearnerError into ``success: false`` with the
 library's message, so a bad request never changes the model or stops the node. With
 ``model_dir`` set, each acknowledged change is on disk (atomically) before the response.
+No file is read or written under the learner lock: a change is serialised under it and
+written after it is released (one writer at a time, never an older state over a newer
+one); a load reads and validates outside it and only swaps under it. A ``model_dir``
+that is not empty and not a readable store of this learner stops the start-up with the
+reason (exit code 1), its files untouched.
 """
 
 from __future__ import annotations
@@ -48,7 +53,14 @@ from tactile_interfaces.srv import (
 from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.standardize import METRICS
-from transfer_learner.store import MANIFEST
+from transfer_learner.store import (
+    MANIFEST,
+    EncodedState,
+    encode_learner,
+    load_learner,
+    open_store,
+    write_state,
+)
 
 TOPIC_LEARNING = ("auto", "priors", "task", "none")
 Req = TypeVar("Req")
@@ -83,12 +95,21 @@ class TransferLearnerNode(Node):
                 refit_growth=float(self.get_parameter("refit_growth").value)),
         )
         self._learner = TransferLearner(config)
-        if self._model_dir and (Path(self._model_dir) / MANIFEST).is_file():
-            self._learner.load(self._model_dir)
-            self.get_logger().info(
-                f"resumed from {self._model_dir}: phase {self._learner.phase}, "
-                f"model version {self._learner.model_version}"
-            )
+        self._write_lock = threading.Lock()
+        self._committed = 0  # states serialised (under _lock)
+        self._written = 0  # newest of them on disk (under _write_lock)
+        if self._model_dir:
+            saved, removed = open_store(self._model_dir)
+            if removed:
+                self.get_logger().info(
+                    f"removed {len(removed)} temp file(s) of interrupted saves from "
+                    f"{self._model_dir}: {', '.join(removed)}")
+            if saved is not None:
+                self._learner.adopt(saved)
+                self.get_logger().info(
+                    f"resumed from {self._model_dir}: phase {self._learner.phase}, "
+                    f"model version {self._learner.model_version}"
+                )
         self._training = False
         self._status: dict[str, Any] = self._learner.status()
         self._requests: deque[float] = deque(maxlen=1000)
@@ -212,11 +233,37 @@ class TransferLearnerNode(Node):
         self._last_error = message
         self.get_logger().warning(f"request refused: {message}")
 
-    def _commit(self) -> None:
-        """After a state change (lock held): persist if configured, refresh the status."""
-        if self._model_dir:
-            self._learner.save(self._model_dir)
+    def _commit(self) -> tuple[int, EncodedState] | None:
+        """After a state change (lock held): refresh the status, serialise for model_dir.
+
+        Returns what :meth:`_persist` must write once the lock is released (None without
+        model_dir).
+        """
         self._status = self._learner.status()
+        if not self._model_dir:
+            return None
+        self._committed += 1
+        return self._committed, encode_learner(self._learner)
+
+    def _persist(self, pending: tuple[int, EncodedState] | None) -> None:
+        """Write a committed state to model_dir (lock not held) before the change is answered.
+
+        States are cumulative: when a newer one is already on disk it holds this change too,
+        so this one is skipped rather than written over it.
+        """
+        if pending is None:
+            return
+        seq, state = pending
+        with self._write_lock:
+            if seq <= self._written:
+                return
+            try:
+                write_state(state, self._model_dir)
+            except LearnerError as exc:
+                raise LearnerError(
+                    f"the change was made in memory but not saved to model_dir: {exc}"
+                ) from None
+            self._written = seq
 
     # -- services ----------------------------------------------------------------------
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
@@ -238,9 +285,10 @@ class TransferLearnerNode(Node):
                 req.selection or None, names)
             with self._lock:
                 result = self._learner.commit_priors(prepared)
-                self._commit()
+                pending = self._commit()
         finally:
             self._training = False
+        self._persist(pending)
         res.priors = list(result.priors)
         res.gamma = float(result.gamma)
         res.c = float(result.C)
@@ -253,13 +301,15 @@ class TransferLearnerNode(Node):
     def _reset_task(self, req: ResetTask.Request, res: ResetTask.Response) -> None:
         with self._lock:
             self._learner.reset_task(req.method or None)
-            self._commit()
+            pending = self._commit()
+        self._persist(pending)
         res.message = f"new {self._learner.method} task on {len(self._status['priors'])} priors"
 
     def _add_sample(self, req: AddSample.Request, res: AddSample.Response) -> None:
         with self._lock:
             out = self._learner.add_sample(np.asarray(req.values), req.label, list(req.names))
-            self._commit()
+            pending = self._commit()
+        self._persist(pending)
         res.predicted_label = out.predicted_label
         res.was_correct = out.was_correct
         res.new_class = out.new_class
@@ -282,18 +332,31 @@ class TransferLearnerNode(Node):
         if not req.directory:
             raise LearnerError("directory is empty")
         with self._lock:
-            path = self._learner.save(req.directory)
+            state = encode_learner(self._learner)
+            seq = self._committed
+        own = bool(self._model_dir) and _same_directory(req.directory, self._model_dir)
+        with self._write_lock:
+            if own and seq < self._written:  # model_dir already holds a newer state
+                path = Path(self._model_dir) / MANIFEST
+            else:
+                path = write_state(state, req.directory)
+                if own:
+                    self._written = max(self._written, seq)
         res.path = str(path)
-        res.message = f"saved model version {self._status['model_version']} to {path}"
+        res.message = f"saved model version {state.model_version} to {path}"
 
     def _load_models(self, req: LoadModels.Request, res: LoadModels.Response) -> None:
         if not req.directory:
             raise LearnerError("directory is empty")
-        if not (Path(req.directory) / MANIFEST).is_file():
-            raise LearnerError(f"no model in {req.directory!r} ({MANIFEST} missing)")
+        try:
+            fresh = load_learner(req.directory)  # read and validated without the lock
+        except LearnerError as exc:
+            raise LearnerError(
+                f"cannot load {req.directory}: {exc}; the current model is unchanged") from None
         with self._lock:
-            self._learner.load(req.directory)
-            self._commit()
+            self._learner.adopt(fresh)
+            pending = self._commit()
+        self._persist(pending)
         res.message = f"loaded {req.directory}: phase {self._status['phase']}"
 
     def _get_status(self, _req: GetStatus.Request, res: GetStatus.Response) -> GetStatus.Response:
@@ -317,16 +380,18 @@ class TransferLearnerNode(Node):
         values = np.asarray(msg.values)
         names = list(msg.names)
         try:
+            pending = None
             with self._lock:
                 phase = self._learner.phase
                 if phase == "task" and self._status["classes"]:
                     self._publish_recognition(msg, values, names)
                 if msg.label and mode in ("auto", "priors") and phase != "task":
                     self._learner.add_prior_samples(values[None, :], [msg.label], names)
-                    self._commit()
+                    pending = self._commit()
                 elif msg.label and mode in ("auto", "task") and phase == "task":
                     self._learner.add_sample(values, msg.label, names)
-                    self._commit()
+                    pending = self._commit()
+            self._persist(pending)
         except LearnerError as exc:
             self._last_error = f"descriptor {msg.trial_id}: {exc}"
             self.get_logger().warning(f"descriptor {msg.trial_id} refused: {exc}")
@@ -360,13 +425,21 @@ class TransferLearnerNode(Node):
             "classes": len(s["classes"]), "prior_samples": s["n_prior_samples"],
             "task_samples": s["n_task_samples"], "model_version": s["model_version"],
             "request_rate_hz": f"{rate:.2f}", "training": self._training,
-            "last_error": self._last_error,
+            "last_error": self._last_error, "model_dir": self._model_dir or "(memory only)",
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]
         self._diag_pub.publish(array)
+
+
+def _same_directory(a: str, b: str) -> bool:
+    """Whether two paths name one directory (symlinks resolved; either may not exist yet)."""
+    try:
+        return Path(a).resolve() == Path(b).resolve()
+    except (OSError, RuntimeError):
+        return False
 
 
 def main(args: list[str] | None = None) -> None:
