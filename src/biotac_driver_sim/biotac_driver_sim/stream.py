@@ -6,12 +6,16 @@ runs rest -> approach -> slide -> release: the fingers are lifted and the sensor
 configured time while three hold, and the hand opens again. Between requests the hand
 keeps streaming resting frames. Everything is deterministic from the seed: trial ``i``
 uses its own generator derived from ``(seed, i)``, so it does not depend on timing.
+
+A request may carry a client-chosen ``request_id``: the scheduler remembers the last
+``REMEMBERED_REQUESTS`` ids, and a repeat (a client retrying after a lost reply) gets the
+trial ids of the first answer without queuing anything again.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Final, Literal
@@ -29,6 +33,9 @@ from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial
 
 MAX_TRIALS_PER_REQUEST: Final[int] = 10000
 MAX_PENDING_TRIALS: Final[int] = 100000
+REMEMBERED_REQUESTS: Final[int] = 1000
+"""How many request ids the scheduler remembers (oldest forgotten first)."""
+MAX_REQUEST_ID_CHARS: Final[int] = 256
 CONTACT_TRANSIENT_COUNTS: Final[float] = 400.0
 """PAC burst when a fingertip lands on (or leaves) the object."""
 
@@ -57,6 +64,24 @@ class Tick:
     events: tuple[TrialEvent, ...]
     phase: Phase
     trial_id: int | None
+
+
+@dataclass(frozen=True)
+class Submission:
+    """The answer to a request: its trial ids, and whether it repeated a remembered one."""
+
+    trial_ids: tuple[int, ...]
+    repeat: bool = False
+
+
+@dataclass(frozen=True)
+class _Remembered:
+    """What a request id was first used for; the trial ids are ``first_id`` onwards."""
+
+    object_name: str
+    n_trials: int
+    publish_label: bool
+    first_id: int
 
 
 @dataclass(frozen=True)
@@ -100,6 +125,7 @@ class ExplorationScheduler:
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x57EA4]))
         self._drift = DriftProcess(self._rng, config.drift_scale)
         self._queue: deque[_Job] = deque()
+        self._requests: OrderedDict[str, _Remembered] = OrderedDict()
         self._next_id = 0
         self._index = 0
         self._rest_q = rest_posture()
@@ -107,15 +133,34 @@ class ExplorationScheduler:
 
     # ---- requests ----------------------------------------------------------------------
     def request(
-        self, object_name: str, n_trials: int, publish_label: bool = True
+        self, object_name: str, n_trials: int, publish_label: bool = True, request_id: str = ""
     ) -> tuple[int, ...]:
         """Queue ``n_trials`` explorations of ``object_name``; returns their trial ids.
 
-        Raises a ValueError subclass, leaving the queue unchanged, for an unknown object,
-        a count outside [1, MAX_TRIALS_PER_REQUEST] or a full queue.
+        See :meth:`submit`, which also says whether the request was a repeat.
+        """
+        return self.submit(object_name, n_trials, publish_label, request_id).trial_ids
+
+    def submit(
+        self, object_name: str, n_trials: int, publish_label: bool = True, request_id: str = ""
+    ) -> Submission:
+        """Queue ``n_trials`` explorations of ``object_name`` (see :meth:`request`).
+
+        A non-empty ``request_id`` seen within the last ``REMEMBERED_REQUESTS`` ids with the
+        same arguments queues nothing and answers the first answer's trial ids; with other
+        arguments it is refused. Raises a ValueError subclass, leaving the queue unchanged,
+        for an unknown object, a count outside [1, MAX_TRIALS_PER_REQUEST], a full queue or
+        such a reused id. A refused request is not remembered.
         """
         if not isinstance(object_name, str):
             raise SimulatorError(f"object_name must be a string, got {type(object_name).__name__}")
+        if not isinstance(request_id, str):
+            raise SimulatorError(f"request_id must be a string, got {type(request_id).__name__}")
+        if len(request_id) > MAX_REQUEST_ID_CHARS:
+            raise SimulatorError(
+                f"request_id has {len(request_id)} characters, at most {MAX_REQUEST_ID_CHARS} "
+                "are allowed; use a shorter id (e.g. a UUID)"
+            )
         spec = self.library[object_name]  # raises UnknownObjectError
         if isinstance(n_trials, bool) or not isinstance(n_trials, int | np.integer):
             raise SimulatorError(f"n_trials must be an integer, got {n_trials!r}")
@@ -125,14 +170,36 @@ class ExplorationScheduler:
             )
         if not isinstance(publish_label, bool | np.bool_):
             raise SimulatorError(f"publish_label must be a bool, got {publish_label!r}")
-        if len(self._queue) + int(n_trials) > MAX_PENDING_TRIALS:
+        n, label = int(n_trials), bool(publish_label)
+        if request_id:
+            seen = self._requests.get(request_id)
+            if seen is not None:
+                return self._repeat(request_id, seen, spec.name, n, label)
+        if len(self._queue) + n > MAX_PENDING_TRIALS:
             raise SimulatorError(
                 f"queue full: {len(self._queue)} trials pending, limit {MAX_PENDING_TRIALS}"
             )
-        ids = tuple(range(self._next_id, self._next_id + int(n_trials)))
-        self._queue.extend(_Job(i, spec.name, bool(publish_label)) for i in ids)
-        self._next_id += int(n_trials)
-        return ids
+        ids = tuple(range(self._next_id, self._next_id + n))
+        self._queue.extend(_Job(i, spec.name, label) for i in ids)
+        self._next_id += n
+        if request_id:
+            self._requests[request_id] = _Remembered(spec.name, n, label, ids[0])
+            while len(self._requests) > REMEMBERED_REQUESTS:
+                self._requests.popitem(last=False)
+        return Submission(ids)
+
+    def _repeat(
+        self, request_id: str, seen: _Remembered, object_name: str, n: int, label: bool
+    ) -> Submission:
+        if (seen.object_name, seen.n_trials, seen.publish_label) != (object_name, n, label):
+            raise SimulatorError(
+                f"request_id {request_id!r} was already used for {seen.n_trials} trial(s) of "
+                f"{seen.object_name!r} (publish_label {str(seen.publish_label).lower()}), "
+                f"not {n} of {object_name!r} (publish_label {str(label).lower()}); "
+                "a retry must repeat the same request, a new request needs a new request_id"
+            )
+        self._requests.move_to_end(request_id)
+        return Submission(tuple(range(seen.first_id, seen.first_id + seen.n_trials)), True)
 
     @property
     def pending_trials(self) -> int:

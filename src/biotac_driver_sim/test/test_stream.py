@@ -8,7 +8,7 @@ from biotac_driver_sim.errors import ConfigError, UnknownObjectError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture
 from biotac_driver_sim.layout import ELECTRODES, FINGERS, PAC
 from biotac_driver_sim.sensor import HandSensors
-from biotac_driver_sim.stream import ExplorationScheduler
+from biotac_driver_sim.stream import REMEMBERED_REQUESTS, ExplorationScheduler
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.ensemble import RandomForestClassifier
 from sklearn.linear_model import LogisticRegression
@@ -107,6 +107,50 @@ def test_bad_requests_raise_and_change_nothing(library):
         ExplorationScheduler(library, FAST, seed=-1)
     with pytest.raises(ConfigError, match="rest_s"):
         ExplorationScheduler(library, FAST, rest_s=0.0)
+
+
+def test_a_repeated_request_id_answers_the_same_trials_without_queuing_again(library):
+    """A client retrying after a lost reply must not queue the explorations twice."""
+    s = ExplorationScheduler(library, FAST, seed=0)
+    first = s.submit("apple", 3, True, request_id="req-1")
+    assert first.trial_ids == (0, 1, 2) and not first.repeat
+    again = s.submit("apple", 3, True, request_id="req-1")
+    assert again.trial_ids == (0, 1, 2) and again.repeat
+    assert s.pending_trials == 3
+    assert s.request("apple", 3, True, request_id="req-2") == (3, 4, 5)
+    assert s.request("apple", 1) == (6,) and s.request("apple", 1) == (7,)  # no id: no dedup
+    assert s.request("apple", 3, True, request_id="req-1") == (0, 1, 2)  # still remembered
+    assert s.pending_trials == 8
+
+
+def test_a_request_id_reused_with_other_arguments_is_refused_and_changes_nothing(library):
+    s = ExplorationScheduler(library, FAST, seed=0)
+    s.request("apple", 2, True, request_id="x")
+    for args in [("soap", 2, True), ("apple", 3, True), ("apple", 2, False)]:
+        with pytest.raises(ValueError, match="request_id 'x' was already used for 2 trial"):
+            s.request(*args, request_id="x")
+    with pytest.raises(ValueError, match="request_id"):
+        s.request("apple", 1, True, request_id="y" * 1000)
+    with pytest.raises(ValueError, match="request_id"):
+        s.request("apple", 1, True, request_id=7)  # type: ignore[arg-type]
+    assert s.pending_trials == 2
+    # A refused request is not remembered: the id still means "2 of apple".
+    with pytest.raises(UnknownObjectError):
+        s.request("banana", 1, request_id="z")
+    assert s.request("apple", 1, request_id="z") == (2,)
+
+
+def test_request_ids_are_remembered_for_the_last_requests_only(library):
+    s = ExplorationScheduler(library, FAST, seed=0)
+    s.request("apple", 1, request_id="oldest")
+    s.request("apple", 1, request_id="kept")
+    for i in range(REMEMBERED_REQUESTS - 1):
+        s.request("apple", 1, request_id=f"r{i}")
+        if i == 0:
+            s.request("apple", 1, request_id="kept")  # a repeat counts as recent use
+    # "oldest" was pushed out by the newer ids and is a new request again.
+    assert s.request("apple", 1, request_id="oldest") == (REMEMBERED_REQUESTS + 1,)
+    assert s.request("apple", 1, request_id="kept") == (1,)
 
 
 def test_stream_is_deterministic_from_seed(library):
