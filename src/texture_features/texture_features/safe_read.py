@@ -10,6 +10,7 @@ a :class:`FileRefusedError` whose message names the file and what is wrong with 
 from __future__ import annotations
 
 import io
+import math
 import os
 import stat
 import zipfile
@@ -111,15 +112,47 @@ def load_npz_bytes(data: bytes, name: str, max_uncompressed: int) -> dict[str, N
                     raw = member.read(info.file_size + 1)
                 if len(raw) != info.file_size:
                     raise FileRefusedError(f"{name}: member {info.filename} has the wrong size")
+                _check_npy_header(raw, f"{name}: member {info.filename}")
                 arrays[info.filename[:-4]] = np.load(io.BytesIO(raw), allow_pickle=False)
             except FileRefusedError:
                 raise
-            except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as exc:
+            except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError,
+                    MemoryError) as exc:
                 raise FileRefusedError(
                     f"{name}: member {info.filename} is not a plain array: {exc}") from None
     return arrays
 
 
-def load_npz_file(path: str | Path, max_bytes: int, max_uncompressed: int) -> dict[str, NDArray[Any]]:
-    """Every array of an npz file, read with :func:`read_regular_file` and :func:`load_npz_bytes`."""
+def _check_npy_header(raw: bytes, what: str) -> None:
+    """Refuse an ``.npy`` member whose header declares more (or less) data than it holds.
+
+    numpy allocates the array its header declares before reading the data, so a few
+    bytes claiming shape (10**12,) would otherwise ask for terabytes.
+    """
+    fp = io.BytesIO(raw)
+    try:
+        version = np.lib.format.read_magic(fp)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fp)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fp)
+        else:
+            raise FileRefusedError(f"{what} is an .npy version {version} array, not read here")
+    except FileRefusedError:
+        raise
+    except (ValueError, OSError, EOFError, TypeError, SyntaxError) as exc:
+        raise FileRefusedError(f"{what} has no valid .npy header: {exc}") from None
+    if dtype.hasobject:
+        raise FileRefusedError(f"{what} holds Python objects (pickle), which are not read")
+    declared = math.prod(int(d) for d in shape) * dtype.itemsize
+    held = len(raw) - fp.tell()
+    if declared != held:
+        raise FileRefusedError(
+            f"{what} declares {declared} bytes of data ({dtype} {tuple(shape)}) but holds {held}")
+
+
+def load_npz_file(
+    path: str | Path, max_bytes: int, max_uncompressed: int
+) -> dict[str, NDArray[Any]]:
+    """Every array of an npz file, via :func:`read_regular_file` and :func:`load_npz_bytes`."""
     return load_npz_bytes(read_regular_file(path, max_bytes), str(path), max_uncompressed)

@@ -7,7 +7,6 @@ plus unicode string arrays, no objects.
 from __future__ import annotations
 
 import io
-import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +22,12 @@ from texture_features.descriptors import (
     DescriptorExtractor,
 )
 from texture_features.errors import SourceFormatError
+from texture_features.safe_read import FileRefusedError, load_npz_file
 from texture_features.trial import TrialWindow
+
+MAX_TABLE_BYTES: Final[int] = 256 * 1024 * 1024
+"""Largest descriptor table read, on disk and inflated (200,000 trials of 30 values with
+their labels and sources take about 130 MB)."""
 
 TABLE_KEYS: Final[tuple[str, ...]] = (
     "values",
@@ -130,32 +134,85 @@ class DescriptorTable:
         return out
 
     @classmethod
-    def load(cls, path: str | Path) -> DescriptorTable:
-        """Read a table written by save (allow_pickle=False)."""
+    def load(
+        cls,
+        path: str | Path,
+        max_bytes: int = MAX_TABLE_BYTES,
+        max_uncompressed: int = MAX_TABLE_BYTES,
+    ) -> DescriptorTable:
+        """Read a table written by :meth:`save`; anything else is refused, never reshaped.
+
+        Only a regular file of at most ``max_bytes`` is read (a FIFO, device or directory
+        is refused at once, without blocking), an npz whose members inflate to more than
+        ``max_uncompressed`` bytes is refused before inflating, and every array must have
+        the kind and shape :meth:`save` writes: ``values`` (n, len(names)) of numbers,
+        string vectors, ``trial_ids`` integers. Each refusal is a SourceFormatError
+        naming the file and the problem.
+        """
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                missing = [k for k in TABLE_KEYS if k not in data.files]
-                if missing:
-                    raise SourceFormatError(f"{path}: missing key(s) {', '.join(missing)}")
-                a = {k: data[k] for k in TABLE_KEYS}
-        except FileNotFoundError:
-            raise SourceFormatError(f"{path}: no such file") from None
-        except (OSError, zipfile.BadZipFile, ValueError) as exc:
-            if isinstance(exc, SourceFormatError):
-                raise
-            raise SourceFormatError(f"{path}: not a descriptor table ({exc})") from None
+            a = load_npz_file(path, max_bytes, max_uncompressed)
+        except FileRefusedError as exc:
+            raise SourceFormatError(f"{exc}; expected a descriptor table (.npz)") from None
+        missing = [k for k in TABLE_KEYS if k not in a]
+        if missing:
+            raise SourceFormatError(
+                f"{path} is not a descriptor table: missing array(s) {', '.join(missing)} "
+                f"(a table holds {', '.join(TABLE_KEYS)})"
+            )
 
         def strs(key: str) -> tuple[str, ...]:
-            return tuple(str(s) for s in a[key].reshape(-1))
+            arr = a[key]
+            if arr.dtype.kind != "U" or arr.ndim != 1:
+                raise SourceFormatError(
+                    f"{path}: {key} is {_describe(arr)}; expected a vector of strings")
+            return tuple(str(s) for s in arr)
 
+        def numbers(key: str, kinds: str, what: str) -> npt.NDArray[np.generic]:
+            arr = a[key]
+            if arr.dtype.kind not in kinds:
+                raise SourceFormatError(f"{path}: {key} is {_describe(arr)}; expected {what}")
+            return arr
+
+        names = strs("names")
+        values = numbers("values", "fiu", "numbers")
+        if values.ndim != 2 or values.shape[1] != len(names):
+            raise SourceFormatError(
+                f"{path}: values is {_describe(values)} but there are {len(names)} names; "
+                f"expected a matrix (trials, {len(names)}), one column per name"
+            )
+        n = values.shape[0]
+        out = np.asarray(values, dtype=np.float64)
+        bad = int(np.count_nonzero(~np.isfinite(out)))
+        if bad:
+            raise SourceFormatError(f"{path}: values holds {bad} NaN or infinite entries")
+        trial_ids = numbers("trial_ids", "iu", "integers")
+        missing_fraction = numbers("missing_fraction", "fiu", "numbers")
+        rows = {"labels": strs("labels"), "fingers": strs("fingers"), "sources": strs("sources")}
+        for key, arr in (("trial_ids", trial_ids), ("missing_fraction", missing_fraction)):
+            if arr.shape != (n,):
+                raise SourceFormatError(
+                    f"{path}: {key} is {_describe(arr)}; expected one entry per trial ({n})")
+        for key, items in rows.items():
+            if len(items) != n:
+                raise SourceFormatError(
+                    f"{path}: {key} has {len(items)} entries; expected one per trial ({n})")
+        blocks = strs("blocks")
+        if len(blocks) != len(names):
+            raise SourceFormatError(
+                f"{path}: blocks has {len(blocks)} entries; expected one per name ({len(names)})")
         return cls(
-            values=np.asarray(a["values"], dtype=np.float64).reshape(-1, a["names"].size),
-            names=strs("names"),
-            blocks=strs("blocks"),
-            labels=strs("labels"),
-            trial_ids=np.asarray(a["trial_ids"], dtype=np.int64),
-            fingers=strs("fingers"),
-            missing_fraction=np.asarray(a["missing_fraction"], dtype=np.float64),
-            sources=strs("sources"),
+            values=out,
+            names=names,
+            blocks=blocks,
+            labels=rows["labels"],
+            trial_ids=np.asarray(trial_ids, dtype=np.int64),
+            fingers=rows["fingers"],
+            missing_fraction=np.asarray(missing_fraction, dtype=np.float64),
+            sources=rows["sources"],
         )
+
+
+def _describe(arr: npt.NDArray[np.generic]) -> str:
+    """How a message shows an array: its dtype and shape."""
+    return f"a {arr.dtype} array of shape {arr.shape}"
