@@ -59,7 +59,7 @@ class Reindexed:
 
 
 def _regular(path: Path) -> None:
-    mode = path.lstat().st_mode
+    mode = path.stat().st_mode
     if not stat.S_ISREG(mode):
         raise BagError(f"{path} is not a regular file; bag_reindex reads only regular files")
 

@@ -258,7 +258,7 @@ STORAGE_SUFFIXES: Final[dict[str, str]] = {"sqlite3": ".db3", "mcap": ".mcap"}
 
 def storage_files(bag: Path) -> dict[str, list[Path]]:
     """The storage files of a bag directory, by storage (sorted; empty lists left out)."""
-    found = {name: sorted(p for p in bag.glob(f"*{suffix}") if p.is_file())
+    found = {name: sorted(p for p in bag.glob(f"*{suffix}") if not p.is_dir())
              for name, suffix in STORAGE_SUFFIXES.items()}
     return {name: files for name, files in found.items() if files}
 
@@ -272,6 +272,9 @@ def _check_bag(bag: Path) -> None:
             return  # a bare storage file: rosbags reads it without metadata.yaml
         raise BagError(f"{bag} is not a rosbag2 bag (expected a bag directory)")
     files = storage_files(bag)
+    for path in (p for paths in files.values() for p in paths):
+        if not path.is_file():
+            raise BagError(f"bag {bag}: {path.name} is not a regular file")
     if not (bag / "metadata.yaml").exists():
         if files:
             raise BagError(
