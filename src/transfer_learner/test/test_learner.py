@@ -241,10 +241,12 @@ def test_kfold_selection_and_retraining_ends_the_task(data):
 
 
 def test_degenerate_prior_data_stays_finite():
-    # Constant and duplicated features, a class with one sample.
-    X = np.array([[1.0, 5.0, 0.0], [1.0, 5.0, 0.0], [1.0, 5.0, 1.0], [1.0, 6.0, 1.0]])
+    # A constant feature, duplicated samples, a class with one sample (still better than
+    # chance, so the priors are accepted).
+    X = np.array([[1.0, 5.0, 0.0], [1.0, 5.0, 0.0], [1.0, 5.1, 0.1], [1.0, 6.0, 1.0],
+                  [1.0, 6.0, 1.0], [1.0, 6.1, 1.1], [1.0, 9.0, 3.0]])
     learner = TransferLearner()
-    learner.add_prior_samples(X, ["a", "a", "b", "c"])
+    learner.add_prior_samples(X, ["a", "a", "a", "b", "b", "b", "c"])
     result = learner.train_priors()
     assert np.isfinite(result.selection_accuracy)
     learner.reset_task()

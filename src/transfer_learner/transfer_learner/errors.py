@@ -43,3 +43,7 @@ class ConfigError(LearnerError):
 
 class ModelFileError(LearnerError):
     """A saved model is missing, corrupt, tampered with or of an unknown version."""
+
+
+class UnusableModelError(LearnerError):
+    """Training produced a model that is no better than chance or would not load back."""

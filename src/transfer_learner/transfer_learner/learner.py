@@ -23,14 +23,24 @@ from transfer_learner.errors import (
     ClassCountError,
     ConfigError,
     LabelError,
+    LearnerError,
     ModelFileError,
     NameMismatchError,
     PhaseError,
     ShapeError,
     SizeLimitError,
+    UnusableModelError,
 )
 from transfer_learner.kernels import Kernel
-from transfer_learner.lssvm import SELECTIONS, LSSVMGridSearch, LSSVMModel, Selection
+from transfer_learner.lssvm import (
+    SELECTIONS,
+    LSSVMGridSearch,
+    LSSVMModel,
+    Selection,
+    chance_accuracy,
+    check_cs,
+    check_gammas,
+)
 from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
 from transfer_learner.priors import PriorBank
@@ -46,6 +56,8 @@ from transfer_learner.validation import (
 )
 
 Phase = Literal["collecting_priors", "priors_trained", "task"]
+CHANCE_MARGIN = 0.02
+"""Priors must beat chance (max(1/K, largest class share)) by this much in selection accuracy."""
 Method = Literal["hybrid", "no_transfer"]
 METHODS: tuple[Method, ...] = ("hybrid", "no_transfer")
 
@@ -344,7 +356,7 @@ class TransferLearner:
             if grid is None or len(grid) == 0:
                 grids[name] = default
             else:
-                arr = positive_grid(grid, name)
+                arr = check_gammas(grid) if name == "gammas" else check_cs(grid)
                 if arr.size > self.config.max_grid:
                     raise SizeLimitError(
                         f"{name} has {arr.size} values, limit {self.config.max_grid}"
@@ -394,9 +406,51 @@ class TransferLearner:
             selection_accuracy=search.score_, n_samples=Xa.shape[0],
             selection=sel,
         )
-        return PreparedPriors(
+        prepared = PreparedPriors(
             result, standardizer, model, Xa, tuple(labs), kept, X is None, base_version
         )
+        self._check_usable(prepared)
+        return prepared
+
+    def _check_usable(self, prepared: PreparedPriors) -> None:
+        """Refuse priors no better than chance, non-finite ones, and any that would not load.
+
+        The load check is the store's own: the state a save would write (to_state, the
+        metadata through JSON) rebuilt by from_state, in memory. So trained means loadable.
+        """
+        res = prepared.result
+        kept = ("the previous priors are kept" if self._bank is not None
+                else "no priors were installed")
+        what = f"gamma={res.gamma:.4g}, C={res.C:.4g}"
+        m = prepared.model
+        parts = [m.alpha, m.bias] + [a for a in (m.loo_auc, m.loo_auc_z) if a is not None]
+        if not all(np.isfinite(a).all() for a in parts):
+            raise UnusableModelError(
+                f"training with {what} gave non-finite model coefficients (a numerically "
+                f"singular system): choose other gammas/cs; {kept}"
+            )
+        classes, y_idx = np.unique(np.asarray(prepared.labels, dtype=np.str_),
+                                   return_inverse=True)
+        k = int(classes.shape[0])
+        chance = chance_accuracy(y_idx.astype(np.int64), k)
+        if not res.selection_accuracy > chance + CHANCE_MARGIN:
+            basis = "1/K" if chance <= 1.0 / k + 1e-12 else "the largest class's share"
+            raise UnusableModelError(
+                f"priors reach {res.selection} accuracy {res.selection_accuracy:.2f} (best "
+                f"{what}), no better than chance ({chance:.2f}, {basis}) for {k} classes: check "
+                f"the labels and the features (constant or mislabelled?) and the gammas/cs "
+                f"grids; {kept}"
+            )
+        candidate = TransferLearner(self.config)
+        candidate._install(prepared)
+        arrays, meta = candidate.to_state()
+        try:
+            TransferLearner.from_state(arrays, json.loads(json.dumps(meta, sort_keys=True)))
+        except LearnerError as exc:
+            raise UnusableModelError(
+                f"the trained priors ({what}) would not load back from a saved model "
+                f"({exc}); {kept}"
+            ) from None
 
     def commit_priors(self, prepared: PreparedPriors) -> PriorTrainingResult:
         """Install prepared priors; ends any task. Refused if the collected samples changed."""
@@ -404,6 +458,12 @@ class TransferLearner:
             raise PhaseError(
                 "the learner changed while the priors were being trained; train again"
             )
+        self._install(prepared)
+        self._version += 1
+        return prepared.result
+
+    def _install(self, prepared: PreparedPriors) -> None:
+        """Take the prepared priors as the state (no task); the version is the caller's."""
         self._prior_X = prepared.X
         self._prior_labels = list(prepared.labels)
         self._dim = prepared.X.shape[1]
@@ -413,8 +473,6 @@ class TransferLearner:
         self._bank = PriorBank([prepared.model])
         self._result = prepared.result
         self._task = None
-        self._version += 1
-        return prepared.result
 
     def train_priors(
         self,

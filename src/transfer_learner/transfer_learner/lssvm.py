@@ -28,8 +28,8 @@ from transfer_learner.validation import (
     FloatArray,
     IntArray,
     as_matrix,
+    bounded_grid,
     positive_float,
-    positive_grid,
 )
 
 Selection = Literal["loo", "kfold"]
@@ -38,6 +38,37 @@ SELECTIONS: tuple[Selection, ...] = ("loo", "kfold")
 DEFAULT_GAMMA_FACTORS: tuple[float, ...] = tuple(2.0**p for p in range(-4, 4))
 """Default γ grid as multiples of the median-distance heuristic ``1/median‖x - z‖²``."""
 DEFAULT_CS: tuple[float, ...] = (0.1, 1.0, 10.0, 100.0, 1000.0, 10000.0)
+
+GAMMA_RANGE: tuple[float, float] = (1e-9, 1e3)
+"""RBF γ values accepted in a grid. Descriptors are standardised, so a squared distance
+between two trials is of the order of the dimension (1 to a few thousand; a few hundred
+with the within-class metric on the real data, where the default grid spans 3e-4..0.04).
+Beyond 1e3 every pair of distinct trials gets kernel value 0 (each sample unrelated to
+all others), below 1e-9 all get 1 (all alike, down to rounding): neither can classify."""
+C_RANGE: tuple[float, float] = (1e-6, 1e8)
+"""LS-SVM C values accepted in a grid (defaults 0.1..1e4). Below, the ridge 1/C drowns
+the kernel and the system's bias row degenerates (C = 5e-324 gives 1/C = inf and NaN
+models); above, the system is as ill-conditioned as the kernel matrix itself."""
+_GAMMA_HINT = ("larger values make every pair of trials look unrelated, smaller ones make "
+               "them all look alike; leave gammas empty for a grid fitted to the data")
+_C_HINT = ("values outside make the LS-SVM system numerically singular; leave cs empty "
+           "for the default grid")
+
+
+def check_gammas(values: Sequence[float] | ArrayLike) -> FloatArray:
+    """A γ grid of finite values in :data:`GAMMA_RANGE` (ConfigError naming one outside)."""
+    return bounded_grid(values, "gammas", "gamma", *GAMMA_RANGE, _GAMMA_HINT)
+
+
+def check_cs(values: Sequence[float] | ArrayLike) -> FloatArray:
+    """A C grid of finite values in :data:`C_RANGE` (ConfigError naming one outside)."""
+    return bounded_grid(values, "cs", "C", *C_RANGE, _C_HINT)
+
+
+def chance_accuracy(y_idx: IntArray, n_classes: int) -> float:
+    """Accuracy a classifier reaches without looking at the samples: max(1/K, majority rate)."""
+    counts = np.bincount(y_idx, minlength=n_classes)
+    return max(1.0 / n_classes, float(counts.max()) / max(int(counts.sum()), 1))
 
 
 def one_vs_all_targets(y_idx: IntArray, n_classes: int) -> FloatArray:
@@ -270,6 +301,9 @@ def grid_scores(
             UtY = system.U.T @ Y
             for ci, C in enumerate(cs):
                 alpha, _, h = system.solve(float(C), Y, UtY)
+                if not np.isfinite(alpha).all():
+                    err[gi, ci] = np.nan  # marked broken below
+                    continue
                 loo = loo_outputs(Y, alpha, h)
                 acc[gi, ci] = np.mean(np.argmax(loo, axis=1) == y_idx)
                 err[gi, ci] = np.mean((loo - Y) ** 2)
@@ -289,6 +323,10 @@ def grid_scores(
     if selection == "kfold":
         acc /= n
         err /= n
+    # A pair whose outputs are not finite (numerically singular system) is never chosen.
+    broken = ~np.isfinite(err)
+    acc[broken] = -1.0
+    err[broken] = np.inf
     # Highest accuracy; among ties the lowest squared error (a smoother, better-calibrated fit).
     order = np.lexsort((err.ravel(), -acc.ravel()))
     best = np.unravel_index(int(order[0]), acc.shape)
@@ -298,8 +336,9 @@ def grid_scores(
 class LSSVMGridSearch:
     """LS-SVM with (γ, C) chosen on a grid by exact LOO (default) or k-fold CV, then refit.
 
-    ``gammas`` None uses :data:`DEFAULT_GAMMA_FACTORS` times the median heuristic;
-    ``cs`` None uses :data:`DEFAULT_CS`.
+    ``gammas`` None uses :data:`DEFAULT_GAMMA_FACTORS` times the median heuristic (kept
+    within :data:`GAMMA_RANGE`); ``cs`` None uses :data:`DEFAULT_CS`. Given grids must lie
+    within :data:`GAMMA_RANGE` and :data:`C_RANGE`.
     """
 
     def __init__(
@@ -335,10 +374,10 @@ class LSSVMGridSearch:
             raise ClassCountError("leave-one-out needs at least two samples")
         if self.gammas is None:
             base = median_heuristic_gamma(Xa) if self.kernel == "rbf" else 1.0
-            gammas = base * np.asarray(DEFAULT_GAMMA_FACTORS)
+            gammas = np.unique(np.clip(base * np.asarray(DEFAULT_GAMMA_FACTORS), *GAMMA_RANGE))
         else:
-            gammas = positive_grid(self.gammas, "gammas")
-        cs = positive_grid(DEFAULT_CS if self.cs is None else self.cs, "cs")
+            gammas = check_gammas(self.gammas)
+        cs = check_cs(DEFAULT_CS if self.cs is None else self.cs)
         scores = grid_scores(
             Xa, y_idx, classes.shape[0], gammas, cs, self.selection, self.n_folds,
             self.random_state, self.kernel,

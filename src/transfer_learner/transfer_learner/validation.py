@@ -98,3 +98,20 @@ def positive_grid(values: Sequence[float] | ArrayLike, name: str) -> FloatArray:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise ConfigError(f"{name} must contain finite values > 0, got {arr.tolist()}")
     return arr
+
+
+def bounded_grid(
+    values: Sequence[float] | ArrayLike, name: str, item: str, lo: float, hi: float,
+    hint: str = "",
+) -> FloatArray:
+    """Return a grid of finite floats, each in ``[lo, hi]``; ``item`` names one value.
+
+    The message of a value outside says which one, the range, and ``hint`` (why, what to do).
+    """
+    arr = positive_grid(values, name)
+    bad = arr[(arr < lo) | (arr > hi)]
+    if bad.size:
+        raise ConfigError(
+            f"{item} {float(bad[0])!r} is outside [{lo:g}, {hi:g}]" + (f": {hint}" if hint else "")
+        )
+    return arr
