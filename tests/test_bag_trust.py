@@ -1,0 +1,119 @@
+"""Bags as a user relies on them: a killed recorder loses only its last moment and is
+repaired by bag_reindex; bag_replay refuses a bad bag in one line and publishes a bounded
+/clock that never runs ahead of the bag."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from conftest import node_executable
+
+pytestmark = pytest.mark.ros
+
+T0 = 1_700_000_000 * 10**9
+
+
+def _run(exe: str, *args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([node_executable("transfer_learner", exe), *args], env=env,
+                          capture_output=True, text=True, timeout=60)
+
+
+def _one_line_refusal(proc: subprocess.CompletedProcess[str], prog: str) -> str:
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 1, (proc.returncode, proc.stderr)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"{prog}: "), proc.stderr
+    return lines[0]
+
+
+def _frames_bag(path: Path, seconds: float, storage: str = "sqlite3") -> int:
+    """A bag of `seconds` of 100 Hz BiotacAll messages from T0; returns the last stamp."""
+    from rclpy.serialization import serialize_message
+    from transfer_learner.bags import GRAPH_TOPICS, BagRecorder
+
+    from tactile_interfaces.msg import BiotacAll
+
+    data = serialize_message(BiotacAll())
+    n = round(seconds * 100)
+    with BagRecorder(path, {"/rh/tactile": GRAPH_TOPICS["/rh/tactile"]}, storage) as rec:
+        for i in range(n):
+            rec.write("/rh/tactile", T0 + i * 10**7, data)
+    return T0 + (n - 1) * 10**7
+
+
+def test_a_killed_recorder_keeps_all_but_its_last_second_in_both_storages(
+        start_node, client, ros_env, tmp_path):
+    from rclpy.qos import qos_profile_sensor_data
+    from transfer_learner.bags import read_bag
+
+    from tactile_interfaces.msg import BiotacAll
+
+    bags = {s: tmp_path / f"{s}.bag" for s in ("sqlite3", "mcap")}
+    recorders = {s: start_node("transfer_learner", "bag_recorder", "-p", f"path:={bag}",
+                               "-p", f"storage:={s}", "-p", "topics:=['/rh/tactile']")
+                 for s, bag in bags.items()}
+    start_node("biotac_driver_sim", "biotac_sim_node")
+    frames = client.collect(BiotacAll, "/rh/tactile", qos_profile_sensor_data)
+    client.wait_for_subscribers("/rh/tactile", 3)
+    client.spin_until(lambda: len(frames) >= 10, 30.0, "the tactile stream")
+    client.spin_for(8.0)
+    for proc in recorders.values():
+        proc.kill()  # SIGKILL: no handler runs, the bag is never closed
+    killed_ns = time.time_ns()
+    for proc in recorders.values():
+        proc.wait(timeout=10)
+    for storage, bag in bags.items():
+        assert not (bag / "metadata.yaml").exists()
+        refusal = _one_line_refusal(_run("bag_replay", str(bag), env=ros_env), "bag_replay")
+        assert "bag_reindex" in refusal
+        repaired = _run("bag_reindex", str(bag), env=ros_env)
+        assert repaired.returncode == 0, repaired.stderr
+        stamps = [m.stamp_ns for m in read_bag(bag)]
+        assert stamps, f"{storage}: nothing kept"
+        lost_s = (killed_ns - stamps[-1]) / 1e9
+        kept_s = (stamps[-1] - stamps[0]) / 1e9
+        print(f"{storage}: kept {len(stamps)} frames over {kept_s:.2f} s, "
+              f"the last {lost_s:.2f} s before the kill lost")
+        assert lost_s < 1.5, f"{storage}: {lost_s:.2f} s before the kill lost"
+        assert kept_s > 6.0 and len(stamps) > 0.8 * 100 * kept_s, (storage, len(stamps))
+
+
+def test_bag_replay_refuses_a_bad_bag_in_one_line(ros_env, tmp_path):
+    assert "does not exist" in _one_line_refusal(
+        _run("bag_replay", str(tmp_path / "absent"), env=ros_env), "bag_replay")
+    (tmp_path / "empty").mkdir()
+    assert "not a rosbag2 bag" in _one_line_refusal(
+        _run("bag_replay", str(tmp_path / "empty"), env=ros_env), "bag_replay")
+    unindexed = tmp_path / "unindexed"
+    unindexed.mkdir()
+    (unindexed / "unindexed.db3").write_bytes(b"")
+    assert "bag_reindex" in _one_line_refusal(
+        _run("bag_replay", str(unindexed), env=ros_env), "bag_replay")
+    cut = tmp_path / "cut.bag"  # metadata.yaml present, the MCAP file lost its end
+    _frames_bag(cut, 0.5, "mcap")
+    mcap = cut / "cut.bag.mcap"
+    mcap.write_bytes(mcap.read_bytes()[:-100])
+    assert "bag_reindex --force" in _one_line_refusal(
+        _run("bag_replay", str(cut), env=ros_env), "bag_replay")
+
+
+def test_replay_clock_is_bounded_and_never_ahead_of_the_bag(start_node, client, tmp_path):
+    from rosgraph_msgs.msg import Clock
+
+    bag = tmp_path / "frames.bag"
+    last = _frames_bag(bag, 4.0)  # 400 messages: one /clock each would be 400
+    clocks = client.collect(Clock, "/clock")
+    for hz, most in (("40", 2.0 * 40 + 5), ("10", 2.0 * 10 + 5)):
+        clocks.clear()
+        replay = start_node("transfer_learner", "bag_replay",
+                            cli=(str(bag), "--rate", "2", "--clock", hz, "--start-delay", "2"))
+        client.spin_until(lambda r=replay: r.poll() is not None, 60.0, "the replay to finish")
+        client.spin_for(0.5)
+        assert replay.returncode == 0
+        stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
+        print(f"--clock {hz}: {len(stamps)} /clock messages for 400 messages over 2 s")
+        assert stamps == sorted(stamps) and stamps[0] >= T0 and stamps[-1] == last
+        assert 0.4 * most < len(stamps) <= most, (hz, len(stamps))
