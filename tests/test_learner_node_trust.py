@@ -190,3 +190,21 @@ def test_the_learner_lock_is_free_while_model_files_are_written_or_read(
         release.set()
         loader.join(timeout=30)
     assert node._status["phase"] == "task"
+
+
+def test_a_store_damaged_while_running_is_not_written_over_and_is_reported(
+        node_in_process, tmp_path):
+    from tactile_interfaces.msg import TextureDescriptor
+    from tactile_interfaces.srv import GetStatus
+
+    node = node_in_process
+    models = tmp_path / "models"
+    sample = {"values": [1.0, 2.0], "names": ["a", "b"]}
+    node._on_descriptor(TextureDescriptor(label="rough", **sample))
+    (models / "manifest.json").unlink()
+    before = _snapshot(models)
+    node._on_descriptor(TextureDescriptor(label="smooth", **sample))
+    assert _snapshot(models) == before
+    status = node._get_status(GetStatus.Request(), GetStatus.Response())
+    assert status.n_prior_samples == 2
+    assert "not saved to model_dir" in status.message and "no manifest.json" in status.message

@@ -114,6 +114,7 @@ class TransferLearnerNode(Node):
         self._status: dict[str, Any] = self._learner.status()
         self._requests: deque[float] = deque(maxlen=1000)
         self._last_error = ""
+        self._unsaved = ""  # why the newest change is not in model_dir ("" when it is)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         mutating = MutuallyExclusiveCallbackGroup()
@@ -260,10 +261,11 @@ class TransferLearnerNode(Node):
             try:
                 write_state(state, self._model_dir)
             except LearnerError as exc:
-                raise LearnerError(
-                    f"the change was made in memory but not saved to model_dir: {exc}"
-                ) from None
+                self._unsaved = (f"the change was made in memory but not saved to model_dir "
+                                 f"(the next change that saves writes it too): {exc}")
+                raise LearnerError(self._unsaved) from None
             self._written = seq
+            self._unsaved = ""
 
     # -- services ----------------------------------------------------------------------
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
@@ -371,7 +373,7 @@ class TransferLearnerNode(Node):
         res.descriptor_dim = int(s["descriptor_dim"])
         res.model_version = int(s["model_version"])
         res.training = self._training
-        res.message = f"phase {s['phase']}"
+        res.message = f"phase {s['phase']}" + (f"; {self._unsaved}" if self._unsaved else "")
         return res
 
     # -- topics ------------------------------------------------------------------------
@@ -416,16 +418,18 @@ class TransferLearnerNode(Node):
         s = self._status
         now = time.monotonic()
         rate = sum(1 for t in self._requests if now - t <= 10.0) / 10.0
+        level = (DiagnosticStatus.ERROR if self._unsaved else
+                 DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK)
         status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK,
-            name="transfer_learner", hardware_id="transfer_learner",
-            message=self._last_error or f"phase {s['phase']}")
+            level=level, name="transfer_learner", hardware_id="transfer_learner",
+            message=self._unsaved or self._last_error or f"phase {s['phase']}")
         pairs = {
             "phase": s["phase"], "method": s["method"], "priors": len(s["priors"]),
             "classes": len(s["classes"]), "prior_samples": s["n_prior_samples"],
             "task_samples": s["n_task_samples"], "model_version": s["model_version"],
             "request_rate_hz": f"{rate:.2f}", "training": self._training,
             "last_error": self._last_error, "model_dir": self._model_dir or "(memory only)",
+            "unsaved": self._unsaved,
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
         array = DiagnosticArray()
