@@ -298,7 +298,7 @@ def test_save_into_a_foreign_directory_is_refused_and_changes_nothing(tmp_path):
     (other / "notes.txt").write_text("mine")
     (other / "state-1-0123456789abcdef.npz").write_bytes(b"someone else's state")
     before = _snapshot(other)
-    with pytest.raises(ModelFileError, match="did not write|no manifest") as err:
+    with pytest.raises(ModelFileError, match=r"did not write|no manifest\.json") as err:
         save_learner(learner, other)
     assert str(other) in str(err.value) and "empty or new directory" in str(err.value)
     assert _snapshot(other) == before
@@ -320,7 +320,7 @@ def test_save_into_a_store_with_another_manifest_format_is_refused(tmp_path):
     learner, _ = _learner(n_task=2)
     (tmp_path / MANIFEST).write_text(json.dumps({"format": "other.tool", "files": ["a"]}))
     before = _snapshot(tmp_path)
-    with pytest.raises(ModelFileError, match="not a transfer_learner.model manifest"):
+    with pytest.raises(ModelFileError, match=r"not a transfer_learner\.model manifest"):
         save_learner(learner, tmp_path)
     assert _snapshot(tmp_path) == before
 
@@ -396,7 +396,7 @@ def test_open_store_refuses_state_files_without_their_manifest(tmp_path):
     save_learner(learner, tmp_path)
     (tmp_path / MANIFEST).unlink()
     before = _snapshot(tmp_path)
-    with pytest.raises(ModelFileError, match="no manifest.json") as err:
+    with pytest.raises(ModelFileError, match=r"no manifest\.json") as err:
         open_store(tmp_path)
     message = str(err.value)
     assert str(tmp_path) in message and "nothing in it was changed" in message
@@ -409,7 +409,7 @@ def test_open_store_starts_fresh_only_on_an_empty_or_new_directory(tmp_path):
     assert not (tmp_path / "new").exists()
     assert open_store(tmp_path) == (None, [])
     (tmp_path / "photo.jpg").write_bytes(b"\xff\xd8")
-    with pytest.raises(ModelFileError, match="did not write: photo.jpg"):
+    with pytest.raises(ModelFileError, match=r"did not write: photo\.jpg"):
         open_store(tmp_path)
 
 
@@ -517,4 +517,5 @@ def test_encode_then_write_equals_save(tmp_path):
     write_state(state, tmp_path / "a")
     save_learner(learner, tmp_path / "b")
     assert read_state(tmp_path / "a")[1] == read_state(tmp_path / "b")[1]
-    assert _state_file(tmp_path / "a")[0].read_bytes() == _state_file(tmp_path / "b")[0].read_bytes()
+    a, b = (_state_file(tmp_path / d)[0].read_bytes() for d in "ab")
+    assert a == b

@@ -269,19 +269,21 @@ class TransferLearnerNode(Node):
 
     # -- services ----------------------------------------------------------------------
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
-        X = labels = names = None
-        if req.descriptor_file:
-            try:
-                table = DescriptorTable.load(req.descriptor_file)
-            except TextureFeaturesError as exc:
-                raise LearnerError(f"descriptor_file: {exc}") from None
-            X, labels, names = table.values, list(table.labels), list(table.names)
         with self._lock:
             if self._training:
                 raise LearnerError("prior training is already in progress")
             self._training = True
         try:
-            # Training runs outside the lock: classify and get_status stay responsive.
+            # One table in memory at a time. The file is read and the priors trained
+            # outside the lock: classify and get_status stay responsive. load reads only
+            # a bounded regular file, so a FIFO or a device cannot block this thread.
+            X = labels = names = None
+            if req.descriptor_file:
+                try:
+                    table = DescriptorTable.load(req.descriptor_file)
+                except TextureFeaturesError as exc:
+                    raise LearnerError(f"descriptor_file: {exc}") from None
+                X, labels, names = table.values, list(table.labels), list(table.names)
             prepared = self._learner.prepare_priors(
                 X, labels, list(req.gammas) or None, list(req.cs) or None,
                 req.selection or None, names)
@@ -343,7 +345,9 @@ class TransferLearnerNode(Node):
             else:
                 path = write_state(state, req.directory)
                 if own:
-                    self._written = max(self._written, seq)
+                    self._written = seq
+                    if seq == self._committed:  # nothing newer waits to be saved
+                        self._unsaved = ""
         res.path = str(path)
         res.message = f"saved model version {state.model_version} to {path}"
 

@@ -136,7 +136,7 @@ def inspect_store(directory: str | Path) -> dict[str, Any] | None:
     manifest = read_manifest(root)
     state = root / manifest["state_file"]
     try:
-        st = state.lstat()
+        st = state.stat()
     except OSError:
         raise ModelFileError(
             f"{root}: the state file {manifest['state_file']} its {MANIFEST} names is missing"
