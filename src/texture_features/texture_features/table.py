@@ -26,8 +26,8 @@ from texture_features.safe_read import FileRefusedError, load_npz_file
 from texture_features.trial import TrialWindow
 
 MAX_TABLE_BYTES: Final[int] = 256 * 1024 * 1024
-"""Largest descriptor table read, on disk and inflated (200,000 trials of 30 values with
-their labels and sources take about 130 MB)."""
+"""Largest descriptor table read, on disk and inflated: 200,000 trials (the learner's
+prior-sample limit) of 30 values with their labels and bag paths take about 100 MB."""
 
 TABLE_KEYS: Final[tuple[str, ...]] = (
     "values",
