@@ -164,7 +164,7 @@ def train_priors(
     if shuffle_rng is not None:
         labels = [labels[i] for i in shuffle_rng.permutation(len(labels))]
     prepared = TransferLearner(config).prepare_priors(
-        data.X[split.prior_train], labels, names=data.names
+        data.X[split.prior_train], labels, names=data.names, require_skill=shuffle_rng is None
     )
     Z_test = prepared.standardizer.transform(data.X[split.prior_test])
     pred = np.asarray(prepared.model.classes)[prepared.model.predict_index(Z_test)]

@@ -184,3 +184,14 @@ def test_accepted_priors_load_back_from_a_save(world, tmp_path) -> None:
     back.reset_task()
     back.add_sample(X[0], "t0", NAMES)
     assert np.isfinite(back.classify(X[1], NAMES).scores).all()
+
+
+def test_noise_priors_can_be_prepared_for_experiments_but_stay_finite(world) -> None:
+    X, _ = world
+    shuffled = [f"p{i % 4}" for i in range(40)]
+    learner = TransferLearner()
+    prepared = learner.prepare_priors(X, shuffled, names=NAMES, require_skill=False)
+    assert prepared.result.selection_accuracy <= 0.27
+    assert learner.phase == "collecting_priors"
+    with pytest.raises(ConfigError, match="outside"):
+        learner.prepare_priors(X, shuffled, cs=[5e-324], require_skill=False)

@@ -338,11 +338,15 @@ class TransferLearner:
         cs: Sequence[float] | None = None,
         selection: str | None = None,
         names: Sequence[str] | None = None,
+        *,
+        require_skill: bool = True,
     ) -> PreparedPriors:
         """Train prior models without installing them (no state change).
 
         With X None the collected prior samples are used; otherwise X and labels
-        replace them when the result is committed.
+        replace them when the result is committed. Priors no better than chance are
+        refused unless ``require_skill`` is False (experiments that study noise priors);
+        non-finite priors and priors that would not load back are always refused.
         """
         if (X is None) != (labels is None):
             raise ShapeError("give both X and labels, or neither")
@@ -409,10 +413,10 @@ class TransferLearner:
         prepared = PreparedPriors(
             result, standardizer, model, Xa, tuple(labs), kept, X is None, base_version
         )
-        self._check_usable(prepared)
+        self._check_usable(prepared, require_skill)
         return prepared
 
-    def _check_usable(self, prepared: PreparedPriors) -> None:
+    def _check_usable(self, prepared: PreparedPriors, require_skill: bool = True) -> None:
         """Refuse priors no better than chance, non-finite ones, and any that would not load.
 
         The load check is the store's own: the state a save would write (to_state, the
@@ -433,7 +437,7 @@ class TransferLearner:
                                    return_inverse=True)
         k = int(classes.shape[0])
         chance = chance_accuracy(y_idx.astype(np.int64), k)
-        if not res.selection_accuracy > chance + CHANCE_MARGIN:
+        if require_skill and not res.selection_accuracy > chance + CHANCE_MARGIN:
             basis = "1/K" if chance <= 1.0 / k + 1e-12 else "the largest class's share"
             raise UnusableModelError(
                 f"priors reach {res.selection} accuracy {res.selection_accuracy:.2f} (best "
