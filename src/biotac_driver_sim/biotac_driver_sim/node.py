@@ -3,8 +3,12 @@
 Publishes ``/<hand>/tactile`` (BiotacAll, 100 Hz of simulated time, sensor-data QoS, frame
 ``<hand>_distal``), ``/joint_states`` and ``/exploration/trial`` from the library's
 ExplorationScheduler, and serves ``~/explore``. With ``time_scale`` ≠ 1 it runs faster
-(or slower) than real time and publishes ``/clock`` for ``use_sim_time`` consumers. The
-node only converts ticks to messages; all behaviour lives in the library.
+(or slower) than real time and publishes ``/clock`` for ``use_sim_time`` consumers at
+``clock_rate_hz`` per wall second (40 by default, as rosbag2's player does with
+``--clock``), not once per frame: every sim-time node handles each /clock message. The
+node's timers run on the steady clock (it is the clock source, sim time would be circular),
+waking once per frame up to time_scale 1 and 50 times a wall second above it.
+The node only converts ticks to messages; all behaviour lives in the library.
 """
 
 from __future__ import annotations
@@ -17,7 +21,10 @@ from typing import Any
 import rclpy
 import rclpy.exceptions
 import rclpy.time
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.clock import Clock as RclpyClock
+from rclpy.clock import ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -25,7 +32,8 @@ from sensor_msgs.msg import JointState
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
-from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC, joint_names
+from biotac_driver_sim.layout import FRAME_RATE_HZ, joint_names
+from biotac_driver_sim.messages import biotac_all_to_cdr
 from biotac_driver_sim.objects import load_library
 from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
@@ -34,6 +42,11 @@ from tactile_interfaces.srv import Explore
 
 MAX_BURST = 50
 """Most ticks published in one timer callback when catching up after a stall."""
+FAST_WAKE_PERIOD_S = 0.02
+"""Period of the frame timer above time_scale 1 (unless /clock asks for more): each wake
+publishes the frames due (8 at time_scale 4; the sensor QoS queue holds such bursts), so
+the executor's cost per wake-up, about a millisecond in rclpy, does not grow with the
+speed-up. At time_scale ≤ 1 the timer wakes once per frame."""
 
 
 def _float(lo: float, hi: float, text: str) -> ParameterDescriptor:
@@ -73,13 +86,28 @@ class BiotacSimNode(Node):
             EVENT_QOS)
         self._clock_pub = (self.create_publisher(Clock, "/clock", 10)
                            if self._scale != 1.0 else None)
+        # One /clock per frame when the rate asks for at least that many (the old behaviour).
+        self._clock_every_frame = p["clock_rate_hz"] >= FRAME_RATE_HZ * self._scale
+        self._last_stamp: Time | None = None
         self.create_service(Explore, "~/explore", self._explore)
         self._t0_wall = time.monotonic()
         self._epoch_ns = time.time_ns()
         self._published = 0
-        self.create_timer(1.0 / (FRAME_RATE_HZ * self._scale), self._on_timer)
-        self.get_logger().info(
-            f"{len(library)} objects, time_scale {self._scale}, publishing /{prefix}/tactile")
+        # Built once and refilled per tick: publish() serialises before it returns.
+        self._joint_msg = JointState()
+        self._joint_msg.name = self._joint_names
+        self._clock_period_s = 1.0 / p["clock_rate_hz"]
+        self._next_clock = time.monotonic()
+        wake = 1.0 / (FRAME_RATE_HZ * self._scale)
+        if self._scale > 1.0:
+            wake = max(wake, min(FAST_WAKE_PERIOD_S, self._clock_period_s))
+        self.create_timer(wake, self._on_timer,
+                          clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
+        clock = (f", /clock at {p['clock_rate_hz']:g} Hz" if self._clock_pub is not None
+                 and not self._clock_every_frame else
+                 ", /clock every frame" if self._clock_pub is not None else "")
+        self.get_logger().info(f"{len(library)} objects, time_scale {self._scale}{clock}, "
+                               f"publishing /{prefix}/tactile")
 
     def _declare(self) -> dict[str, Any]:
         specs: list[tuple[str, Any, ParameterDescriptor]] = [
@@ -92,6 +120,10 @@ class BiotacSimNode(Node):
             ("rest_s", 1.0, _float(0.05, 60.0, "Fingers lifted before each trial.")),
             ("time_scale", 1.0, _float(0.1, 100.0,
                                        "Simulated seconds per wall second; ≠ 1 publishes /clock.")),
+            ("clock_rate_hz", 40.0, _float(
+                1.0, 10000.0, "/clock messages per wall second at time_scale ≠ 1 (sim time "
+                "then advances in steps of time_scale / clock_rate_hz s); at or above "
+                "100 x time_scale, one per frame.")),
             ("noise_scale", 1.0, _float(0.0, 10.0, "Sensor noise, 1 = nominal.")),
             ("drift_scale", 1.0, _float(0.0, 10.0, "Sensor drift, 1 = nominal.")),
             ("hand_prefix", "rh", ParameterDescriptor(
@@ -114,29 +146,49 @@ class BiotacSimNode(Node):
 
     def _explore(self, req: Explore.Request, res: Explore.Response) -> Explore.Response:
         try:
-            ids = self._scheduler.request(
-                req.object_name, int(req.n_trials), bool(req.publish_label))
-        except SimulatorError as exc:  # unknown object, bad count, full queue: nothing queued
+            answer = self._scheduler.submit(
+                req.object_name, int(req.n_trials), bool(req.publish_label), req.request_id)
+        except SimulatorError as exc:  # unknown object, bad count, full queue, reused id
             res.success = False
             res.message = str(exc)
             return res
+        ids = answer.trial_ids
         res.success = True
         res.trial_ids = list(ids)
-        res.message = (f"queued {len(ids)} trial(s) of {req.object_name}; "
-                       f"{self._scheduler.pending_trials} pending")
+        if answer.repeat:
+            res.message = (f"repeat of request_id {req.request_id!r}: its {len(ids)} trial(s) "
+                           f"of {req.object_name} were already queued, nothing queued again; "
+                           f"{self._scheduler.pending_trials} pending")
+        else:
+            res.message = (f"queued {len(ids)} trial(s) of {req.object_name}; "
+                           f"{self._scheduler.pending_trials} pending")
         return res
 
     def _on_timer(self) -> None:
-        due = int((time.monotonic() - self._t0_wall) * FRAME_RATE_HZ * self._scale)
+        now = time.monotonic()
+        due = int((now - self._t0_wall) * FRAME_RATE_HZ * self._scale)
         for _ in range(min(MAX_BURST, due - self._published)):
             self._publish(self._scheduler.tick())
             self._published += 1
+        # /clock rides on the frame timer (one wake-up less per message), at most one per
+        # wake and on average clock_rate_hz (the due time advances by whole periods).
+        if (self._clock_pub is not None and not self._clock_every_frame
+                and now >= self._next_clock):
+            self._publish_clock()
+            self._next_clock = max(self._next_clock + self._clock_period_s,
+                                   now - self._clock_period_s)
+
+    def _publish_clock(self) -> None:
+        """/clock at the sim time of the newest frame published (never ahead of the data)."""
+        if self._clock_pub is not None and self._last_stamp is not None:
+            self._clock_pub.publish(Clock(clock=self._last_stamp))
 
     def _publish(self, tick: Tick) -> None:
         stamp_ns = self._epoch_ns + round(tick.time_s * 1e9)
         stamp = rclpy.time.Time(nanoseconds=stamp_ns).to_msg()
-        if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=stamp))
+        self._last_stamp = stamp
+        if self._clock_every_frame:
+            self._publish_clock()
         for event in tick.events:
             trial = ExplorationTrial()
             trial.header.stamp = stamp
@@ -148,23 +200,11 @@ class BiotacSimNode(Node):
             trial.sliding_fingers = list(event.sliding_fingers)
             trial.holding_fingers = list(event.holding_fingers)
             self._trial_pub.publish(trial)
-        msg = BiotacAll()
-        msg.header.stamp = stamp
-        msg.header.frame_id = self._frame_id
-        frame = tick.frame
-        for tactile, row in zip(msg.tactiles, frame, strict=True):
-            pac = row[PAC]
-            tactile.pac = array.array("h", pac.tobytes())
-            tactile.pac0 = int(pac[0])
-            tactile.pac1 = int(pac[1])
-            tactile.pdc = int(row[PDC])
-            tactile.tac = int(row[TAC])
-            tactile.tdc = int(row[TDC])
-            tactile.electrodes = array.array("h", row[ELECTRODES].tobytes())
-        self._tactile_pub.publish(msg)
-        joints = JointState()
+        # Serialized directly: the same bytes as a filled BiotacAll, without building the
+        # six message objects per frame.
+        self._tactile_pub.publish(biotac_all_to_cdr(stamp_ns, tick.frame, self._frame_id))
+        joints = self._joint_msg
         joints.header.stamp = stamp
-        joints.name = self._joint_names
         joints.position = array.array("d", tick.joint_positions.tobytes())
         self._joint_pub.publish(joints)
 

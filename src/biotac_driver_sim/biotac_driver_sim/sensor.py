@@ -51,6 +51,9 @@ def _column_vector(values: dict[str, float]) -> NDArray[np.float64]:
 
 NOISE_STD: Final[NDArray[np.float64]] = _column_vector(_NOISE_STD)
 """White-noise standard deviation per column, in counts (noise_scale = 1)."""
+_DRIFT_OFFSET_VEC: Final[NDArray[np.float64]] = _column_vector(_DRIFT_OFFSET_STD)
+_DRIFT_SLOPE_VEC: Final[NDArray[np.float64]] = _column_vector(_DRIFT_SLOPE_STD)
+# Built once: the stream draws a drift innovation every 10 ms tick.
 
 
 
@@ -105,10 +108,10 @@ class Drift:
     @classmethod
     def draw(cls, rng: np.random.Generator, scale: float) -> Drift:
         """Per-trial drift: temperature, fluid volume and electronics wander between trials."""
-        offset = rng.normal(0.0, 1.0, (N_FINGERS, N_COLUMNS)) * _column_vector(_DRIFT_OFFSET_STD)
+        offset = rng.normal(0.0, 1.0, (N_FINGERS, N_COLUMNS)) * _DRIFT_OFFSET_VEC
         offset[:, PAC] = offset[:, PAC.start : PAC.start + 1]
         offset[:, ELECTRODES] += rng.normal(0.0, _DRIFT_OFFSET_STD["ele_common"], (N_FINGERS, 1))
-        change = rng.normal(0.0, 1.0, (N_FINGERS, N_COLUMNS)) * _column_vector(_DRIFT_SLOPE_STD)
+        change = rng.normal(0.0, 1.0, (N_FINGERS, N_COLUMNS)) * _DRIFT_SLOPE_VEC
         return cls(offset=offset * scale, change=change * scale)
 
     def frames(self, n_frames: int) -> NDArray[np.float64]:

@@ -93,3 +93,47 @@ def test_layout_errors_are_clear():
         biotac_all_to_frame(object())
     with pytest.raises(MessageLayoutError, match="shape"):
         frame_to_biotac_all_fields(np.zeros((4, 44)))
+
+
+def test_cdr_bytes_are_the_serialized_message_both_ways():
+    """The simulator publishes and the feature node reads BiotacAll as CDR bytes: they must
+    be what rclpy serialises (the padding bytes it leaves unset aside) and read back."""
+    pytest.importorskip("rclpy")
+    msgs = pytest.importorskip("tactile_interfaces.msg")
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from biotac_driver_sim.messages import biotac_all_from_cdr, biotac_all_to_cdr
+
+    rng = np.random.default_rng(1)
+    for frame_id in ("rh_distal", "", "a_longer_frame_name"):
+        frame = rng.integers(-32768, 32768, (5, 44)).astype(np.int16)
+        stamp_ns = 1_797_539_731_123_456_789
+        msg = msgs.BiotacAll()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg.header.frame_id = frame_id
+        for tactile, fields in zip(msg.tactiles, frame_to_biotac_all_fields(frame), strict=True):
+            for name, value in fields.items():
+                setattr(tactile, name, value)
+        data = biotac_all_to_cdr(stamp_ns, frame, frame_id)
+        assert deserialize_message(data, msgs.BiotacAll) == msg
+        reference = serialize_message(msg)
+        assert len(data) == len(reference)
+        for payload in (reference, reference + b"\0" * (-len(reference) % 4)):  # DDS pads
+            stamp, read = biotac_all_from_cdr(payload)
+            assert stamp == stamp_ns
+            np.testing.assert_array_equal(read, frame)
+
+
+def test_cdr_reader_declines_what_it_does_not_know():
+    from biotac_driver_sim.messages import biotac_all_from_cdr, biotac_all_to_cdr
+
+    data = biotac_all_to_cdr(0, np.zeros((5, 44), dtype=np.int16), "rh_distal")
+    assert biotac_all_from_cdr(data) is not None
+    assert biotac_all_from_cdr(b"\x00\x00" + data[2:]) is None  # big-endian encapsulation
+    assert biotac_all_from_cdr(data[:-2]) is None
+    assert biotac_all_from_cdr(data[:10]) is None
+    bad = bytearray(data)
+    bad[32] = 21  # the first PAC sequence length (22 -> 21)
+    assert biotac_all_from_cdr(bytes(bad)) is None
+    with pytest.raises(MessageLayoutError, match="int16"):
+        biotac_all_to_cdr(0, np.zeros((5, 44)), "rh_distal")

@@ -4,6 +4,12 @@ Frames (sensor-data QoS) and trial events go into the library's TrialAssembler, 
 tolerates dropped, duplicated and out-of-order frames; each ended trial's window of
 sliding fingers goes through the same descriptor function as the offline readers, so
 live and offline descriptors are identical on the same frames.
+
+The node needs no sim time (``use_sim_time`` only costs it the /clock traffic): trials are
+windowed by header stamps, and the grace timer, which releases an ended trial when the
+stream stops, runs on the steady clock and reads the stream's time as the newest frame's
+stamp plus the wall time since that frame arrived. So the same node serves a live
+simulator at any time_scale and a replayed bag.
 """
 
 from __future__ import annotations
@@ -14,11 +20,15 @@ import time
 import numpy as np
 import rclpy
 import rclpy.exceptions
+from biotac_driver_sim.messages import biotac_all_from_cdr
 from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 from texture_features.assembler import AssemblerConfig, TrialAssembler
@@ -57,20 +67,39 @@ class TextureFeaturesNode(Node):
         events = EVENT_QOS
         self._pub = self.create_publisher(TextureDescriptor, "~/descriptors", events)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        # Raw: the frame is read straight from the CDR bytes (biotac_all_from_cdr), without
+        # building six message objects per frame; other encodings take the message path.
+        # No default event handlers: a best-effort volatile reader matches every writer, so
+        # the incompatible-QoS one cannot fire, and each handler is one more entity in every
+        # executor wait, which this subscription causes 400 times a second at time_scale 4.
         self.create_subscription(
             BiotacAll, str(self.get_parameter("tactile_topic").value), self._on_frame,
-            SENSOR_STREAM_QOS)
+            SENSOR_STREAM_QOS, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
-        self.create_timer(0.05, self._on_timer)
+        self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._newest_stamp_ns: int | None = None
+        self._newest_arrival_ns = 0
         self._last_error = ""
         self._published = 0
         self._latency_ms: list[float] = []
         self._last_diag = time.monotonic()
         self.get_logger().info(f"{len(self._names)} descriptor values per trial")
 
-    def _on_frame(self, msg: BiotacAll) -> None:
+    def _on_frame(self, data: bytes) -> None:
         try:
-            stamp, frame = frame_from_biotac_all(msg)
+            fast = biotac_all_from_cdr(data)
+            if fast is None:
+                try:
+                    msg = deserialize_message(data, BiotacAll)
+                except RuntimeError as exc:  # rclpy's RCLError: bytes that are no BiotacAll
+                    self._error(f"frame refused: not a serialized BiotacAll ({exc})")
+                    return
+                stamp, frame = frame_from_biotac_all(msg)
+            else:
+                stamp, frame = fast[0], fast[1].astype(np.float64)
+            if self._newest_stamp_ns is None or stamp > self._newest_stamp_ns:
+                self._newest_stamp_ns, self._newest_arrival_ns = stamp, time.monotonic_ns()
             self._emit(self._assembler.add_frame(stamp, frame))
         except TextureFeaturesError as exc:
             self._error(f"frame refused: {exc}")
@@ -82,7 +111,9 @@ class TextureFeaturesNode(Node):
             self._error(f"trial event refused: {exc}")
 
     def _on_timer(self) -> None:
-        self._emit(self._assembler.poll(self.get_clock().now().nanoseconds))
+        if self._newest_stamp_ns is not None:
+            waited = time.monotonic_ns() - self._newest_arrival_ns
+            self._emit(self._assembler.poll(self._newest_stamp_ns + waited))
         if time.monotonic() - self._last_diag >= 1.0:
             self._publish_diagnostics()
 
