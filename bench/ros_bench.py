@@ -18,16 +18,19 @@ import subprocess
 import sys
 import tempfile
 import time
+import uuid
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bench import BLAS_THREADS_FROM_USER
 from bench.common import ROOT, cpu_seconds, profile, quantiles, ratio, rss_mb
-from bench.learning import Prepared
+
+if TYPE_CHECKING:  # the learning benchmarks import the learner; the graph client does not
+    from bench.learning import Prepared
 
 FRAME_NS = 10_000_000
 SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
@@ -150,10 +153,31 @@ class Graph:
         """One service call, waiting for the service first; raises on timeout."""
         client = self._client(srv_type, name, timeout_s)
         future = client.call_async(srv_type.Request(**fields))
-        self._wait(future, timeout_s, name)
+        self._wait(future, timeout_s, name, client)
         return future.result()
 
-    def _wait(self, future: Any, timeout_s: float, name: str) -> None:
+    def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
+                timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
+        """/biotac_sim/explore with a request_id, sent again (same id) when the reply is
+        lost, so the trials are queued once; returns (response, attempts that timed out)."""
+        from tactile_interfaces.srv import Explore
+
+        name = "/biotac_sim/explore"
+        client = self._client(Explore, name, 60.0)
+        request = Explore.Request(object_name=object_name, n_trials=n_trials,
+                                  publish_label=publish_label, request_id=uuid.uuid4().hex)
+        for attempt in range(attempts):
+            future = client.call_async(request)
+            try:
+                self._wait(future, timeout_s, name, client)
+            except TimeoutError:
+                if attempt == attempts - 1:
+                    raise
+                continue
+            return future.result(), attempt
+        raise AssertionError("unreachable")
+
+    def _wait(self, future: Any, timeout_s: float, name: str, client: Any = None) -> None:
         """Spin until the future is done.
 
         Not Executor.spin_until_future_complete: in rclpy 7.1 (Jazzy) every call leaves
@@ -163,6 +187,8 @@ class Graph:
         deadline = time.monotonic() + timeout_s
         while not future.done():
             if time.monotonic() > deadline:
+                if client is not None:
+                    client.remove_pending_request(future)  # a late reply is dropped
                 raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
             self.executor.spin_once(timeout_sec=min(1.0, timeout_s))
 
@@ -183,7 +209,7 @@ class Graph:
         for req in requests:
             t0 = time.perf_counter()
             future = client.call_async(req)
-            self._wait(future, 10.0, name)
+            self._wait(future, 10.0, name, client)
             dt = time.perf_counter() - t0
             if not getattr(future.result(), "success", True):
                 raise RuntimeError(f"{name} failed: {getattr(future.result(), 'message', '')}")

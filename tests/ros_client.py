@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+import uuid
 from collections.abc import Callable
 from typing import Any
 
@@ -52,6 +53,7 @@ class RosClient:
         while not future.done() and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
         if not future.done():
+            client.remove_pending_request(future)  # a late reply is dropped
             raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
         return future.result()
 
@@ -64,7 +66,11 @@ class RosClient:
     def call_retrying(
         self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any
     ) -> Any:
-        """Call until answered: a request sent before discovery settles can be lost."""
+        """Call until answered: a request sent before discovery settles can be lost.
+
+        Only for idempotent calls (a read, or an explore carrying a request_id: see
+        :meth:`explore`); a repeated add_sample would add the sample twice.
+        """
         deadline = time.monotonic() + timeout_s
         while True:
             try:
@@ -73,6 +79,16 @@ class RosClient:
                 if time.monotonic() > deadline:
                     raise
                 self.forget_services()
+
+    def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
+                timeout_s: float = 60.0) -> Any:
+        """/biotac_sim/explore, retried after a lost reply with the same request_id, so the
+        trials are queued once however many attempts it takes."""
+        from tactile_interfaces.srv import Explore
+
+        return self.call_retrying(Explore, "/biotac_sim/explore", timeout_s=timeout_s,
+                                  object_name=object_name, n_trials=n_trials,
+                                  publish_label=publish_label, request_id=uuid.uuid4().hex)
 
     def wait_for_subscribers(self, topic: str, count: int, timeout_s: float = 60.0) -> None:
         """Block until ``count`` nodes subscribe ``topic`` (so nothing published is lost)."""

@@ -46,3 +46,23 @@ def test_bringup_starts_three_nodes_and_stops_them_on_sigterm(ros_env, rclpy_con
     alive = [pid for pid in children if subprocess.run(["kill", "-0", str(pid)],
                                                         capture_output=True).returncode == 0]
     assert alive == []
+
+
+def test_no_node_of_the_graph_is_put_on_sim_time():
+    """/clock costs every use_sim_time node a Python callback per message; the simulator is
+    the clock, the feature node windows by header stamps, the learner reads no clock. Only
+    the demo's bag recorder records on sim time."""
+    from pathlib import Path
+
+    from tactile_bringup.bringup import graph_specs
+    from tactile_bringup.demo import DemoConfig
+    from tactile_bringup.demo import graph_specs as demo_specs
+
+    specs = graph_specs(None, [], time_scale=4.0)
+    assert not any("use_sim_time" in arg for s in specs for arg in s.argv)
+    assert [s.name for s in specs if "time_scale:=4.0" in s.argv] == ["biotac_sim_node"]
+    demo = demo_specs(DemoConfig(), Path("bag"), {})
+    on_sim_time = [s.name for s in demo if "use_sim_time:=true" in s.argv]
+    assert on_sim_time == ["bag_recorder"]
+    launch = Path(__file__).resolve().parents[1] / "src" / "tactile_bringup" / "launch"
+    assert '"use_sim_time"' not in (launch / "tactile_graph.launch.py").read_text()

@@ -16,6 +16,8 @@ PRIORS = ["red ball", "rough ball", "apple", "string ball"]
 NEW = ["spray", "toothbrush", "paper box", "soap"]
 SIM = ("-p", "time_scale:=4.0", "-p", "sliding_duration_s:=1.5", "-p", "rest_s:=0.3")
 SIM_TIME = ("-p", "use_sim_time:=true")
+"""Only the bag recorder takes sim time (the bag holds the simulated timeline): the feature
+node windows trials by header stamps and the learner reads no clock."""
 
 
 def _stop(proc):
@@ -72,10 +74,7 @@ def test_simulator_streams_at_100_hz_with_24_joints(start_node, client):
 
 
 def _explore(client, obj, n, label):
-    from tactile_interfaces.srv import Explore
-
-    res = client.call(Explore, "/biotac_sim/explore", object_name=obj, n_trials=n,
-                      publish_label=label)
+    res = client.explore(obj, n, label)
     assert res.success, res.message
     return list(res.trial_ids)
 
@@ -105,8 +104,8 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     bag = tmp_path / "run.bag"
     models = tmp_path / "models"
     sim = start_node("biotac_driver_sim", "biotac_sim_node", *SIM)
-    features = start_node("texture_features", "texture_features_node", *SIM_TIME)
-    learner = start_node("transfer_learner", "transfer_learner_node", *SIM_TIME)
+    features = start_node("texture_features", "texture_features_node")
+    learner = start_node("transfer_learner", "transfer_learner_node")
     recorder = start_node("transfer_learner", "bag_recorder", *SIM_TIME, "-p", f"path:={bag}")
     descriptors = client.collect(TextureDescriptor, "/texture_features/descriptors")
     recognitions = client.collect(TextureRecognition, "/transfer_learner/recognition")
@@ -145,8 +144,8 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     replay_models = tmp_path / "replay_models"
     shutil.copytree(models, replay_models)
     recognitions.clear()
-    start_node("texture_features", "texture_features_node", *SIM_TIME)
-    start_node("transfer_learner", "transfer_learner_node", *SIM_TIME,
+    start_node("texture_features", "texture_features_node")
+    start_node("transfer_learner", "transfer_learner_node",
                "-p", f"model_dir:={replay_models}", "-p", "topic_learning:=none")
     client.forget_services()
     client.call_retrying(GetStatus, "/transfer_learner/get_status")
@@ -197,7 +196,6 @@ def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
     from rclpy.serialization import deserialize_message
 
     from tactile_interfaces.msg import BiotacAll, ExplorationTrial
-    from tactile_interfaces.srv import Explore
 
     topics = "topics:=['/rh/tactile', '/exploration/trial']"
     sq = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'a.bag'}",
@@ -209,8 +207,7 @@ def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
                "-p", "rest_s:=0.2")
     client.wait_for_subscribers("/exploration/trial", 3)
     for _ in range(5):  # warm up until the simulator's events reach this client
-        client.call_retrying(Explore, "/biotac_sim/explore", object_name="spray", n_trials=1,
-                             publish_label=True)
+        client.explore("spray", 1, True)
         try:
             client.spin_until(lambda: len(events) >= 2, 10.0, "a warm-up trial")
             break

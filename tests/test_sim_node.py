@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import subprocess
+import time
 
 import pytest
 
@@ -73,3 +75,48 @@ def test_malformed_object_library_is_refused_naming_the_file(tmp_path, ros_env):
     assert out.returncode == 1
     assert str(bad) in out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_a_repeated_request_id_is_answered_with_the_same_trials_and_queues_nothing(
+        start_node, client):
+    """A client retrying an explore after a lost reply must not get the trials twice."""
+    from tactile_interfaces.srv import Explore
+
+    start_node("biotac_driver_sim", "biotac_sim_node", "-p", "sliding_duration_s:=30.0")
+    ask = dict(object_name="apple", n_trials=3, publish_label=True, request_id="retry-me")
+    first = client.call(Explore, "/biotac_sim/explore", **ask)
+    assert first.success and list(first.trial_ids) == [0, 1, 2]
+    again = client.call(Explore, "/biotac_sim/explore", **ask)
+    assert again.success and list(again.trial_ids) == [0, 1, 2]
+    assert "repeat of request_id 'retry-me'" in again.message
+    assert "nothing queued again" in again.message
+    other = client.call(Explore, "/biotac_sim/explore", **(ask | {"n_trials": 4}))
+    assert not other.success and list(other.trial_ids) == []
+    assert "already used for 3 trial(s) of 'apple'" in other.message
+    assert "new request_id" in other.message
+    plain = client.call(Explore, "/biotac_sim/explore", object_name="apple", n_trials=1)
+    assert list(plain.trial_ids) == [3]  # the repeat queued nothing
+
+
+def test_clock_is_published_at_its_bounded_rate_not_once_per_frame(start_node, client):
+    """At time_scale 4 the stream has 400 frames a second; /clock comes at clock_rate_hz."""
+    from rclpy.qos import qos_profile_sensor_data
+    from rosgraph_msgs.msg import Clock
+
+    from tactile_interfaces.msg import BiotacAll
+
+    start_node("biotac_driver_sim", "biotac_sim_node", "-p", "time_scale:=4.0")
+    clocks = client.collect(Clock, "/clock")
+    frames = client.collect(BiotacAll, "/rh/tactile", qos_profile_sensor_data)
+    client.spin_until(lambda: len(clocks) >= 3 and len(frames) >= 3, 30.0, "/clock")
+    client.spin_for(0.5)
+    n0, f0, t0 = len(clocks), len(frames), time.monotonic()
+    client.spin_for(2.0)
+    elapsed = time.monotonic() - t0
+    rate = (len(clocks) - n0) / elapsed
+    assert 20.0 <= rate <= 41.0, f"/clock at {rate:.1f} Hz, bound 40 Hz"
+    assert (len(frames) - f0) / elapsed > 4 * rate  # many frames per /clock
+    stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
+    assert all(b > a for a, b in itertools.pairwise(stamps))
+    last = frames[-1].header.stamp
+    assert stamps[-1] <= last.sec * 10**9 + last.nanosec + 10**9  # never ahead of the data

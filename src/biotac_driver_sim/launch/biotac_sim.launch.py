@@ -13,7 +13,7 @@ from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
 ARGUMENTS = {"time_scale": ("1.0", float), "seed": ("0", int), "sliding_duration_s": ("3.0", float),
-             "use_sim_time": ("false", bool)}
+             "clock_rate_hz": ("40.0", float)}
 
 
 def generate_launch_description() -> LaunchDescription:

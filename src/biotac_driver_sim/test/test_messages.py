@@ -100,9 +100,8 @@ def test_cdr_bytes_are_the_serialized_message_both_ways():
     be what rclpy serialises (the padding bytes it leaves unset aside) and read back."""
     pytest.importorskip("rclpy")
     msgs = pytest.importorskip("tactile_interfaces.msg")
-    from rclpy.serialization import deserialize_message, serialize_message
-
     from biotac_driver_sim.messages import biotac_all_from_cdr, biotac_all_to_cdr
+    from rclpy.serialization import deserialize_message, serialize_message
 
     rng = np.random.default_rng(1)
     for frame_id in ("rh_distal", "", "a_longer_frame_name"):

@@ -3,14 +3,16 @@
     ros2 launch tactile_bringup tactile_graph.launch.py
 
 
-Arguments: params_file (a ROS 2 parameters YAML given to every node, optional),
-time_scale (simulator speed-up, publishes /clock when > 1), model_dir (learner persistence).
-Without the ros2 CLI, `bringup` (tactile_bringup/bringup.py) starts the same processes.
+Arguments: time_scale (simulator speed-up; publishes /clock at 40 Hz when ≠ 1),
+model_dir (learner persistence). No node is put on sim time: the simulator is the clock,
+the feature node windows trials by header stamps and the learner reads no clock, so
+use_sim_time would only cost them the /clock traffic. Without the ros2 CLI, `bringup`
+(tactile_bringup/bringup.py, `--time-scale`) starts the same processes.
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration, PythonExpression
+from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
@@ -18,7 +20,6 @@ from launch_ros.parameter_descriptions import ParameterValue
 def generate_launch_description() -> LaunchDescription:
     time_scale = LaunchConfiguration("time_scale")
     model_dir = LaunchConfiguration("model_dir")
-    use_sim_time = PythonExpression([time_scale, " > 1.0"])
     return LaunchDescription(
         [
             DeclareLaunchArgument("time_scale", default_value="1.0"),
@@ -32,16 +33,12 @@ def generate_launch_description() -> LaunchDescription:
             Node(
                 package="texture_features",
                 executable="texture_features_node",
-                parameters=[{"use_sim_time": use_sim_time}],
                 output="screen",
             ),
             Node(
                 package="transfer_learner",
                 executable="transfer_learner_node",
-                parameters=[{
-                    "use_sim_time": use_sim_time,
-                    "model_dir": ParameterValue(model_dir, value_type=str),
-                }],
+                parameters=[{"model_dir": ParameterValue(model_dir, value_type=str)}],
                 output="screen",
             ),
         ]

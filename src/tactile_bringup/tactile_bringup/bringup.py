@@ -1,7 +1,10 @@
 """Start the whole tactile graph (simulator, feature node, learner) as separate processes.
 
 The command-line twin of ``ros2 launch tactile_bringup tactile_graph.launch.py`` for machines
-without the ros2 CLI. Ctrl-C or SIGTERM stops every node cleanly.
+without the ros2 CLI. Ctrl-C or SIGTERM stops every node cleanly. ``--time-scale`` runs the
+simulator faster than real time; no node is put on sim time for it (the simulator is the
+clock, the feature node windows trials by header stamps, the learner reads no clock), so
+/clock costs only the nodes a user starts with ``use_sim_time``.
 """
 
 from __future__ import annotations
@@ -39,17 +42,22 @@ def executable(package: str, name: str) -> str:
     return found
 
 
-def graph_specs(params_file: str | None, extra: Sequence[str]) -> list[ProcessSpec]:
-    """The three node processes, each given the same parameters file and --ros-args."""
+def graph_specs(params_file: str | None, extra: Sequence[str],
+                time_scale: float | None = None) -> list[ProcessSpec]:
+    """The three node processes, each given the same parameters file and --ros-args; the
+    simulator also ``time_scale`` when given."""
     ros_args: list[str] = []
     if params_file:
         ros_args += ["--params-file", params_file]
     ros_args += list(extra)
     specs = []
     for package, exe in NODES:
+        node_args = list(ros_args)
+        if time_scale is not None and package == "biotac_driver_sim":
+            node_args += ["-p", f"time_scale:={time_scale}"]
         argv = [executable(package, exe)]
-        if ros_args:
-            argv += ["--ros-args", *ros_args]
+        if node_args:
+            argv += ["--ros-args", *node_args]
         specs.append(ProcessSpec(name=exe, argv=tuple(argv)))
     return specs
 
@@ -57,10 +65,14 @@ def graph_specs(params_file: str | None, extra: Sequence[str]) -> list[ProcessSp
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--params-file", help="ROS 2 parameters YAML given to every node")
+    parser.add_argument("--time-scale", type=float,
+                        help="simulated seconds per wall second (the simulator's time_scale)")
     parser.add_argument(
         "ros_args", nargs=argparse.REMAINDER, help="further --ros-args for every node"
     )
     args = parser.parse_args(argv)
+    if args.time_scale is not None and not 0.1 <= args.time_scale <= 100.0:
+        parser.error("--time-scale must be in [0.1, 100]")
     extra = [a for a in args.ros_args if a != "--ros-args"]
     stopping = False
 
@@ -70,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    with Supervisor(graph_specs(args.params_file, extra)) as graph:
+    with Supervisor(graph_specs(args.params_file, extra, args.time_scale)) as graph:
         print(f"bringup: started {graph.pids()}; Ctrl-C stops the graph", flush=True)
         while not stopping:
             ended = graph.wait_any(timeout_s=0.2)

@@ -16,6 +16,7 @@ import json
 import os
 import sys
 import time
+import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,11 +54,24 @@ def _log(text: str) -> None:
     print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
 
 
-class GraphClient:
-    """The application side: service clients and a descriptor subscription."""
+IDEMPOTENT = frozenset({"get_status", "classify", "explore"})
+"""Calls the client may repeat after a lost reply: reads, and explore, whose request_id
+makes a repeat answer the first trial ids instead of queuing the trials again. A lost
+add_sample, train_priors, reset_task or save_models reply is an error, not a retry."""
+CALL_TIMEOUT_S = 30.0
+"""How long one attempt waits for a reply before it counts as lost."""
 
-    def __init__(self) -> None:
+
+class GraphClient:
+    """The application side: service clients and a descriptor subscription.
+
+    Every call is bounded in time: a reply that never comes (the request or the reply lost
+    on a starved machine) times out; idempotent calls are sent again, the others fail.
+    """
+
+    def __init__(self, context: Any = None, call_timeout_s: float = CALL_TIMEOUT_S) -> None:
         import rclpy
+        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -72,8 +86,11 @@ class GraphClient:
             TrainPriors,
         )
 
-        self._rclpy = rclpy
-        self.node: Node = rclpy.create_node("tactile_demo")
+        self.node: Node = rclpy.create_node("tactile_demo", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.call_timeout_s = call_timeout_s
+        self.retries = 0
         events = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.descriptors: dict[int, Any] = {}
         self.recognitions: dict[int, Any] = {}
@@ -91,6 +108,11 @@ class GraphClient:
             "save_models": self.node.create_client(SaveModels, lt + "save_models"),
             "get_status": self.node.create_client(GetStatus, lt + "get_status"),
         }
+
+    def close(self) -> None:
+        """Destroy the node (its clients and subscriptions) and the executor."""
+        self.executor.shutdown()
+        self.node.destroy_node()
 
     def _on_descriptor(self, msg: Any) -> None:
         self.descriptors[int(msg.trial_id)] = msg
@@ -110,39 +132,62 @@ class GraphClient:
             while self.node.count_subscribers(topic) < count:
                 if time.monotonic() > deadline:
                     raise RuntimeError(f"{topic} has fewer than {count} subscribers")
-                self._rclpy.spin_once(self.node, timeout_sec=0.1)
+                self.executor.spin_once(timeout_sec=0.1)
 
-    def call(self, name: str, timeout_s: float = 120.0, **fields: Any) -> Any:
+    def call(self, name: str, timeout_s: float | None = None, attempts: int | None = None,
+             **fields: Any) -> Any:
+        """One service call; each attempt waits ``timeout_s`` (default call_timeout_s).
+
+        Idempotent calls (IDEMPOTENT) get three attempts, the others one; then a
+        RuntimeError names the service. A refusal (success false) raises at once.
+        """
         client = self.clients[name]
         srv_type: Any = client.srv_type
         request = srv_type.Request(**fields)
-        future = client.call_async(request)
-        # A spin_once loop: spin_until_future_complete leaves a task behind per call in
-        # this rclpy (ros2/rclpy#1374), so a long run of calls would slow down.
-        deadline = time.monotonic() + timeout_s
-        while not future.done() and time.monotonic() < deadline:
-            self._rclpy.spin_once(self.node, timeout_sec=0.05)
-        if not future.done():
-            raise RuntimeError(f"{client.srv_name} timed out after {timeout_s} s")
+        tries = attempts if attempts is not None else (3 if name in IDEMPOTENT else 1)
+        timeout_s = self.call_timeout_s if timeout_s is None else timeout_s
+        for attempt in range(1, tries + 1):
+            future = client.call_async(request)
+            # A spin_once loop: spin_until_future_complete leaves a task behind per call in
+            # this rclpy (ros2/rclpy#1374), so a long run of calls would slow down.
+            deadline = time.monotonic() + timeout_s
+            while not future.done() and time.monotonic() < deadline:
+                self.executor.spin_once(timeout_sec=0.05)
+            if future.done():
+                break
+            client.remove_pending_request(future)  # a late reply is dropped, not delivered
+            if attempt < tries:
+                self.retries += 1
+                _log(f"{client.srv_name}: no reply within {timeout_s:g} s; sending it again "
+                     f"(attempt {attempt + 1} of {tries})")
+        else:
+            raise RuntimeError(f"{client.srv_name} did not answer within {timeout_s:g} s "
+                               f"({tries} attempt(s))")
         response = future.result()
         if not response.success:
             raise RuntimeError(f"{client.srv_name} refused: {response.message}")
         return response
+
+    def request_explore(self, obj: str, n: int, label: bool) -> list[int]:
+        """Queue ``n`` explorations once, however many attempts the reply takes: every
+        attempt carries the same request_id, so the simulator answers a repeat with the
+        trial ids it queued the first time."""
+        res = self.call("explore", object_name=obj, n_trials=n, publish_label=label,
+                        request_id=uuid.uuid4().hex)
+        return list(res.trial_ids)
 
     def spin_until(self, condition: Any, timeout_s: float, what: str) -> None:
         deadline = time.monotonic() + timeout_s
         while not condition():
             if time.monotonic() > deadline:
                 raise RuntimeError(f"timed out waiting for {what}")
-            self._rclpy.spin_once(self.node, timeout_sec=0.05)
+            self.executor.spin_once(timeout_sec=0.05)
 
     def warm_up(self, obj: str, trial_s: float) -> None:
         """Explore one unlabelled trial until its descriptor arrives: the graph has then
         matched end to end (a trial event published before that would be lost)."""
         for _ in range(5):
-            ids = list(self.call("explore", object_name=obj, n_trials=1,
-                                 publish_label=False).trial_ids)
-            trial = ids[0]
+            trial = self.request_explore(obj, 1, False)[0]
             try:
                 self.spin_until(lambda t=trial: t in self.descriptors, 15.0 + trial_s, "warm-up")
             except RuntimeError:
@@ -151,10 +196,31 @@ class GraphClient:
         raise RuntimeError("no descriptor arrived for five warm-up trials")
 
     def explore(self, obj: str, n: int, label: bool, trial_s: float) -> list[int]:
-        ids = list(self.call("explore", object_name=obj, n_trials=n, publish_label=label).trial_ids)
+        ids = self.request_explore(obj, n, label)
         self.spin_until(lambda: all(i in self.descriptors for i in ids), 60.0 + n * trial_s,
                         f"{n} descriptors of {obj}")
         return ids
+
+
+def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[ProcessSpec]:
+    """The demo's processes. Only the bag recorder runs on sim time, so the bag holds the
+    simulated timeline; the feature node windows trials by header stamps and the learner
+    reads no clock, so use_sim_time would only cost them the /clock traffic."""
+    return [
+        ProcessSpec("biotac_sim_node", (
+            executable("biotac_driver_sim", "biotac_sim_node"), "--ros-args",
+            "-p", f"time_scale:={config.time_scale}", "-p", f"seed:={config.seed}",
+            "-p", f"sliding_duration_s:={config.sliding_duration_s}",
+            "-p", f"rest_s:={config.rest_s}"), env),
+        ProcessSpec("texture_features_node", (
+            executable("texture_features", "texture_features_node"),), env),
+        ProcessSpec("transfer_learner_node", (
+            executable("transfer_learner", "transfer_learner_node"),), env),
+        ProcessSpec("bag_recorder", (
+            executable("transfer_learner", "bag_recorder"), "--ros-args",
+            "-p", "use_sim_time:=true", "-p", f"path:={bag}",
+            "-p", f"storage:={config.storage}"), env),
+    ]
 
 
 def run(config: DemoConfig) -> dict[str, Any]:
@@ -171,23 +237,7 @@ def run(config: DemoConfig) -> dict[str, Any]:
         "ROS_LOG_DIR": str(out / "ros_log"),
     }
     os.environ.update(env)
-    sim_time = ["-p", "use_sim_time:=true"]
-    specs = [
-        ProcessSpec("biotac_sim_node", (
-            executable("biotac_driver_sim", "biotac_sim_node"), "--ros-args",
-            "-p", f"time_scale:={config.time_scale}", "-p", f"seed:={config.seed}",
-            "-p", f"sliding_duration_s:={config.sliding_duration_s}",
-            "-p", f"rest_s:={config.rest_s}"), env),
-        ProcessSpec("texture_features_node", (
-            executable("texture_features", "texture_features_node"), "--ros-args", *sim_time),
-            env),
-        ProcessSpec("transfer_learner_node", (
-            executable("transfer_learner", "transfer_learner_node"), "--ros-args", *sim_time),
-            env),
-        ProcessSpec("bag_recorder", (
-            executable("transfer_learner", "bag_recorder"), "--ros-args", *sim_time,
-            "-p", f"path:={bag}", "-p", f"storage:={config.storage}"), env),
-    ]
+    specs = graph_specs(config, bag, env)
     trial_s = (config.sliding_duration_s + config.rest_s + 0.6) / config.time_scale
     rng = np.random.default_rng(config.seed)
     with Supervisor(specs, grace_s=10.0) as graph:
@@ -218,6 +268,9 @@ def run(config: DemoConfig) -> dict[str, Any]:
             client.call("save_models", directory=str(models))
             _log(f"models saved to {models}")
             n_rec = sum(1 for i in client.recognitions if any(i in v for v in test.values()))
+            if client.retries:
+                _log(f"{client.retries} call(s) sent again after a lost reply")
+            client.close()
         finally:
             rclpy.try_shutdown()
         graph.stop()

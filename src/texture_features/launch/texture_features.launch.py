@@ -12,7 +12,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-ARGUMENTS = {"grace_s": ("0.05", float), "use_sim_time": ("false", bool)}
+ARGUMENTS = {"grace_s": ("0.05", float)}
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -12,8 +12,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 from launch_ros.parameter_descriptions import ParameterValue
 
-ARGUMENTS = {"model_dir": ("", str), "method": ("hybrid", str), "topic_learning": ("auto", str),
-             "use_sim_time": ("false", bool)}
+ARGUMENTS = {"model_dir": ("", str), "method": ("hybrid", str), "topic_learning": ("auto", str)}
 
 
 def generate_launch_description() -> LaunchDescription:
