@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import texture_features.descriptors as descriptors_module
 from biotac_driver_sim.layout import finger_index
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.synthesis import generate_trial
@@ -29,6 +28,7 @@ from texture_features.trial import TrialWindow
 
 from biotac_driver_sim.config import SynthesisConfig
 from experiments.errors import DatasetMissingError, ProtocolError
+from texture_features import blocks, descriptor_config, descriptors, signals
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -148,7 +148,8 @@ def _cache_key(path: Path, config: DescriptorConfig, max_per_label: int | None) 
     h = hashlib.sha256()
     h.update(repr((config, max_per_label)).encode())
     h.update(f"{path.resolve()}:{st.st_size}:{st.st_mtime_ns}".encode())
-    h.update(inspect.getsource(descriptors_module).encode())
+    for module in (descriptors, descriptor_config, blocks, signals):  # the descriptor's code
+        h.update(inspect.getsource(module).encode())
     return h.hexdigest()[:20]
 
 

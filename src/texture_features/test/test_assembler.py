@@ -5,7 +5,7 @@ import pytest
 from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.descriptors import compute_descriptor
 from texture_features.errors import ConfigError, TrialEventError, WindowError
-from texture_features.events import PHASE_END, PHASE_START, TrialEvent
+from texture_features.events import PHASE_END, PHASE_START, StampedTrialEvent
 
 MS = 1_000_000
 
@@ -17,11 +17,11 @@ def random_frames(rng, n, start_ns=1_000_000_000, period_ns=10_000_000):
 
 
 def start(tid, stamp, fingers=("ff", "mf"), label="cork"):
-    return TrialEvent(tid, PHASE_START, int(stamp), label, tuple(fingers))
+    return StampedTrialEvent(tid, PHASE_START, int(stamp), label, tuple(fingers))
 
 
 def end(tid, stamp, label="", fingers=()):
-    return TrialEvent(tid, PHASE_END, int(stamp), label, tuple(fingers))
+    return StampedTrialEvent(tid, PHASE_END, int(stamp), label, tuple(fingers))
 
 
 def test_in_order_stream_gives_direct_window():
@@ -220,6 +220,28 @@ def test_empty_trial_descriptor_error_names_trial():
         t.descriptor()
 
 
+def test_assembled_window_is_checked_once_where_its_frames_enter(monkeypatch):
+    # add_frame checks every frame; the trial's descriptor trusts the window it built
+    import texture_features.descriptors as descriptors
+
+    rng = np.random.default_rng(11)
+    stamps, frames = random_frames(rng, 30)
+    want = compute_descriptor(frames[:, :2])
+
+    def checked_again(*_args, **_kwargs):
+        raise AssertionError("the assembled window was checked a second time")
+
+    monkeypatch.setattr(descriptors, "validate_window", checked_again)
+    asm = TrialAssembler()
+    asm.add_event(start(1, stamps[0]))
+    for s, f in zip(stamps, frames, strict=True):
+        asm.add_frame(s, f)
+    (t,) = asm.add_event(end(1, stamps[-1]))
+    np.testing.assert_array_equal(t.descriptor(), want)
+    with pytest.raises(WindowError, match="NaN or infinite"):
+        asm.add_frame(stamps[-1] + 10 * MS, np.full((5, 44), np.nan))
+
+
 def test_two_trials_in_one_stream():
     rng = np.random.default_rng(7)
     stamps, frames = random_frames(rng, 100)
@@ -241,11 +263,11 @@ def test_two_trials_in_one_stream():
 @pytest.mark.parametrize(
     ("make", "message"),
     [
-        (lambda: TrialEvent(1, 2, 0, "", ("ff",)), "phase must be"),
-        (lambda: TrialEvent(1, PHASE_START, 0, "", ("toe",)), "unknown finger"),
-        (lambda: TrialEvent(1, PHASE_START, 0, "", ()), "at least one sliding finger"),
-        (lambda: TrialEvent(1, PHASE_START, -5, "", ("ff",)), "negative stamp"),
-        (lambda: TrialEvent(1, PHASE_START, 0, "", ("ff", "ff")), "twice"),
+        (lambda: StampedTrialEvent(1, 2, 0, "", ("ff",)), "phase must be"),
+        (lambda: StampedTrialEvent(1, PHASE_START, 0, "", ("toe",)), "unknown finger"),
+        (lambda: StampedTrialEvent(1, PHASE_START, 0, "", ()), "at least one sliding finger"),
+        (lambda: StampedTrialEvent(1, PHASE_START, -5, "", ("ff",)), "negative stamp"),
+        (lambda: StampedTrialEvent(1, PHASE_START, 0, "", ("ff", "ff")), "twice"),
     ],
 )
 def test_bad_events_raise(make, message):

@@ -17,16 +17,13 @@ from texture_features.descriptors import (
     PAPER_BLOCKS,
     DescriptorConfig,
     DescriptorExtractor,
-    band_powers,
     block_names,
     block_of_names,
     compute_descriptor,
     descriptor_names,
-    hjorth,
-    pearson,
-    percentiles,
 )
 from texture_features.errors import ConfigError, WindowError
+from texture_features.signals import band_powers, hjorth, pearson, percentiles
 
 ALL = DescriptorConfig(blocks=BLOCKS)
 FS = 100.0
