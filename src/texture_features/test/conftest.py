@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 from rosbags.rosbag2 import Writer
 from texture_features.dataset import default_dataset_path
-from texture_features.events import TrialEvent
+from texture_features.events import StampedTrialEvent
 from texture_features.typestore import (
     BIOTAC_ALL,
     EXPLORATION_TRIAL,
@@ -48,14 +48,14 @@ def store(msg_dir):
 
 @pytest.fixture
 def write_bag(store):
-    """write_bag(path, items); items are (log_ns, stamp_ns, frame) or (log_ns, TrialEvent)."""
+    """write_bag(path, items); items are (log_ns, stamp_ns, frame) or (log_ns, event)."""
 
     def write(path, items, tactile_topic="/rh/tactile", trial_topic="/exploration/trial"):
         with Writer(path, version=9) as writer:
             tact = writer.add_connection(tactile_topic, BIOTAC_ALL, typestore=store)
             trial = writer.add_connection(trial_topic, EXPLORATION_TRIAL, typestore=store)
             for item in items:
-                if isinstance(item[1], TrialEvent):
+                if isinstance(item[1], StampedTrialEvent):
                     log_ns, event = item
                     msg = exploration_trial_message(store, event)
                     writer.write(trial, log_ns, store.serialize_cdr(msg, EXPLORATION_TRIAL))

@@ -7,7 +7,7 @@ from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.bag_source import read_bag_trials
 from texture_features.descriptors import compute_descriptor
 from texture_features.errors import SourceFormatError
-from texture_features.events import PHASE_END, PHASE_START, TrialEvent
+from texture_features.events import PHASE_END, PHASE_START, StampedTrialEvent
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
 from texture_features.typestore import (
     BIOTAC_ALL,
@@ -30,8 +30,9 @@ def stream(rng, n=300, trials=((1, 20, 119, ("ff", "mf"), "cork"), (2, 150, 279,
         rng.shuffle(order[i : i + 4])
     items = [(stamps[i], stamps[i], frames[i]) for i in order]
     for tid, a, b, fingers, label in trials:
-        items.append((stamps[a] + 1, TrialEvent(tid, PHASE_START, int(stamps[a]), label, fingers)))
-        items.append((stamps[b] + 1, TrialEvent(tid, PHASE_END, int(stamps[b]), label, fingers)))
+        for phase, k in ((PHASE_START, a), (PHASE_END, b)):
+            event = StampedTrialEvent(tid, phase, int(stamps[k]), label, fingers)
+            items.append((stamps[k] + 1, event))
     items.sort(key=lambda it: it[0])
     # log time = arrival order: frames keep their shuffled order via strictly rising log times
     return [(T0 + k * MS, *it[1:]) for k, it in enumerate(items)], stamps, frames, keep
@@ -64,7 +65,7 @@ def test_live_path_on_same_messages_gives_same_descriptor(tmp_path, write_bag, s
     asm = TrialAssembler()
     live = []
     for item in items:
-        if isinstance(item[1], TrialEvent):
+        if isinstance(item[1], StampedTrialEvent):
             live += asm.add_event(
                 event_from_exploration_trial(exploration_trial_message(store, item[1]))
             )

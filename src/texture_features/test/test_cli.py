@@ -7,7 +7,7 @@ from texture_features.cli import main
 from texture_features.csv_source import CSV_HEADER
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, descriptor_names
 from texture_features.errors import SourceFormatError
-from texture_features.events import PHASE_END, PHASE_START, TrialEvent
+from texture_features.events import PHASE_END, PHASE_START, StampedTrialEvent
 from texture_features.table import DescriptorTable
 
 MS = 1_000_000
@@ -83,10 +83,11 @@ def test_bag_to_table(tmp_path, write_bag, msg_dir):
     rng = np.random.default_rng(1)
     t0 = 10**18
     items = [(t0 + i * 10 * MS, t0 + i * 10 * MS, rng.integers(0, 99, (5, 44))) for i in range(60)]
-    items.insert(2, (t0 + 15 * MS, TrialEvent(5, PHASE_START, t0 + 10 * MS, "cork", ("ff", "th"))))
-    items.append((t0 + 600 * MS, TrialEvent(5, PHASE_END, t0 + 500 * MS, "", ())))
-    items.append((t0 + 601 * MS, TrialEvent(6, PHASE_START, t0 + 700 * MS, "", ("mf",))))
-    items.append((t0 + 602 * MS, TrialEvent(6, PHASE_END, t0 + 800 * MS, "", ())))
+    first = StampedTrialEvent(5, PHASE_START, t0 + 10 * MS, "cork", ("ff", "th"))
+    items.insert(2, (t0 + 15 * MS, first))
+    items.append((t0 + 600 * MS, StampedTrialEvent(5, PHASE_END, t0 + 500 * MS, "", ())))
+    items.append((t0 + 601 * MS, StampedTrialEvent(6, PHASE_START, t0 + 700 * MS, "", ("mf",))))
+    items.append((t0 + 602 * MS, StampedTrialEvent(6, PHASE_END, t0 + 800 * MS, "", ())))
     bag = write_bag(tmp_path / "bag", sorted(items, key=lambda it: it[0]))
     out = tmp_path / "b.npz"
     # trial 6 has no frames: an error naming it, unless skipped
@@ -102,8 +103,8 @@ def test_bag_to_table(tmp_path, write_bag, msg_dir):
 def test_empty_bag_trial_message(tmp_path, write_bag, msg_dir, capsys):
     t0 = 10**18
     items = [
-        (t0, TrialEvent(6, PHASE_START, t0, "", ("mf",))),
-        (t0 + 1, TrialEvent(6, PHASE_END, t0 + 100 * MS, "", ())),
+        (t0, StampedTrialEvent(6, PHASE_START, t0, "", ("mf",))),
+        (t0 + 1, StampedTrialEvent(6, PHASE_END, t0 + 100 * MS, "", ())),
     ]
     bag = write_bag(tmp_path / "bag", items)
     assert main(["bag", str(bag), "-o", str(tmp_path / "o.npz"), "--msg-dir", str(msg_dir)]) == 1

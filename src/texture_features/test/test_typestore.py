@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from texture_features.errors import SourceFormatError
-from texture_features.events import PHASE_START, TrialEvent
+from texture_features.events import PHASE_START, StampedTrialEvent
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
 from texture_features.typestore import (
     BIOTAC_ALL,
@@ -41,7 +41,7 @@ def test_frame_and_event_round_trip_through_cdr(store):
     got_stamp, got = frame_from_biotac_all(store.deserialize_cdr(raw, BIOTAC_ALL))
     assert got_stamp == stamp
     np.testing.assert_array_equal(got, frame)
-    ev = TrialEvent(7, PHASE_START, stamp, "cork", ("rf", "ff"))
+    ev = StampedTrialEvent(7, PHASE_START, stamp, "cork", ("rf", "ff"))
     raw = store.serialize_cdr(exploration_trial_message(store, ev, ("mf",)), EXPLORATION_TRIAL)
     assert event_from_exploration_trial(store.deserialize_cdr(raw, EXPLORATION_TRIAL)) == ev
 

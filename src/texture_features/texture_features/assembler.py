@@ -32,7 +32,7 @@ import numpy.typing as npt
 from biotac_driver_sim.layout import FRAME_RATE_HZ, N_COLUMNS, N_FINGERS, finger_index
 
 from texture_features.errors import ConfigError, WindowError
-from texture_features.events import TrialEvent
+from texture_features.events import StampedTrialEvent
 from texture_features.trial import TrialWindow
 
 _NS: Final[int] = 1_000_000_000
@@ -144,7 +144,7 @@ class TrialAssembler:
         self._prune()
         return ready
 
-    def add_event(self, event: TrialEvent) -> list[TrialWindow]:
+    def add_event(self, event: StampedTrialEvent) -> list[TrialWindow]:
         """Register a start or end event; returns the trials now complete."""
         if event.is_start:
             if event.trial_id in self._open:

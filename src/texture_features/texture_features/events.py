@@ -1,4 +1,10 @@
-"""Trial start/end events as plain data (what ExplorationTrial messages carry)."""
+"""Trial start/end events as received: what an ExplorationTrial message carries, as plain data.
+
+The simulator's ``biotac_driver_sim.stream.TrialEvent`` is the same event before it is
+published (phase "start"/"end", no stamp: its tick has the time); a StampedTrialEvent is
+what the assembler windows frames by: the header stamp, the phase as the message's number,
+and the label and sliding fingers checked.
+"""
 
 from __future__ import annotations
 
@@ -27,7 +33,7 @@ def canonical_fingers(fingers: tuple[str, ...] | list[str], context: str) -> tup
 
 
 @dataclass(frozen=True)
-class TrialEvent:
+class StampedTrialEvent:
     """Start or end of one trial; fingers are validated and stored in FINGERS order.
 
     On an end event, an empty label or finger list means "as at the start".

@@ -15,7 +15,7 @@ from biotac_driver_sim.errors import MessageLayoutError
 from biotac_driver_sim.messages import biotac_all_to_frame
 
 from texture_features.errors import SourceFormatError
-from texture_features.events import TrialEvent
+from texture_features.events import StampedTrialEvent
 
 
 def stamp_to_ns(stamp: Any) -> int:
@@ -36,9 +36,9 @@ def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
     return stamp_to_ns(msg.header.stamp), frame.astype(np.float64)
 
 
-def event_from_exploration_trial(msg: Any) -> TrialEvent:
-    """TrialEvent from an ExplorationTrial message (header stamp, phase, object_name)."""
-    return TrialEvent(
+def event_from_exploration_trial(msg: Any) -> StampedTrialEvent:
+    """StampedTrialEvent from an ExplorationTrial message (header stamp, phase, object_name)."""
+    return StampedTrialEvent(
         trial_id=int(msg.trial_id),
         phase=int(msg.phase),
         stamp_ns=stamp_to_ns(msg.header.stamp),

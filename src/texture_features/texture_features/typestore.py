@@ -18,7 +18,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from texture_features.errors import SourceFormatError
-from texture_features.events import TrialEvent
+from texture_features.events import StampedTrialEvent
 
 PACKAGE: Final[str] = "tactile_interfaces"
 BIOTAC_ALL: Final[str] = f"{PACKAGE}/msg/BiotacAll"
@@ -109,11 +109,11 @@ def biotac_all_message(
 
 def exploration_trial_message(
     store: Typestore,
-    event: TrialEvent,
+    event: StampedTrialEvent,
     holding_fingers: tuple[str, ...] = (),
     frame_id: str = "",
 ) -> Any:
-    """An ExplorationTrial message object for a TrialEvent (for bag writers)."""
+    """An ExplorationTrial message object for a StampedTrialEvent (for bag writers)."""
     return store.types[EXPLORATION_TRIAL](
         header=_header(store, event.stamp_ns, frame_id),
         trial_id=event.trial_id,
