@@ -28,7 +28,7 @@ PRIOR_TRAIN, PRIOR_TEST, NEW_TRAIN, NEW_TEST = 30, 20, 10, 20
 
 
 @dataclass(frozen=True)
-class Split:
+class TrainTest:
     """Training and test descriptors with their labels."""
 
     X_train: NDArray[np.float64]
@@ -41,13 +41,13 @@ class Split:
 class BenchData:
     """Prior and new-task splits (raw descriptors, not standardised)."""
 
-    prior: Split
-    new: Split
+    prior: TrainTest
+    new: TrainTest
     names: tuple[str, ...]
     seconds_to_generate: float
 
 
-def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> Split:
+def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> TrainTest:
     from experiments.datasets import simulated_descriptors
 
     X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
@@ -55,7 +55,7 @@ def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> Sp
     per = n_train + n_test
     idx = np.arange(X.shape[0]) % per
     train = idx < n_train
-    return Split(X[train], y[train], X[~train], y[~train])
+    return TrainTest(X[train], y[train], X[~train], y[~train])
 
 
 def load(seed: int = 0, cache: bool = False) -> BenchData:
@@ -87,7 +87,7 @@ def _write(path: Path, data: BenchData) -> None:
 def _read(path: Path) -> BenchData:
     with np.load(path, allow_pickle=False) as z:
         splits = {
-            part: Split(z[f"{part}_X_train"], z[f"{part}_y_train"], z[f"{part}_X_test"],
+            part: TrainTest(z[f"{part}_X_train"], z[f"{part}_y_train"], z[f"{part}_X_test"],
                         z[f"{part}_y_test"])
             for part in ("prior", "new")
         }

@@ -64,14 +64,19 @@ class AssemblerConfig:
 
 @dataclass
 class AssemblerStats:
-    """Counters for diagnostics."""
+    """Counters for diagnostics (the node publishes them, the bag reader reports them)."""
 
     frames_received: int = 0
     duplicate_frames: int = 0
+    """Frames whose stamp was already buffered: ignored."""
     late_frames_dropped: int = 0
+    """Frames older than retention_s and than every open or pending trial: ignored."""
     unmatched_ends: int = 0
+    """End events of trials not open (never started, already ended or abandoned)."""
     restarted_trials: int = 0
+    """Start events for a trial id already open: the later start wins."""
     abandoned_trials: int = 0
+    """Trials open longer than max_trial_s: dropped without a window."""
     trials_emitted: int = 0
 
 
