@@ -88,7 +88,7 @@ def _read(path: Path) -> BenchData:
     with np.load(path, allow_pickle=False) as z:
         splits = {
             part: TrainTest(z[f"{part}_X_train"], z[f"{part}_y_train"], z[f"{part}_X_test"],
-                        z[f"{part}_y_test"])
+                            z[f"{part}_y_test"])
             for part in ("prior", "new")
         }
         return BenchData(splits["prior"], splits["new"], tuple(str(n) for n in z["names"]),
