@@ -3,8 +3,8 @@
 Hjorth parameters (Hjorth 1970), Pearson correlation, percentiles, band powers of a
 periodic-Hann periodogram, level differences and mean absolute rates. Every function
 returns 0 rather than NaN for a flat or too short signal, so a descriptor is finite for
-any finite window. The inputs are trusted: the descriptor core checks each window once
-(``descriptors.validate_window``) and these functions add no checks of their own.
+any finite window. The inputs are trusted: a window is checked once, where it enters
+(see :mod:`texture_features.descriptors`), and these functions add no checks of their own.
 """
 
 from __future__ import annotations
