@@ -483,14 +483,16 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
 
     The façade trains its 10 priors on the same standardised data as the synthetic
     group, so its support, kernel and C are the group's; its prior arrays are replaced
-    by the group's and the state goes through TransferLearner.from_state (validated).
+    by the group's and the state goes through the store's decoder (validated).
     """
+    from transfer_learner.codec import decode, encode
     from transfer_learner.learner import TransferLearner
+    from transfer_learner.store import save_state
 
     learner = TransferLearner()
     learner.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
                          names=p.data.names)
-    arrays, meta = learner.to_state()
+    arrays, meta = encode(learner.snapshot())
     if not (np.allclose(arrays["priors.support"], model.support)
             and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
             and np.isclose(meta["priors"]["C"], model.C)):
@@ -500,7 +502,7 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
                    "priors.loo_auc": model.loo_auc, "priors.loo_auc_z": model.loo_auc_z})
     meta["priors"]["result"]["priors"] = list(model.classes)
     t0 = time.perf_counter()
-    TransferLearner.from_state(arrays, meta).save(directory)
+    save_state(decode(arrays, meta), directory)
     return {"priors": model.n_classes, "save_s": time.perf_counter() - t0,
             "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20}
 

@@ -1,7 +1,7 @@
 """The learners the experiments compare: the library defaults and named variants of them.
 
 Every method is a configuration of the library's learners (``HybridConfig`` for the
-hybrid, ``PAConfig`` for the no-transfer PA), built from trained priors exactly as
+hybrid; the no-transfer PA has fixed options), built from trained priors exactly as
 :meth:`TransferLearner.reset_task` builds the task learner. ``hybrid`` and
 ``no_transfer`` are whatever :class:`LearnerConfig` holds by default; the variants are
 fixed configurations, so their curves do not move when a default changes.
@@ -14,7 +14,7 @@ from typing import Any
 
 from transfer_learner.learner import LearnerConfig
 from transfer_learner.multikt import MultiKTConfig
-from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
+from transfer_learner.online import PA_OPTIONS, HybridConfig, HybridLearner, KernelPA
 
 from experiments.errors import ExperimentError
 from experiments.protocol import TrainedPriors
@@ -22,22 +22,25 @@ from experiments.protocol import TrainedPriors
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """A named learner configuration and why it is in the comparison."""
+    """A named learner configuration and why it is in the comparison (None: the no-transfer PA)."""
 
     name: str
     description: str
-    config: HybridConfig | PAConfig
+    config: HybridConfig | None
 
     def build(self, priors: TrainedPriors) -> HybridLearner | KernelPA:
         """A fresh task learner on these priors (the priors' kernel, as reset_task does)."""
-        if isinstance(self.config, PAConfig):
-            return KernelPA(priors.model.kernel, priors.model.n_features, self.config)
+        if self.config is None:
+            return KernelPA(priors.model.kernel, priors.model.n_features)
         return HybridLearner(priors.bank, self.config)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly description (kind, options)."""
-        kind = "no_transfer_pa" if isinstance(self.config, PAConfig) else "hybrid"
-        return {"kind": kind, "description": self.description, "options": asdict(self.config)}
+        if self.config is None:
+            return {"kind": "no_transfer_pa", "description": self.description,
+                    "options": dict(PA_OPTIONS)}
+        return {"kind": "hybrid", "description": self.description,
+                "options": asdict(self.config)}
 
 
 PAPER_HYBRID = HybridConfig(
@@ -45,11 +48,10 @@ PAPER_HYBRID = HybridConfig(
     multiclass="ova",
     sigma_init="ones",
     sigma_scale=1.0,
-    init_phi="multikt",
     init_in_margin=True,
     refit_each_sample=False,
     C=None,
-    multikt=MultiKTConfig(radius=1.0),
+    multikt=MultiKTConfig(radius=1.0, class_balance=True),
 )
 """The paper's hybrid: Multi-KT on the first sample of each class, then PA-I steps on
 x' = (phi(x), sigma(x)) with weight 1 on every sigma feature and eta = 1 (method.md section 3);
@@ -62,8 +64,8 @@ def default_methods(config: LearnerConfig | None = None) -> tuple[MethodSpec, Me
     return (
         MethodSpec("hybrid", "the hybrid with the library defaults (LearnerConfig().hybrid)",
                    cfg.hybrid),
-        MethodSpec("no_transfer", "kernel PA-I from zero with the library defaults "
-                   "(LearnerConfig().pa), the paper's baseline", cfg.pa),
+        MethodSpec("no_transfer", "kernel PA-I from zero (eta 1, one-vs-all), the paper's "
+                   "baseline", None),
     )
 
 

@@ -22,6 +22,7 @@ from biotac_driver_sim.objects import new_objects, prior_objects
 from numpy.typing import NDArray
 from texture_features.descriptors import DEFAULT_CONFIG
 from transfer_learner.learner import LearnerConfig
+from transfer_learner.online import PA_OPTIONS
 
 from experiments.datasets import DescriptorSet, real_set, simulated_set
 from experiments.errors import ProtocolError
@@ -184,9 +185,8 @@ def _goals(name: str, hybrid: FloatArray, pa: FloatArray) -> list[dict[str, Any]
 
 
 def _learner_defaults(config: LearnerConfig) -> dict[str, Any]:
-    full = json.loads(config.to_json())
-    keep = ("metric", "selection", "gammas", "cs", "n_folds", "seed", "hybrid", "pa")
-    return {k: full[k] for k in keep}
+    return {"metric": config.metric, "selection": config.selection,
+            "hybrid": asdict(config.hybrid), "pa": dict(PA_OPTIONS)}
 
 
 def run_curves(
@@ -302,7 +302,7 @@ def run_curves(
             "kind": "no_transfer_pa",
             "description": "no-transfer PA with the kernel of priors trained on the true "
                            "labels (shows what the noise priors' hyperparameters cost PA)",
-            "options": asdict(config.pa),
+            "options": dict(PA_OPTIONS),
         }
     return result
 

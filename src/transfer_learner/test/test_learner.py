@@ -4,6 +4,7 @@ import itertools
 
 import numpy as np
 import pytest
+from transfer_learner.codec import encode
 from transfer_learner.errors import (
     ClassCountError,
     ConfigError,
@@ -17,6 +18,8 @@ from transfer_learner.errors import (
 )
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.online import HybridLearner, KernelPA
+
+from transfer_learner import learner as learner_module
 
 NAMES = [f"f{i}" for i in range(6)]
 
@@ -33,7 +36,7 @@ def data():
 
 
 def snapshot(learner):
-    arrays, meta = learner.to_state()
+    arrays, meta = encode(learner.snapshot())
     return {k: v.copy() for k, v in arrays.items()}, meta, learner.status()
 
 
@@ -48,9 +51,9 @@ def assert_unchanged(learner, before):
 
 def trained(data, **cfg):
     Xp, yp, _, _ = data
-    learner = TransferLearner(LearnerConfig(gammas=(0.002, 0.01, 0.05), cs=(1.0, 10.0), **cfg))
+    learner = TransferLearner(LearnerConfig(**cfg))
     learner.add_prior_samples(Xp, yp, NAMES)
-    learner.train_priors()
+    learner.train_priors(gammas=(0.002, 0.01, 0.05), cs=(1.0, 10.0))
     return learner
 
 
@@ -155,10 +158,11 @@ def test_every_bad_request_changes_nothing(data):
     assert issubclass(LearnerError, ValueError)
 
 
-def test_size_limits(data):
+def test_size_limits(data, monkeypatch):
     Xp, yp, new, _new_labels = data
-    learner = TransferLearner(LearnerConfig(max_prior_samples=80, max_task_samples=4,
-                                            max_classes=2, max_features=6))
+    for name, value in (("MAX_PRIOR_SAMPLES", 80), ("MAX_TASK_SAMPLES", 4), ("MAX_CLASSES", 2)):
+        monkeypatch.setattr(learner_module, name, value)
+    learner = TransferLearner(LearnerConfig(max_features=6))
     learner.add_prior_samples(Xp, yp)
     with pytest.raises(SizeLimitError, match="limit of 80"):
         learner.add_prior_samples(Xp[:10], yp[:10])

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import Bounds, LinearConstraint, NonlinearConstraint, minimize
 from transfer_learner.errors import ConfigError, ShapeError
 from transfer_learner.kernels import Kernel
 from transfer_learner.lssvm import LSSVMClassifier, LSSVMGridSearch, LSSVMModel, one_vs_all_targets
@@ -15,6 +16,37 @@ from transfer_learner.multikt import (
     preselect,
 )
 from transfer_learner.priors import PriorBank
+
+
+def slsqp_solver(r, R, w, radius):
+    """Reference λ solver: the LOO hinge problem as an LP over the ball (slacks s ≥ 0,
+    s ≥ r - Rλ), per class with SLSQP; slow but precise, to check the library's solver."""
+    M, n, k = R.shape
+    out = np.zeros((M, k))
+
+    def hinge(c, lam):
+        return float(np.sum(w[c] * np.maximum(r[c] - R[c] @ lam, 0.0)))
+
+    for c in range(M):
+        if hinge(c, np.zeros(k)) == 0.0:
+            continue
+        cost = np.concatenate([np.zeros(k), w[c]])
+        res = minimize(
+            lambda z, cost=cost: float(cost @ z), np.concatenate([np.zeros(k),
+                                                                    np.maximum(r[c], 0.0)]),
+            jac=lambda z, cost=cost: cost, method="SLSQP",
+            bounds=Bounds(np.concatenate([np.full(k, -np.inf), np.zeros(n)]),
+                          np.full(k + n, np.inf)),
+            constraints=[LinearConstraint(np.hstack([R[c], np.eye(n)]), r[c], np.inf),
+                         NonlinearConstraint(lambda z: np.array([radius**2 - z[:k] @ z[:k]]),
+                                             0.0, np.inf)],
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
+        lam = np.asarray(res.x[:k], dtype=np.float64)
+        lam /= max(1.0, float(np.linalg.norm(lam)) / radius)
+        if hinge(c, lam) <= hinge(c, np.zeros(k)):
+            out[c] = lam
+    return out
 
 
 def weighted_biased_solve(omega, y, P_lam, C, zeta):
@@ -133,16 +165,13 @@ def test_subgradient_reaches_the_convex_optimum(prior_world, blobs):
         k = bank.groups[0].kernel
         args = (k(Xn), Y, bank.decision_function(Xn), 10.0)
         sg = fit_multikt(*args, MultiKTConfig())
-        exact = fit_multikt(*args, MultiKTConfig(solver="slsqp"))
+        exact = fit_multikt(*args, MultiKTConfig(), solver=slsqp_solver)
         assert np.all(sg.loo_loss <= sg.loo_loss_zero + 1e-12)  # λ = 0 is kept if best
         assert sg.loo_loss.sum() <= 1.01 * exact.loo_loss.sum() + 1e-9
         assert np.all(np.linalg.norm(sg.lam, axis=1) <= 1.0 + 1e-12)
-        # The stopping tolerance trades loss for time, never beyond λ = 0's loss.
-        full = fit_multikt(*args, MultiKTConfig(tol=0.0, patience=10)).loo_loss.sum()
-        coarse = fit_multikt(*args, MultiKTConfig(tol=0.5, patience=1)).loo_loss.sum()
-        assert full <= sg.loo_loss.sum() + 1e-12
+        # A smaller iteration budget trades loss for time, never beyond λ = 0's loss.
+        coarse = fit_multikt(*args, MultiKTConfig(max_iter=1)).loo_loss.sum()
         assert sg.loo_loss.sum() <= coarse <= sg.loo_loss_zero.sum() + 1e-12
-        assert coarse > full  # it did stop early
 
 
 def test_preselection_finds_the_relevant_prior_among_thousands(prior_world, blobs):
@@ -170,15 +199,11 @@ def test_preselection_finds_the_relevant_prior_among_thousands(prior_world, blob
     assert acc_big >= np.mean(exhaustive.predict(Xt) == yt) - 0.02
 
 
-def test_relevance_threshold_and_eligibility_mask():
+def test_eligibility_mask_and_top_k():
     rng = np.random.default_rng(0)
     Y = one_vs_all_targets(np.array([0, 1, 2, 0]), 3)
     P = np.column_stack([Y[:, 0] * 0.9, np.full(4, -1.0), rng.normal(size=4) * 0.01])
     zeta = balance_weights(Y)
-    _cand, usable = preselect(P, Y, zeta, None, min_relevance=1.0)
-    assert usable[0, 0]
-    assert not usable[0, 1]
-    assert not usable[0, 2]
     _, usable2 = preselect(P, Y, zeta, None, eligible=np.array([False, True, True]))
     assert not usable2[:, 0].any()
     assert usable2[:, 1:].all()
@@ -205,16 +230,10 @@ def test_one_sample_per_class_and_degenerate_problems_stay_finite(prior_world):
 
 
 def test_input_and_config_errors():
-    with pytest.raises(ConfigError, match="solver"):
-        MultiKTConfig(solver="newton")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="top_k"):
         MultiKTConfig(top_k=0)
-    with pytest.raises(ConfigError, match="tol"):
-        MultiKTConfig(tol=1.0)
-    with pytest.raises(ConfigError, match="tol"):
-        MultiKTConfig(tol="0.1")  # type: ignore[arg-type]
-    with pytest.raises(ConfigError, match="min_relevance"):
-        MultiKTConfig(min_relevance=3.0)
+    with pytest.raises(ConfigError, match="max_iter"):
+        MultiKTConfig(max_iter=0)
     with pytest.raises(ShapeError):
         fit_multikt(np.eye(3), np.ones((2, 1)), np.ones((2, 1)), 1.0)
     with pytest.raises(ShapeError, match="eligible"):

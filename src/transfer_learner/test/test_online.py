@@ -7,10 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from sklearn.linear_model import SGDClassifier
+from transfer_learner.codec import decode_hybrid, decode_pa, task_arrays
 from transfer_learner.errors import ConfigError, LabelError, NonFiniteError, ShapeError
 from transfer_learner.kernels import Kernel
 from transfer_learner.multikt import MultiKTClassifier, MultiKTConfig, fit_multikt
-from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
+from transfer_learner.online import TUNED_HYBRID, HybridConfig, HybridLearner, KernelPA
 
 # -- acceptance 3: the no-transfer PA equals scikit-learn's PA-I ------------------------
 
@@ -23,10 +24,8 @@ def _stream(rng, n, d, n_classes, first_all=True):
     return X, np.array([f"k{c}" for c in labels])
 
 
-@pytest.mark.parametrize(
-    ("eta", "first_all", "seed"), [(1.0, True, 0), (0.1, False, 1), (5.0, False, 2)]
-)
-def test_linear_kernel_pa_matches_sklearn_sgd_pa1_sample_by_sample(eta, first_all, seed):
+@pytest.mark.parametrize(("first_all", "seed"), [(True, 0), (False, 1), (False, 2)])
+def test_linear_kernel_pa_matches_sklearn_sgd_pa1_sample_by_sample(first_all, seed):
     """scikit-learn's pa1 without intercept is PA-I: θ = min(η, hinge/‖x‖²), w += θ y x.
 
     With fit_intercept=True it would also add θ y to an intercept while using ‖x‖² (not
@@ -36,9 +35,9 @@ def test_linear_kernel_pa_matches_sklearn_sgd_pa1_sample_by_sample(eta, first_al
     X, y = _stream(rng, 60, 5, 4, first_all)
     probe = rng.normal(size=(30, 5)) * 2.0
     classes = np.array(sorted(set(y)))
-    sk = SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=eta,
+    sk = SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0,
                        fit_intercept=False, random_state=0)
-    ours = KernelPA(Kernel("linear"), 5, PAConfig(eta=eta))
+    ours = KernelPA(Kernel("linear"), 5)
     for t in range(len(y)):
         seen = list(ours.classes)
         if seen:
@@ -78,19 +77,14 @@ def test_rbf_pa_equals_its_dual_definition():
     assert np.allclose(pa.decision_function(probe), k(probe, X) @ coef, atol=1e-10)
 
 
-def test_crammer_pa_updates_true_and_best_wrong_class():
-    k = Kernel("linear")
-    pa = KernelPA(k, 2, PAConfig(multiclass="crammer"))
-    pa.learn_one(np.array([1.0, 0.0]), "a")
-    pa.learn_one(np.array([0.0, 1.0]), "b")
-    pa.learn_one(np.array([1.0, 1.0]), "c")
-    # Sample 1: one class, no update. Sample 2: true b, wrong a, θ = min(1, 1/(2·1)) = 0.5.
-    A = pa._A[:3, :3]
-    assert A[0].tolist() == [0.0, 0.0, 0.0]
-    assert A[1, 1] == pytest.approx(0.5)
-    assert A[1, 0] == pytest.approx(-0.5)
-    assert A[2].sum() == pytest.approx(0.0)
-    assert np.count_nonzero(A[2]) == 2
+def test_crammer_step_updates_true_and_best_wrong_class():
+    step = KernelPA(Kernel("linear"), 2)._pa_coefficients
+    # True class 1, best wrong class 0: gap loss 1 - (-0.2 - 0.3) = 1.5, θ = 1.5/(2·2).
+    assert step(np.array([0.3, -0.2, 0.1]), 1, 2.0, "crammer").tolist() == [-0.375, 0.375, 0.0]
+    # θ is capped at η = 1; a margin of at least 1 means no step.
+    assert step(np.array([5.0, -5.0]), 1, 0.1, "crammer").tolist() == [-1.0, 1.0]
+    assert not step(np.array([-1.0, 0.5]), 1, 1.0, "crammer").any()
+    assert not step(np.array([0.4]), 0, 1.0, "crammer").any()  # one class: nothing to beat
 
 
 # -- acceptance 4: the hybrid's scores equal a recomputation from its definition ---------
@@ -131,11 +125,10 @@ def naive_hybrid(bank, cfg, stream, X_eval):
         sol = fit_multikt(k(X), Y, bank.decision_function(X), C, cfg.multikt)
         lam = sol.lambda_dense(K)
         for j, c in enumerate(cls):
-            use_k = cfg.init_phi != "none"
             init[c] = {
-                "L": lam[j] if cfg.init_phi == "multikt" else np.zeros(K),
-                "alpha": sol.alpha[:, j] if use_k else np.zeros(len(xs)),
-                "b": sol.bias[j] if use_k else 0.0,
+                "L": lam[j],
+                "alpha": sol.alpha[:, j],
+                "b": sol.bias[j],
                 "v": {"ones": np.ones(K), "lambda": lam[j], "zeros": np.zeros(K)}[cfg.sigma_init],
             }
 
@@ -177,14 +170,14 @@ def naive_hybrid(bank, cfg, stream, X_eval):
 
 HYBRID_CONFIGS = [
     HybridConfig(),
-    HybridConfig(sigma_init="lambda", init_phi="kernel", sigma_scale=None),
+    HybridConfig(sigma_init="lambda", sigma_scale=None),
     HybridConfig(sigma_init="zeros", init_in_margin=False, eta=0.5, sigma_scale=0.3),
-    HybridConfig(multiclass="crammer", init_phi="none", sigma_init="lambda"),
+    HybridConfig(multiclass="crammer", sigma_init="lambda"),
 ]
 
 
 @pytest.mark.parametrize(
-    "cfg", HYBRID_CONFIGS, ids=["paper", "lambda-kernel", "margin-pa", "crammer"]
+    "cfg", HYBRID_CONFIGS, ids=["paper", "lambda", "margin-pa", "crammer"]
 )
 def test_hybrid_scores_equal_recomputation_from_definition(prior_world, blobs, cfg):
     rng = np.random.default_rng(11)
@@ -216,14 +209,6 @@ def test_initial_hybrid_equals_multikt(prior_world, blobs):
     exact.partial_fit(X1, list(y1))
     mkt = MultiKTClassifier(bank).fit(X1, y1)
     assert np.allclose(exact.decision_function(probe), mkt.decision_function(probe), atol=1e-10)
-    # σ weights λ on the kernel part reproduce Multi-KT on clipped prior outputs.
-    clip_cfg = MultiKTConfig(clip_prior_outputs=True)
-    lam_start = HybridLearner(bank, HybridConfig(sigma_init="lambda", init_phi="kernel",
-                                                 multikt=clip_cfg))
-    lam_start.partial_fit(X1, list(y1))
-    mkt_clip = MultiKTClassifier(bank, config=clip_cfg).fit(X1, y1)
-    assert np.allclose(lam_start.decision_function(probe), mkt_clip.decision_function(probe),
-                       atol=1e-10)
     _, lam = exact.lambdas()
     assert np.allclose(lam, mkt.lambda_)
 
@@ -246,7 +231,7 @@ def test_refit_variant_is_multikt_on_all_samples_so_far(prior_world, blobs):
 
 
 def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, monkeypatch):
-    import transfer_learner.online as online
+    import transfer_learner.hybrid as online
 
     cfg = HybridConfig(refit_each_sample=True, refit_max_samples=8, refit_growth=0.5,
                        sigma_init="zeros")
@@ -276,14 +261,14 @@ def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, m
             assert same or not cfg.refit_due(t + 1), f"no refit at n = {t + 1}"
             differs += not same
         if t == 13:
-            saved = copy.deepcopy(learner.state())
+            saved = copy.deepcopy(task_arrays(learner))
     assert len(calls) == 8 + 3 and differs >= 10  # samples between refits wait
     Xt, yt = blobs(centres, 20, rng, prefix="n")
     every = HybridLearner(bank, replace(cfg, refit_max_samples=None)).partial_fit(
         X[order], [str(v) for v in y[order]])
     acc = [np.mean(np.array(m.predict(Xt)) == yt) for m in (learner, every)]
     assert acc[0] >= acc[1] - 0.05
-    resumed = HybridLearner.from_state(saved, bank)
+    resumed = decode_hybrid(saved, bank)
     for i in order[14:]:
         resumed.learn_one(X[i], str(y[i]))
     assert np.array_equal(resumed.decision_function(probe), learner.decision_function(probe))
@@ -349,8 +334,8 @@ def test_replay_gives_new_classes_the_updates_they_missed():
     late = KernelPA(k, 3)
     late.partial_fit(X, list(y))
     # A PA that knew all classes from the start: seed each class with a no-op (far) sample.
-    known = KernelPA(k, 3, PAConfig(replay_new_classes=False))
-    for c in sorted(set(y)):
+    known = KernelPA(k, 3)
+    for c in sorted(set(y)):  # classes known from the start: nothing to replay
         known._open_class(c)
     known.partial_fit(X, list(y))
     order = [known.classes.index(c) for c in late.classes]
@@ -367,9 +352,9 @@ def test_state_round_trip_continues_identically(prior_world, blobs):
         a = make()
         for i in order[:10]:
             a.learn_one(X[i], str(y[i]))
-        state = copy.deepcopy(a.state())
-        b = (HybridLearner.from_state(state, prior_world["bank"]) if isinstance(a, HybridLearner)
-             else KernelPA.from_state(state))
+        state = copy.deepcopy(task_arrays(a))
+        b = (decode_hybrid(state, prior_world["bank"]) if isinstance(a, HybridLearner)
+             else decode_pa(state))
         for i in order[10:]:
             a.learn_one(X[i], str(y[i]))
             b.learn_one(X[i], str(y[i]))
@@ -393,7 +378,7 @@ def test_degenerate_streams_stay_finite(prior_world):
     for stream in streams:
         for make in [lambda c=c: HybridLearner(bank, c) for c in configs] + [
             lambda: KernelPA(bank.groups[0].kernel, 6),
-            lambda: KernelPA(Kernel("linear"), 6, PAConfig(multiclass="crammer")),
+            lambda: KernelPA(Kernel("linear"), 6),
         ]:
             learner = make()
             for xi, lab in stream:
@@ -401,18 +386,37 @@ def test_degenerate_streams_stay_finite(prior_world):
             assert np.all(np.isfinite(learner.decision_function(probe)))
 
 
-def test_input_errors(prior_world):
+def test_batch_input_errors(prior_world):
+    """partial_fit is a batch entry point: it validates the whole batch before learning."""
     learner = HybridLearner(prior_world["bank"])
+    good = np.zeros((2, 6))
     with pytest.raises(ShapeError):
-        learner.learn_one(np.zeros(5), "a")
+        learner.partial_fit(np.zeros((2, 5)), ["a", "b"])
     with pytest.raises(NonFiniteError):
-        learner.learn_one(np.array([np.nan] * 6), "a")
+        learner.partial_fit(np.vstack([good[:1], np.full((1, 6), np.nan)]), ["a", "b"])
     with pytest.raises(LabelError):
-        learner.learn_one(np.zeros(6), "")
-    with pytest.raises(LabelError):
-        learner.learn_one(np.zeros(6), 3)  # type: ignore[arg-type]
+        learner.partial_fit(good, ["a", ""])
+    with pytest.raises(ShapeError):
+        learner.partial_fit(good, ["a"])
     assert learner.n_samples == 0
     with pytest.raises(ConfigError, match="sigma_init"):
         HybridConfig(sigma_init="random")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="eta"):
-        PAConfig(eta=0.0)
+        HybridConfig(eta=0.0)
+
+
+def test_prediction_before_an_update_is_the_full_prediction(prior_world, blobs):
+    """learn_one's prediction (read from the step's own scores where it can) is what
+    decision_function answers just before the update, in every branch of the step."""
+    bank = prior_world["bank"]
+    rng = np.random.default_rng(14)
+    centres = prior_world["new_centres"]
+    stream = [(centres[c] + rng.normal(size=6), f"n{c}")
+              for c in [0, 1, 0, 2, 1, 3, 0, 4, 2, 5, 3, 1, 4, 0, 5, 2]]
+    for make in (lambda: HybridLearner(bank), lambda: HybridLearner(bank, TUNED_HYBRID),
+                 lambda: HybridLearner(bank, HybridConfig(init_in_margin=False)),
+                 lambda: KernelPA(bank.groups[0].kernel, 6)):
+        learner = make()
+        for x, lab in stream:
+            expected = (learner.predict(x[None, :])[0] if learner.classes else None)
+            assert learner.learn_one(x, lab, return_prediction=True) == expected

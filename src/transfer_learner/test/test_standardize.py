@@ -34,9 +34,7 @@ def test_errors():
         Standardizer.fit(np.array([[1.0, np.nan]]))
     with pytest.raises(ShapeError):
         Standardizer.fit(np.zeros((0, 3)))
-    s = Standardizer.identity(3)
-    with pytest.raises(ShapeError, match="expected 3"):
-        s.transform(np.zeros(4))
+    # transform trusts its input (validated where it entered) but checks its own output.
     with pytest.raises(NonFiniteError):
         Standardizer(np.zeros(2), np.full(2, 1e-300)).transform(np.array([1e300, 0.0]))
 

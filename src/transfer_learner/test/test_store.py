@@ -4,6 +4,8 @@ import hashlib
 import io
 import json
 import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,24 +15,33 @@ from transfer_learner.online import HybridConfig
 from transfer_learner.store import (
     FORMAT_VERSION,
     MANIFEST,
-    encode_learner,
-    load_learner,
+    encode_state,
+    load_state,
     open_store,
     read_state,
     save_learner,
     write_state,
 )
 
+FORMAT2 = Path(__file__).parent / "data" / "format2"
+"""Stores written by the library before its settings and persistence were reorganised."""
+
+
+def load_learner(directory):
+    """A fresh learner holding the state saved in directory."""
+    learner = TransferLearner()
+    learner.adopt(load_state(directory))
+    return learner
+
 
 def _learner(method="hybrid", n_task=10, seed=0, hybrid=None, metric="standard"):
     rng = np.random.default_rng(seed)
     centres = rng.normal(size=(8, 5)) * 3.0
-    learner = TransferLearner(LearnerConfig(gammas=(0.02, 0.1), cs=(1.0, 10.0),
-                                            hybrid=hybrid or HybridConfig(), metric=metric))
+    learner = TransferLearner(LearnerConfig(hybrid=hybrid or HybridConfig(), metric=metric))
     X = np.vstack([centres[c] + rng.normal(size=(12, 5)) for c in range(4)])
     learner.add_prior_samples(X, [f"p{c}" for c in range(4) for _ in range(12)],
                               [f"d{i}" for i in range(5)])
-    learner.train_priors()
+    learner.train_priors(gammas=(0.02, 0.1), cs=(1.0, 10.0))
     learner.reset_task(method)
     for t in range(n_task):
         c = 4 + t % 4
@@ -248,39 +259,57 @@ def test_unwritable_directory_is_a_clear_error(tmp_path):
 
 
 
-def test_a_format_1_file_loads_with_its_old_behaviour(tmp_path):
-    """Version 1 had no learned metric, no refit cap and no λ-search tolerance."""
-    learner, probe = _learner(metric="standard",
-                              hybrid=HybridConfig(refit_each_sample=True))
-    save_learner(learner, tmp_path)
-    f, m = _state_file(tmp_path)
+@pytest.mark.parametrize("name", ["shipped-hybrid", "paper-hybrid", "no-transfer"])
+def test_a_format_2_store_of_the_earlier_layout_loads_and_continues_identically(tmp_path, name):
+    """Stores saved before the settings were trimmed (with every retired option at the value
+    now fixed) load, answer the same, learn the same next sample and save again."""
+    expected = json.loads((FORMAT2 / "expected.json").read_text())
+    want = expected["stores"][name]
+    shutil.copytree(FORMAT2 / name, tmp_path / name)
+    learner = load_learner(tmp_path / name)
+    ignored = {"model_version": None, "n_task_samples": None, "samples_per_class": None}
+    assert learner.status() | ignored == want["status"]
+    for x, scores, label, weights in zip(expected["probe"], want["scores"], want["labels"],
+                                         want["weights"], strict=True):
+        answer = learner.classify(np.asarray(x))
+        assert answer.label == label
+        assert np.allclose(answer.scores, scores, rtol=1e-12, atol=1e-12)
+        assert np.allclose(answer.prior_weights, weights, rtol=1e-12, atol=1e-12)
+    out = learner.add_sample(np.asarray(expected["next_x"]), expected["next_label"])
+    assert out.predicted_label == want["next_prediction"]
+    for x, scores in zip(expected["probe"], want["scores_after_next"], strict=True):
+        assert np.allclose(learner.classify(np.asarray(x)).scores, scores, rtol=1e-9, atol=1e-9)
+    learner.save(tmp_path / name)
+    assert load_learner(tmp_path / name).status() == learner.status()
+
+
+def test_a_saved_option_this_library_no_longer_offers_is_refused(tmp_path):
+    shutil.copytree(FORMAT2 / "paper-hybrid", tmp_path / "m")
+    f, m = _state_file(tmp_path / "m")
     with np.load(f, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
-    meta = json.loads(str(arrays["meta.json"]))
-    config = json.loads(meta["config"])
     task = json.loads(str(arrays["task.config"]))
-    config.pop("metric")
-    for hybrid in (config["hybrid"], task):  # the options format 2 added
-        hybrid.pop("refit_max_samples")
-        hybrid.pop("refit_growth")
-        hybrid["multikt"].pop("tol")
-    meta["config"] = json.dumps(config)
-    arrays["meta.json"] = np.asarray(json.dumps(meta))
+    task["init_phi"] = "kernel"
     arrays["task.config"] = np.asarray(json.dumps(task))
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     data = buf.getvalue()
     f.write_bytes(data)
-    m.update(format_version=1, sha256=hashlib.sha256(data).hexdigest(), state_bytes=len(data),
+    m.update(sha256=hashlib.sha256(data).hexdigest(), state_bytes=len(data),
              members={k: {"shape": list(v.shape), "dtype": v.dtype.str}
                       for k, v in arrays.items()})
-    (tmp_path / MANIFEST).write_text(json.dumps(m))
-    old = load_learner(tmp_path)
-    assert old.config.metric == "standard"
-    assert old.config.hybrid.refit_max_samples is None
-    assert old.config.hybrid.multikt.tol == 0.0
-    for x in probe[:5]:
-        assert old.classify(x) == learner.classify(x)
+    (tmp_path / "m" / MANIFEST).write_text(json.dumps(m))
+    with pytest.raises(ModelFileError, match=r"init_phi='kernel'.*no longer offers"):
+        load_learner(tmp_path / "m")
+
+
+def test_format_1_is_refused(tmp_path):
+    shutil.copytree(FORMAT2 / "no-transfer", tmp_path / "m")
+    m = json.loads((tmp_path / "m" / MANIFEST).read_text())
+    m["format_version"] = 1
+    (tmp_path / "m" / MANIFEST).write_text(json.dumps(m))
+    with pytest.raises(ModelFileError, match="version 1 is not supported"):
+        load_learner(tmp_path / "m")
 
 
 # -- a save touches only what it wrote; a damaged store is refused, never written over --
@@ -423,7 +452,7 @@ def test_open_store_removes_only_its_own_temp_files(tmp_path):
     for name in ours + theirs:
         (tmp_path / name).write_bytes(b"partial")
     loaded, removed = open_store(tmp_path)
-    assert loaded is not None and loaded.status() == learner.status()
+    assert loaded is not None and loaded.model_version == learner.model_version
     assert sorted(removed) == sorted(ours)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [MANIFEST, _state_file(tmp_path)[0].name, *theirs])
@@ -513,9 +542,21 @@ def test_a_state_member_that_inflates_past_its_manifest_size_is_refused(tmp_path
 
 def test_encode_then_write_equals_save(tmp_path):
     learner, _ = _learner(n_task=2)
-    state = encode_learner(learner)
+    state = encode_state(learner.snapshot())
     write_state(state, tmp_path / "a")
     save_learner(learner, tmp_path / "b")
     assert read_state(tmp_path / "a")[1] == read_state(tmp_path / "b")[1]
     a, b = (_state_file(tmp_path / d)[0].read_bytes() for d in "ab")
     assert a == b
+
+
+def test_a_store_loaded_under_another_metric_setting_saves_loadably(tmp_path):
+    """The live config's metric may differ from the loaded priors'; a save writes the
+    priors' own, so the store stays loadable (it was refused as inconsistent)."""
+    learner, probe = _learner(metric="within_class")
+    learner.save(tmp_path / "a")
+    other = TransferLearner(LearnerConfig(metric="standard"))
+    other.load(tmp_path / "a")
+    other.save(tmp_path / "b")
+    again = load_learner(tmp_path / "b")
+    assert again.classify(probe[0]) == learner.classify(probe[0])

@@ -15,8 +15,7 @@ from transfer_learner.lssvm import (
     grid_scores,
 )
 
-from transfer_learner import learner as learner_module
-from transfer_learner import lssvm
+from transfer_learner import codec, lssvm
 
 NAMES = [f"f{i}" for i in range(5)]
 
@@ -43,7 +42,7 @@ def working(world) -> TransferLearner:
 
 
 def state(learner: TransferLearner):
-    arrays, meta = learner.to_state()
+    arrays, meta = codec.encode(learner.snapshot())
     return {k: v.copy() for k, v in arrays.items()}, meta
 
 
@@ -166,7 +165,7 @@ def test_priors_that_would_not_load_back_are_refused(world, monkeypatch) -> None
     def refuse(arrays, meta):
         raise ModelFileError("priors.alpha contains non-finite values")
 
-    monkeypatch.setattr(learner_module.TransferLearner, "from_state", staticmethod(refuse))
+    monkeypatch.setattr(codec, "decode", refuse)
     X, y = world
     with pytest.raises(UnusableModelError, match=r"would not load back.*non-finite"):
         learner.train_priors(X, y, names=NAMES)

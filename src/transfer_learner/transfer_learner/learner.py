@@ -10,28 +10,27 @@ every change.
 
 # ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
-import json
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from transfer_learner import codec, store
 from transfer_learner.errors import (
     ClassCountError,
     ConfigError,
     LabelError,
     LearnerError,
-    ModelFileError,
     NameMismatchError,
     PhaseError,
     ShapeError,
     SizeLimitError,
     UnusableModelError,
 )
-from transfer_learner.kernels import Kernel
+from transfer_learner.hybrid import HybridLearner
 from transfer_learner.lssvm import (
     SELECTIONS,
     LSSVMGridSearch,
@@ -41,146 +40,37 @@ from transfer_learner.lssvm import (
     check_cs,
     check_gammas,
 )
-from transfer_learner.multikt import MultiKTConfig
-from transfer_learner.online import HybridConfig, HybridLearner, KernelPA, PAConfig
+from transfer_learner.pa import KernelPA
 from transfer_learner.priors import PriorBank
-from transfer_learner.standardize import METRICS, Metric, Standardizer
+from transfer_learner.results import AddSampleResult, Classification, PreparedPriors
+from transfer_learner.settings import (
+    KFOLD_FOLDS,
+    KFOLD_SEED,
+    MAX_CLASSES,
+    MAX_GRID,
+    MAX_LABEL_LENGTH,
+    MAX_PRIOR_SAMPLES,
+    MAX_TASK_SAMPLES,
+    METHODS,
+    LearnerConfig,
+    Method,
+)
+from transfer_learner.standardize import Metric, Standardizer
+from transfer_learner.state import LearnerState, Priors, PriorTrainingResult, TaskLearner
 from transfer_learner.validation import (
     FloatArray,
     as_labels,
     as_matrix,
     as_vector,
     check_label,
-    positive_float,
-    positive_grid,
 )
+
+__all__ = ["AddSampleResult", "Classification", "LearnerConfig", "PreparedPriors",
+           "PriorTrainingResult", "TransferLearner"]
 
 Phase = Literal["collecting_priors", "priors_trained", "task"]
 CHANCE_MARGIN = 0.02
 """Priors must beat chance (max(1/K, largest class share)) by this much in selection accuracy."""
-Method = Literal["hybrid", "no_transfer"]
-METHODS: tuple[Method, ...] = ("hybrid", "no_transfer")
-
-
-@dataclass(frozen=True)
-class LearnerConfig:
-    """Defaults and limits of the façade; the learning options are passed on unchanged."""
-
-    gammas: tuple[float, ...] | None = None
-    cs: tuple[float, ...] | None = None
-    selection: Selection = "loo"
-    n_folds: int = 5
-    seed: int = 0
-    method: Method = "hybrid"
-    # Chosen by the experiments (docs/results.md): the prior classes' within-class metric.
-    metric: Metric = "within_class"
-    # Chosen by the experiments (docs/results.md): Multi-KT re-run on all samples before
-    # each use, λ in the ball of radius 0.25, no class balancing (equal accuracy, one
-    # shared inverse instead of one per class); HybridConfig() itself stays the paper's.
-    hybrid: HybridConfig = field(
-        default_factory=lambda: HybridConfig(
-            refit_each_sample=True, multikt=MultiKTConfig(radius=0.25, class_balance=False)
-        )
-    )
-    pa: PAConfig = field(default_factory=PAConfig)
-    unknown_threshold: float = 0.0
-    confidence_temperature: float = 1.0
-    max_features: int = 4096
-    max_prior_samples: int = 200_000
-    max_task_samples: int = 100_000
-    max_classes: int = 10_000
-    max_grid: int = 100
-    max_label_length: int = 256
-
-    def __post_init__(self) -> None:
-        if self.selection not in SELECTIONS:
-            raise ConfigError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
-        if self.method not in METHODS:
-            raise ConfigError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.metric not in METRICS:
-            raise ConfigError(f"metric must be one of {METRICS}, got {self.metric!r}")
-        if not np.isfinite(self.unknown_threshold):
-            raise ConfigError("unknown_threshold must be finite")
-        positive_float(self.confidence_temperature, "confidence_temperature")
-        for name in ("max_features", "max_prior_samples", "max_task_samples", "max_classes",
-                     "max_grid", "max_label_length"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name} must be a positive integer, got {v!r}")
-        if not isinstance(self.n_folds, int) or self.n_folds < 2:
-            raise ConfigError(f"n_folds must be an integer >= 2, got {self.n_folds!r}")
-        for name in ("gammas", "cs"):
-            grid = getattr(self, name)
-            if grid is not None:
-                object.__setattr__(self, name, tuple(positive_grid(grid, name).tolist()))
-
-    def to_json(self) -> str:
-        """The configuration as JSON (stored in the model file)."""
-        return json.dumps(asdict(self), sort_keys=True)
-
-    @classmethod
-    def from_json(cls, text: str) -> "LearnerConfig":
-        """Inverse of :meth:`to_json`."""
-        try:
-            raw = json.loads(text)
-            raw.setdefault("metric", "standard")  # format 1 had no learned metric
-            raw["hybrid"] = HybridConfig.from_dict(raw.pop("hybrid"))
-            raw["pa"] = PAConfig(**raw.pop("pa"))
-            for name in ("gammas", "cs"):
-                if raw.get(name) is not None:
-                    raw[name] = tuple(raw[name])
-            return cls(**raw)
-        except (ValueError, TypeError, KeyError, AttributeError) as exc:
-            raise ModelFileError(f"invalid learner configuration in model file: {exc}") from None
-
-
-@dataclass(frozen=True)
-class PriorTrainingResult:
-    """What ``train_priors`` chose: the prior models and the selected hyperparameters."""
-
-    priors: tuple[str, ...]
-    gamma: float
-    C: float
-    selection_accuracy: float
-    n_samples: int
-    selection: Selection
-
-
-@dataclass(frozen=True)
-class PreparedPriors:
-    """Trained priors not yet installed (so training can run outside the node's lock)."""
-
-    result: PriorTrainingResult
-    standardizer: Standardizer
-    model: LSSVMModel
-    X: FloatArray
-    labels: tuple[str, ...]
-    names: tuple[str, ...] | None
-    from_collected: bool
-    base_version: int
-
-
-@dataclass(frozen=True)
-class AddSampleResult:
-    """Outcome of one task sample: the prediction made before learning from it."""
-
-    predicted_label: str
-    was_correct: bool
-    new_class: bool
-    n_samples: int
-
-
-@dataclass(frozen=True)
-class Classification:
-    """Answer for one descriptor; ``prior_weights`` are λ of the winning class over ``priors``."""
-
-    label: str
-    classes: tuple[str, ...]
-    scores: tuple[float, ...]
-    confidence: float
-    unknown: bool
-    priors: tuple[str, ...]
-    prior_weights: tuple[float, ...]
 
 
 class TransferLearner:
@@ -197,7 +87,7 @@ class TransferLearner:
         self._bank: PriorBank | None = None
         self._result: PriorTrainingResult | None = None
         self._method: Method = self.config.method
-        self._task: HybridLearner | KernelPA | None = None
+        self._task: TaskLearner | None = None
         self._version = 0
 
     # -- read-only views -------------------------------------------------------------
@@ -231,7 +121,7 @@ class TransferLearner:
         return self._result
 
     @property
-    def task_learner(self) -> HybridLearner | KernelPA | None:
+    def task_learner(self) -> TaskLearner | None:
         """The online learner of the current task (for inspection)."""
         return self._task
 
@@ -306,9 +196,9 @@ class TransferLearner:
         labs = as_labels(labels, Xa.shape[0])
         self._check_label_lengths(labs)
         total = len(self._prior_labels) + Xa.shape[0]
-        if total > self.config.max_prior_samples:
+        if total > MAX_PRIOR_SAMPLES:
             raise SizeLimitError(
-                f"{total} prior samples would exceed the limit of {self.config.max_prior_samples}"
+                f"{total} prior samples would exceed the limit of {MAX_PRIOR_SAMPLES}"
             )
         kept = self._check_names(names, Xa.shape[1], adopt=self._names is None)
         # Commit.
@@ -325,7 +215,7 @@ class TransferLearner:
         return len(self._prior_labels)
 
     def _check_label_lengths(self, labels: Sequence[str]) -> None:
-        limit = self.config.max_label_length
+        limit = MAX_LABEL_LENGTH
         for lab in labels:
             if len(lab) > limit:
                 raise LabelError(f"label {lab[:20]!r}... is longer than {limit} characters")
@@ -355,15 +245,14 @@ class TransferLearner:
             raise ConfigError(f"selection must be one of {SELECTIONS}, got {chosen!r}")
         sel: Selection = chosen
         grids: dict[str, tuple[float, ...] | None] = {}
-        for name, grid, default in (("gammas", gammas, self.config.gammas),
-                                    ("cs", cs, self.config.cs)):
+        for name, grid in (("gammas", gammas), ("cs", cs)):
             if grid is None or len(grid) == 0:
-                grids[name] = default
+                grids[name] = None  # the grid search's own default grid
             else:
                 arr = check_gammas(grid) if name == "gammas" else check_cs(grid)
-                if arr.size > self.config.max_grid:
+                if arr.size > MAX_GRID:
                     raise SizeLimitError(
-                        f"{name} has {arr.size} values, limit {self.config.max_grid}"
+                        f"{name} has {arr.size} values, limit {MAX_GRID}"
                     )
                 grids[name] = tuple(arr.tolist())
         base_version = self._version
@@ -383,9 +272,9 @@ class TransferLearner:
             if Xa.shape[0] == 0:
                 raise ShapeError("no samples given")
             self._check_dim(Xa.shape[1])
-            if Xa.shape[0] > self.config.max_prior_samples:
+            if Xa.shape[0] > MAX_PRIOR_SAMPLES:
                 raise SizeLimitError(
-                    f"{Xa.shape[0]} samples exceed the limit of {self.config.max_prior_samples}"
+                    f"{Xa.shape[0]} samples exceed the limit of {MAX_PRIOR_SAMPLES}"
                 )
             assert labels is not None
             labs = as_labels(labels, Xa.shape[0])
@@ -394,15 +283,15 @@ class TransferLearner:
         n_classes = len(set(labs))
         if n_classes < 2:
             raise ClassCountError(f"prior training needs at least two classes, got {n_classes}")
-        if sel == "kfold" and Xa.shape[0] < self.config.n_folds:
+        if sel == "kfold" and Xa.shape[0] < KFOLD_FOLDS:
             raise ClassCountError(
-                f"{Xa.shape[0]} samples are too few for {self.config.n_folds}-fold CV"
+                f"{Xa.shape[0]} samples are too few for {KFOLD_FOLDS}-fold CV"
             )
         standardizer = Standardizer.fit(Xa, labels=labs, metric=self.config.metric)
         Z = standardizer.transform(Xa)
         search = LSSVMGridSearch(
             gammas=grids["gammas"], cs=grids["cs"], selection=sel,
-            n_folds=self.config.n_folds, random_state=self.config.seed,
+            n_folds=KFOLD_FOLDS, random_state=KFOLD_SEED,
         ).fit(Z, np.asarray(labs, dtype=np.str_))
         model = search.model_
         result = PriorTrainingResult(
@@ -419,8 +308,9 @@ class TransferLearner:
     def _check_usable(self, prepared: PreparedPriors, require_skill: bool = True) -> None:
         """Refuse priors no better than chance, non-finite ones, and any that would not load.
 
-        The load check is the store's own: the state a save would write (to_state, the
-        metadata through JSON) rebuilt by from_state, in memory. So trained means loadable.
+        The load check is the store's own: the state a save would write, encoded and
+        decoded in memory (:func:`~transfer_learner.codec.round_trip`). So trained means
+        loadable.
         """
         res = prepared.result
         kept = ("the previous priors are kept" if self._bank is not None
@@ -447,9 +337,8 @@ class TransferLearner:
             )
         candidate = TransferLearner(self.config)
         candidate._install(prepared)
-        arrays, meta = candidate.to_state()
         try:
-            TransferLearner.from_state(arrays, json.loads(json.dumps(meta, sort_keys=True)))
+            codec.round_trip(candidate.snapshot())
         except LearnerError as exc:
             raise UnusableModelError(
                 f"the trained priors ({what}) would not load back from a saved model "
@@ -499,32 +388,35 @@ class TransferLearner:
         m: Method = chosen
         if self._bank is None or self._prior_model is None:
             raise PhaseError(f"no prior models (phase {self.phase!r}); call train_priors first")
-        task: HybridLearner | KernelPA
+        task: TaskLearner
         if m == "hybrid":
             task = HybridLearner(self._bank, self.config.hybrid)
         else:
-            task = KernelPA(self._prior_model.kernel, self._prior_model.n_features, self.config.pa)
+            task = KernelPA(self._prior_model.kernel, self._prior_model.n_features)
         self._method = m
         self._task = task
         self._version += 1
 
     def add_sample(
-        self, x: ArrayLike, label: str, names: Sequence[str] | None = None
+        self, x: ArrayLike, label: str, names: Sequence[str] | None = None, *,
+        predict: bool = True,
     ) -> AddSampleResult:
         """Learn one labelled task sample; returns the prediction made before the update.
 
-        ``predicted_label`` is empty when no class existed yet.
+        ``predicted_label`` is empty when no class existed yet, and (with ``was_correct``
+        False) when ``predict`` is False: a caller that does not need the prediction (the
+        node's topic learning) saves computing it.
         """
         z = self._task_vector(x, names)
-        lab = check_label(label, "label", self.config.max_label_length)
+        lab = check_label(label, "label", MAX_LABEL_LENGTH)
         task = self._task
         assert task is not None
         new_class = lab not in task.classes
-        if task.n_samples >= self.config.max_task_samples:
+        if task.n_samples >= MAX_TASK_SAMPLES:
             raise SizeLimitError(f"the task already holds {task.n_samples} samples (the limit)")
-        if new_class and task.n_classes >= self.config.max_classes:
+        if new_class and task.n_classes >= MAX_CLASSES:
             raise SizeLimitError(f"the task already has {task.n_classes} classes (the limit)")
-        pred = task.learn_one(z, lab, return_prediction=True) or ""
+        pred = task.learn_one(z, lab, return_prediction=predict) or ""
         self._version += 1
         return AddSampleResult(pred, pred == lab, new_class, task.n_samples)
 
@@ -537,9 +429,7 @@ class TransferLearner:
             raise ClassCountError("the task has no classes yet; add a labelled sample first")
         scores = task.decision_function(z[None, :])[0]
         win = int(np.argmax(scores))
-        t = self.config.confidence_temperature
-        e = np.exp((scores - scores[win]) / t)
-        confidence = float(1.0 / np.sum(e))
+        confidence = float(1.0 / np.sum(np.exp(scores - scores[win])))
         priors: tuple[str, ...] = ()
         weights: tuple[float, ...] = ()
         if isinstance(task, HybridLearner):
@@ -555,12 +445,10 @@ class TransferLearner:
             prior_weights=weights,
         )
 
-    # -- persistence -------------------------------------------------------------------
+    # -- persistence (the format is the store's) -----------------------------------------
     def save(self, directory: str | Path) -> Path:
         """Write the whole state to ``directory`` atomically; returns the manifest path."""
-        from transfer_learner.store import save_learner
-
-        return save_learner(self, directory)
+        return store.save_state(self.snapshot(), directory)
 
     def load(self, directory: str | Path) -> None:
         """Replace the learned state with a saved one; on any error nothing changes.
@@ -569,165 +457,41 @@ class TransferLearner:
         the saved task keeps the options it was created with. ``model_version`` is
         the saved one in a fresh learner, and never decreases otherwise.
         """
-        from transfer_learner.store import load_learner
+        self.adopt(store.load_state(directory))
 
-        self.adopt(load_learner(directory))
-
-    def adopt(self, fresh: "TransferLearner") -> None:
-        """Take over the learned state of ``fresh`` (e.g. one :func:`load_learner` built).
-
-        The swap half of :meth:`load`: a caller can read and validate files without its
-        lock and swap under it. The live config and the version rule of :meth:`load` apply.
-        """
-        version = fresh._version if self._version == 0 else max(fresh._version, self._version + 1)
+    def snapshot(self) -> LearnerState:
+        """The learned state as one record (the task learner shared, not copied)."""
+        priors = None
         config = self.config
-        self.__dict__.update(fresh.__dict__)
-        self.config = config
-        self._version = version
-
-    def to_state(self) -> tuple[dict[str, NDArray[Any]], dict[str, Any]]:
-        """(arrays, metadata) describing the whole state, for the model store."""
-        arrays: dict[str, NDArray[Any]] = {
-            "prior.X": self._prior_X.copy(),
-            "prior.labels": np.asarray(self._prior_labels, dtype=np.str_).reshape(-1),
-        }
-        meta: dict[str, Any] = {
-            "config": self.config.to_json(),
-            "method": self._method,
-            "model_version": self._version,
-            "names": list(self._names) if self._names is not None else None,
-            "dim": self._dim,
-            "has_priors": self._bank is not None,
-            "task": None,
-        }
         if self._bank is not None:
             assert self._standardizer is not None
             assert self._prior_model is not None
             assert self._result is not None
-            m = self._prior_model
-            arrays.update({
-                "standardizer.mean": self._standardizer.mean,
-                "standardizer.scale": self._standardizer.scale,
-                **({} if self._standardizer.projection is None else
-                   {"standardizer.projection": self._standardizer.projection}),
-                "priors.support": m.support,
-                "priors.alpha": m.alpha,
-                "priors.bias": m.bias,
-                "priors.classes": np.asarray(m.classes, dtype=np.str_),
-            })
-            if m.loo_auc is not None and m.loo_auc_z is not None:
-                arrays["priors.loo_auc"] = m.loo_auc
-                arrays["priors.loo_auc_z"] = m.loo_auc_z
-            meta["priors"] = {
-                "kernel": m.kernel.kind, "gamma": m.kernel.gamma, "C": m.C,
-                "result": asdict(self._result),
-            }
-        if self._task is not None:
-            meta["task"] = "hybrid" if isinstance(self._task, HybridLearner) else "no_transfer"
-            for k, v in self._task.state().items():
-                arrays["task." + k] = v
-        return arrays, meta
+            priors = Priors(self._standardizer, self._prior_model, self._result)
+            # The metric the installed priors were trained with, which a load checks against
+            # the standardiser (the live config's may differ after a load).
+            metric: Metric = "standard" if self._standardizer.projection is None else "within_class"
+            config = replace(config, metric=metric)
+        return LearnerState(config, self._method, self._version, self._names, self._dim,
+                            self._prior_X, tuple(self._prior_labels), priors, self._task)
 
-    @classmethod
-    def from_state(
-        cls, arrays: dict[str, NDArray[Any]], meta: dict[str, Any]
-    ) -> "TransferLearner":
-        """Rebuild a learner from :meth:`to_state` output, validating every piece."""
-        try:
-            return cls._from_state(arrays, meta)
-        except ModelFileError:
-            raise
-        except KeyError as exc:
-            raise ModelFileError(f"model state lacks the member or field {exc}") from None
-        except (ValueError, TypeError, IndexError, AttributeError) as exc:
-            raise ModelFileError(
-                f"model state is inconsistent: {type(exc).__name__}: {exc}"
-            ) from None
+    def adopt(self, state: LearnerState) -> None:
+        """Take over a learned state (e.g. one :func:`~transfer_learner.store.load_state` read).
 
-    @classmethod
-    def _from_state(
-        cls, arrays: dict[str, NDArray[Any]], meta: dict[str, Any]
-    ) -> "TransferLearner":
-        learner = cls(LearnerConfig.from_json(meta["config"]))
-        if meta["method"] not in METHODS:
-            raise ModelFileError(f"unknown method {meta['method']!r}")
-        learner._method = meta["method"]
-        learner._version = int(meta["model_version"])
-        dim = meta["dim"]
-        learner._dim = None if dim is None else int(dim)
-        names = meta["names"]
-        prior_X = np.asarray(arrays["prior.X"], dtype=np.float64)
-        labels = [str(v) for v in arrays["prior.labels"]]
-        if prior_X.ndim != 2 or prior_X.shape[0] != len(labels):
-            raise ModelFileError("prior samples and labels disagree in size")
-        if labels and (learner._dim is None or prior_X.shape[1] != learner._dim):
-            raise ModelFileError("prior samples have the wrong dimension")
-        if not np.all(np.isfinite(prior_X)):
-            raise ModelFileError("prior samples contain non-finite values")
-        for lab in labels:
-            check_label(lab)
-        learner._prior_X = prior_X
-        learner._prior_labels = labels
-        if names is not None:
-            learner._names = tuple(check_label(str(n), "descriptor name") for n in names)
-            if learner._dim is None or len(learner._names) != learner._dim:
-                raise ModelFileError("descriptor names do not match the dimension")
-        if meta["has_priors"]:
-            p = meta["priors"]
-            kernel = Kernel(p["kernel"], float(p["gamma"]))
-            classes = tuple(str(c) for c in arrays["priors.classes"])
-            support = _finite(arrays["priors.support"], "priors.support")
-            auc = arrays.get("priors.loo_auc")
-            auc_z = arrays.get("priors.loo_auc_z")
-            if (auc is None) != (auc_z is None):
-                raise ModelFileError("priors.loo_auc and priors.loo_auc_z come together")
-            model = LSSVMModel(
-                kernel, float(p["C"]), support,
-                _finite(arrays["priors.alpha"], "priors.alpha"),
-                _finite(arrays["priors.bias"], "priors.bias"), classes,
-                None if auc is None else _finite(auc, "priors.loo_auc"),
-                None if auc_z is None else _finite(auc_z, "priors.loo_auc_z"),
-            )
-            projection = arrays.get("standardizer.projection")
-            if (learner.config.metric == "standard") != (projection is None):
-                raise ModelFileError(
-                    f"the model's metric {learner.config.metric!r} disagrees with its "
-                    f"standardiser ({'no' if projection is None else 'a'} projection stored)"
-                )
-            std = Standardizer(arrays["standardizer.mean"], arrays["standardizer.scale"],
-                               None if projection is None else
-                               _finite(projection, "standardizer.projection"))
-            if std.n_features != model.n_features or (
-                learner._dim is not None and learner._dim != model.n_features
-            ):
-                raise ModelFileError("standardizer and priors disagree on the dimension")
-            learner._dim = model.n_features
-            r = dict(p["result"])
-            r["priors"] = tuple(r["priors"])
-            learner._result = PriorTrainingResult(**r)
-            if learner._result.priors != classes:
-                raise ModelFileError("prior names disagree with the prior models")
-            learner._standardizer = std
-            learner._prior_model = model
-            learner._bank = PriorBank([model])
-        task = meta["task"]
-        if task is not None:
-            if learner._bank is None or learner._prior_model is None:
-                raise ModelFileError("a task is stored without prior models")
-            state = {k[5:]: v for k, v in arrays.items() if k.startswith("task.")}
-            if task == "hybrid":
-                learner._task = HybridLearner.from_state(state, learner._bank)
-            elif task == "no_transfer":
-                learner._task = KernelPA.from_state(state)
-            else:
-                raise ModelFileError(f"unknown task kind {task!r}")
-            if learner._task.n_features != learner._prior_model.n_features:
-                raise ModelFileError("task and priors disagree on the dimension")
-        return learner
-
-
-def _finite(arr: NDArray[Any], name: str) -> FloatArray:
-    out = np.asarray(arr, dtype=np.float64)
-    if not np.all(np.isfinite(out)):
-        raise ModelFileError(f"{name} contains non-finite values")
-    return out
+        The swap half of :meth:`load`: a caller can read and validate files without its
+        lock and swap under it. The live config and the version rule of :meth:`load` apply.
+        """
+        version = (state.model_version if self._version == 0
+                   else max(state.model_version, self._version + 1))
+        self._method = state.method
+        self._names = state.names
+        self._dim = state.dim
+        self._prior_X = state.prior_X
+        self._prior_labels = list(state.prior_labels)
+        p = state.priors
+        self._standardizer = None if p is None else p.standardizer
+        self._prior_model = None if p is None else p.model
+        self._bank = None if p is None else PriorBank([p.model])
+        self._result = None if p is None else p.result
+        self._task = state.task
+        self._version = version

@@ -20,12 +20,11 @@ exhaustive.
 
 # ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import Bounds, LinearConstraint, NonlinearConstraint, minimize
 
 from transfer_learner.errors import ClassCountError, ConfigError, ShapeError
 from transfer_learner.kernels import Kernel
@@ -33,54 +32,40 @@ from transfer_learner.lssvm import one_vs_all_targets
 from transfer_learner.priors import PriorBank
 from transfer_learner.validation import FloatArray, IntArray, as_matrix, positive_float
 
-LambdaSolver = Literal["subgradient", "slsqp"]
-LAMBDA_SOLVERS: tuple[LambdaSolver, ...] = ("subgradient", "slsqp")
+LambdaSolver = Callable[[FloatArray, FloatArray, FloatArray, float], FloatArray]
+"""``(r, R, w, radius) -> λ``: minimises the LOO hinge loss ``Σ_n w max(0, r - Rλ)`` per class
+over the ball ``‖λ‖ ≤ radius`` (shapes (M, n), (M, n, k), (M, n) -> (M, k))."""
+PATIENCE = 5
+"""The λ search stops when no class improved its best loss by more than TOL for this many steps."""
+TOL = 0.01
+STEP0 = 0.5
+"""First step of the λ search (``STEP0/sqrt(t)`` along the unit subgradient)."""
 
 
 @dataclass(frozen=True)
 class MultiKTConfig:
-    """Options of the prior selection.
+    """Options of the prior selection (its own defaults are the paper's Multi-KT).
 
-    ``C`` None means "use the priors' C". ``top_k`` None disables pre-selection
-    (every prior is a candidate). ``optimize_lambda`` False fixes λ = 0, i.e. a plain
-    (class-balanced) LS-SVM with no transfer.
+    ``top_k`` None disables pre-selection (every prior is a candidate).
+    ``optimize_lambda`` False fixes λ = 0, i.e. a plain (class-balanced) LS-SVM with no
+    transfer. ``min_prior_auc`` / ``min_prior_z`` (None: no test) keep priors that fail
+    their own LOO out of any weight (the negative-transfer guard).
     """
 
-    C: float | None = None
     class_balance: bool = True
     optimize_lambda: bool = True
-    solver: LambdaSolver = "subgradient"
     max_iter: int = 50
-    patience: int = 5
-    tol: float = 0.01
-    step0: float = 0.5
     radius: float = 1.0
     top_k: int | None = 50
-    min_relevance: float | None = None
     min_prior_auc: float | None = 0.8
     min_prior_z: float | None = 3.0
-    clip_prior_outputs: bool = False
 
     def __post_init__(self) -> None:
-        if self.C is not None:
-            positive_float(self.C, "C")
-        if self.solver not in LAMBDA_SOLVERS:
-            raise ConfigError(f"solver must be one of {LAMBDA_SOLVERS}, got {self.solver!r}")
         if not isinstance(self.max_iter, int) or self.max_iter < 1:
             raise ConfigError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
-        if not isinstance(self.patience, int) or self.patience < 1:
-            raise ConfigError(f"patience must be an integer >= 1, got {self.patience!r}")
-        tol = self.tol
-        if isinstance(tol, bool) or not isinstance(tol, int | float) or not 0.0 <= tol < 1.0:
-            raise ConfigError(f"tol must be a number in [0, 1), got {tol!r}")
-        positive_float(self.step0, "step0")
         positive_float(self.radius, "radius")
         if self.top_k is not None and (not isinstance(self.top_k, int) or self.top_k < 1):
             raise ConfigError(f"top_k must be None or an integer >= 1, got {self.top_k!r}")
-        if self.min_relevance is not None and not 0.0 <= self.min_relevance <= 2.0:
-            raise ConfigError(
-                f"min_relevance must be None or in [0, 2], got {self.min_relevance!r}"
-            )
         if self.min_prior_z is not None and not np.isfinite(self.min_prior_z):
             raise ConfigError("min_prior_z must be None or finite")
         if self.min_prior_auc is not None and not 0.0 <= self.min_prior_auc <= 1.0:
@@ -163,19 +148,18 @@ def preselect(
     Y: FloatArray,
     zeta: FloatArray,
     top_k: int | None,
-    min_relevance: float | None = None,
     eligible: NDArray[np.bool_] | None = None,
 ) -> tuple[IntArray, NDArray[np.bool_]]:
     """Candidate priors per class (M, k) and which of them may get a weight (M, k).
 
     Candidates are the ``top_k`` most relevant priors (see :func:`relevance`; all
     priors when there are at most ``top_k``). A candidate is usable when it is
-    ``eligible`` (reliable on its own data) and its relevance reaches
-    ``min_relevance``. Cost O(M·n·K): two matrix products and a partial sort.
+    ``eligible`` (reliable on its own data). Cost O(M·n·K): two matrix products and a
+    partial sort.
     """
     n_priors = P.shape[1]
     M = Y.shape[1]
-    need_scores = min_relevance is not None or (top_k is not None and n_priors > top_k)
+    need_scores = top_k is not None and n_priors > top_k
     score = relevance(P, Y, zeta) if need_scores else np.ones((M, n_priors))
     if eligible is not None:
         score = np.where(eligible[None, :], score, -1.0)
@@ -185,7 +169,7 @@ def preselect(
         idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
         cand = np.sort(idx, axis=1).astype(np.int64)
     picked = np.take_along_axis(score, cand, axis=1)
-    usable: NDArray[np.bool_] = picked >= (0.0 if min_relevance is None else min_relevance)
+    usable: NDArray[np.bool_] = picked >= 0.0
     return cand, usable
 
 
@@ -195,14 +179,23 @@ def _hinge(r: FloatArray, R: FloatArray, w: FloatArray, lam: FloatArray) -> Floa
     return out
 
 
+def subgradient_solver(max_iter: int) -> LambdaSolver:
+    """The library's λ solver with an iteration budget (see :func:`_solve_subgradient`)."""
+
+    def solve(r: FloatArray, R: FloatArray, w: FloatArray, radius: float) -> FloatArray:
+        return _solve_subgradient(r, R, w, radius, max_iter)
+
+    return solve
+
+
 def _solve_subgradient(
-    r: FloatArray, R: FloatArray, w: FloatArray, config: MultiKTConfig
+    r: FloatArray, R: FloatArray, w: FloatArray, radius: float, max_iter: int
 ) -> FloatArray:
     """Projected normalised subgradient descent from λ = 0, all classes at once; best kept.
 
-    Step ``step0/sqrt(t)`` along the unit subgradient, projection onto the ball of
+    Step ``STEP0/sqrt(t)`` along the unit subgradient, projection onto the ball of
     radius ``radius``. Stops early when every class has zero loss or no class has
-    improved its best loss by more than the fraction ``tol`` for ``patience`` steps.
+    improved its best loss by more than the fraction ``TOL`` for ``PATIENCE`` steps.
     """
     M, _, k = R.shape
     wR = w[:, None, :] * np.transpose(R, (0, 2, 1))  # (M, k, n): gradient weights
@@ -210,10 +203,10 @@ def _solve_subgradient(
     best = lam.copy()
     best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
     stall = 0
-    patience = config.patience
-    tol = max(config.tol, 1e-12)
-    rad = config.radius
-    for t in range(1, config.max_iter + 1):
+    patience = PATIENCE
+    tol = TOL
+    rad = radius
+    for t in range(1, max_iter + 1):
         margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
         viol = margins > 0.0
         loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
@@ -232,54 +225,13 @@ def _solve_subgradient(
                 break
         g = np.matmul(wR, viol[:, :, None])[:, :, 0]
         gn = np.sqrt(np.einsum("mk,mk->m", g, g))
-        lam += ((config.step0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
+        lam += ((STEP0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
         norm = np.sqrt(np.einsum("mk,mk->m", lam, lam))
         lam /= np.maximum(1.0, norm / rad)[:, None]
     final = _hinge(r, R, w, lam)
     better = final < best_loss
     best[better] = lam[better]
     return best
-
-
-def _solve_slsqp(r: FloatArray, R: FloatArray, w: FloatArray, config: MultiKTConfig) -> FloatArray:
-    """The same problem as an LP over the ball (slacks s ≥ 0, s ≥ r - Rλ), per class.
-
-    Slower but precise; a reference for the subgradient solver.
-    """
-    M, n, k = R.shape
-    out = np.zeros((M, k))
-    rad2 = config.radius**2
-    for c in range(M):
-        rc, Rc, wc = r[c], R[c], w[c]
-        if float(np.sum(wc * np.maximum(rc, 0.0))) == 0.0:
-            continue
-        z0 = np.concatenate([np.zeros(k), np.maximum(rc, 0.0)])
-        cost = np.concatenate([np.zeros(k), wc])
-
-        def objective(z: FloatArray, cost: FloatArray = cost) -> float:
-            return float(cost @ z)
-
-        def gradient(z: FloatArray, cost: FloatArray = cost) -> FloatArray:
-            return cost
-
-        def ball(z: FloatArray) -> FloatArray:
-            return np.array([rad2 - float(z[:k] @ z[:k])])
-
-        slack = LinearConstraint(np.hstack([Rc, np.eye(n)]), rc, np.inf)
-        bounds = Bounds(
-            np.concatenate([np.full(k, -np.inf), np.zeros(n)]), np.full(k + n, np.inf)
-        )
-        res = minimize(
-            objective, z0, jac=gradient, method="SLSQP", bounds=bounds,
-            constraints=[slack, NonlinearConstraint(ball, 0.0, np.inf)],
-            options={"maxiter": 500, "ftol": 1e-12},
-        )
-        lam = np.asarray(res.x[:k], dtype=np.float64)
-        lam /= max(1.0, float(np.linalg.norm(lam)) / config.radius)
-        start = _hinge(rc[None], Rc[None], wc[None], np.zeros((1, k)))[0]
-        if _hinge(rc[None], Rc[None], wc[None], lam[None])[0] <= start:
-            out[c] = lam
-    return out
 
 
 def fit_multikt(
@@ -290,12 +242,14 @@ def fit_multikt(
     config: MultiKTConfig | None = None,
     eligible: NDArray[np.bool_] | None = None,
     fixed_lambda: FloatArray | None = None,
+    solver: LambdaSolver | None = None,
 ) -> MultiKTSolution:
     """Multi-KT for all classes of Y (n, M, entries ±1) given Ω (n, n) and P (n, K).
 
     ``eligible`` (K,) excludes priors from any weight (e.g. those that failed their
     own LOO, see :meth:`PriorBank.eligible`). ``fixed_lambda`` (M, K) skips the
-    selection and evaluates the models and LOO outputs at that λ.
+    selection and evaluates the models and LOO outputs at that λ. ``solver`` replaces
+    the library's λ search (the tests check it against an exact one).
 
     Sound for every n >= 1: a sample whose LOO is undefined (n = 1) is left out of the
     LOO loss, and a class with only positives or only negatives gets unit weights.
@@ -309,8 +263,6 @@ def fit_multikt(
     if M == 0:
         raise ClassCountError("Multi-KT needs at least one class")
     C = positive_float(C, "C")
-    if cfg.clip_prior_outputs:
-        P = np.clip(P, -1.0, 1.0)
     zeta = balance_weights(Y, cfg.class_balance)
     if eligible is not None and eligible.shape != (P.shape[1],):
         raise ShapeError(f"eligible must have shape ({P.shape[1]},), got {eligible.shape}")
@@ -320,7 +272,7 @@ def fit_multikt(
         cand = np.broadcast_to(np.arange(P.shape[1], dtype=np.int64), fixed_lambda.shape).copy()
         usable = np.ones(fixed_lambda.shape, dtype=bool)
     else:
-        cand, usable = preselect(P, Y, zeta, cfg.top_k, cfg.min_relevance, eligible)
+        cand, usable = preselect(P, Y, zeta, cfg.top_k, eligible)
     k = cand.shape[1]
     # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
     Pc = np.transpose(P[:, cand], (1, 0, 2)) * usable[:, None, :]  # (M, n, k)
@@ -355,9 +307,7 @@ def fit_multikt(
     if fixed_lambda is not None:
         lam = np.asarray(fixed_lambda, dtype=np.float64)
     elif cfg.optimize_lambda:
-        lam = _solve_subgradient(r, R, w, cfg) if cfg.solver == "subgradient" else _solve_slsqp(
-            r, R, w, cfg
-        )
+        lam = (solver or subgradient_solver(cfg.max_iter))(r, R, w, cfg.radius)
     else:
         lam = np.zeros((M, k))
     lam = np.where(usable, lam, 0.0)
@@ -376,10 +326,15 @@ def fit_multikt(
     )
 
 
+def task_regularisation(C: float | None, priors: PriorBank) -> float:
+    """The LS-SVM C of a new task: the given one, or (None) the priors' C."""
+    return positive_float(priors.groups[0].C if C is None else C, "C")
+
+
 class MultiKTClassifier:
     """Batch Multi-KT over a prior bank, estimator style (one model per new class).
 
-    ``gamma`` and ``C`` None take the kernel and C of the bank's first group.
+    ``gamma`` and ``C`` None take the kernel and C of the priors (:func:`task_regularisation`).
     """
 
     def __init__(
@@ -405,8 +360,7 @@ class MultiKTClassifier:
             raise ClassCountError(f"need at least two classes, got {classes.shape[0]}")
         base = self.priors.groups[0]
         self.kernel_ = base.kernel if self.gamma is None else Kernel(base.kernel.kind, self.gamma)
-        C = self.C if self.C is not None else (self.config.C or base.C)
-        self.C_ = positive_float(C, "C")
+        self.C_ = task_regularisation(self.C, self.priors)
         Y = one_vs_all_targets(y_idx.astype(np.int64), classes.shape[0])
         P = self.priors.decision_function(Xa)
         self.solution_ = fit_multikt(
@@ -426,8 +380,6 @@ class MultiKTClassifier:
         """``f_c(x)`` for every class and row of X, shape (m, M)."""
         Xa = as_matrix(X, "X", self.priors.n_features)
         G = self.priors.decision_function(Xa)
-        if self.config.clip_prior_outputs:
-            G = np.clip(G, -1.0, 1.0)
         prior_part = G @ self.lambda_.T
         out: FloatArray = (
             prior_part + self.kernel_(Xa, self.support_) @ self.solution_.alpha

@@ -19,7 +19,6 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
@@ -53,14 +52,7 @@ from tactile_interfaces.srv import (
 from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.standardize import METRICS
-from transfer_learner.store import (
-    MANIFEST,
-    EncodedState,
-    encode_learner,
-    load_learner,
-    open_store,
-    write_state,
-)
+from transfer_learner.store import ModelDir, Pending, load_state, open_store
 
 TOPIC_LEARNING = ("auto", "priors", "task", "none")
 Req = TypeVar("Req")
@@ -95,9 +87,7 @@ class TransferLearnerNode(Node):
                 refit_growth=float(self.get_parameter("refit_growth").value)),
         )
         self._learner = TransferLearner(config)
-        self._write_lock = threading.Lock()
-        self._committed = 0  # states serialised (under _lock)
-        self._written = 0  # newest of them on disk (under _write_lock)
+        self._models = ModelDir(self._model_dir)
         if self._model_dir:
             saved, removed = open_store(self._model_dir)
             if removed:
@@ -114,7 +104,6 @@ class TransferLearnerNode(Node):
         self._status: dict[str, Any] = self._learner.status()
         self._requests: deque[float] = deque(maxlen=1000)
         self._last_error = ""
-        self._unsaved = ""  # why the newest change is not in model_dir ("" when it is)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
         mutating = MutuallyExclusiveCallbackGroup()
@@ -234,38 +223,10 @@ class TransferLearnerNode(Node):
         self._last_error = message
         self.get_logger().warning(f"request refused: {message}")
 
-    def _commit(self) -> tuple[int, EncodedState] | None:
-        """After a state change (lock held): refresh the status, serialise for model_dir.
-
-        Returns what :meth:`_persist` must write once the lock is released (None without
-        model_dir).
-        """
+    def _commit(self) -> Pending | None:
+        """After a state change (lock held): refresh the status, serialise for model_dir."""
         self._status = self._learner.status()
-        if not self._model_dir:
-            return None
-        self._committed += 1
-        return self._committed, encode_learner(self._learner)
-
-    def _persist(self, pending: tuple[int, EncodedState] | None) -> None:
-        """Write a committed state to model_dir (lock not held) before the change is answered.
-
-        States are cumulative: when a newer one is already on disk it holds this change too,
-        so this one is skipped rather than written over it.
-        """
-        if pending is None:
-            return
-        seq, state = pending
-        with self._write_lock:
-            if seq <= self._written:
-                return
-            try:
-                write_state(state, self._model_dir)
-            except LearnerError as exc:
-                self._unsaved = (f"the change was made in memory but not saved to model_dir "
-                                 f"(the next change that saves writes it too): {exc}")
-                raise LearnerError(self._unsaved) from None
-            self._written = seq
-            self._unsaved = ""
+        return self._models.commit(self._learner.snapshot())
 
     # -- services ----------------------------------------------------------------------
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
@@ -292,7 +253,7 @@ class TransferLearnerNode(Node):
                 pending = self._commit()
         finally:
             self._training = False
-        self._persist(pending)
+        self._models.persist(pending)
         res.priors = list(result.priors)
         res.gamma = float(result.gamma)
         res.c = float(result.C)
@@ -306,14 +267,14 @@ class TransferLearnerNode(Node):
         with self._lock:
             self._learner.reset_task(req.method or None)
             pending = self._commit()
-        self._persist(pending)
+        self._models.persist(pending)
         res.message = f"new {self._learner.method} task on {len(self._status['priors'])} priors"
 
     def _add_sample(self, req: AddSample.Request, res: AddSample.Response) -> None:
         with self._lock:
             out = self._learner.add_sample(np.asarray(req.values), req.label, list(req.names))
             pending = self._commit()
-        self._persist(pending)
+        self._models.persist(pending)
         res.predicted_label = out.predicted_label
         res.was_correct = out.was_correct
         res.new_class = out.new_class
@@ -336,33 +297,23 @@ class TransferLearnerNode(Node):
         if not req.directory:
             raise LearnerError("directory is empty")
         with self._lock:
-            state = encode_learner(self._learner)
-            seq = self._committed
-        own = bool(self._model_dir) and _same_directory(req.directory, self._model_dir)
-        with self._write_lock:
-            if own and seq < self._written:  # model_dir already holds a newer state
-                path = Path(self._model_dir) / MANIFEST
-            else:
-                path = write_state(state, req.directory)
-                if own:
-                    self._written = seq
-                    if seq == self._committed:  # nothing newer waits to be saved
-                        self._unsaved = ""
+            snapshot = self._models.snapshot(self._learner.snapshot())
+        path = self._models.save_copy(req.directory, snapshot)
         res.path = str(path)
-        res.message = f"saved model version {state.model_version} to {path}"
+        res.message = f"saved model version {snapshot[1].model_version} to {path}"
 
     def _load_models(self, req: LoadModels.Request, res: LoadModels.Response) -> None:
         if not req.directory:
             raise LearnerError("directory is empty")
         try:
-            fresh = load_learner(req.directory)  # read and validated without the lock
+            fresh = load_state(req.directory)  # read and validated without the lock
         except LearnerError as exc:
             raise LearnerError(
                 f"cannot load {req.directory}: {exc}; the current model is unchanged") from None
         with self._lock:
             self._learner.adopt(fresh)
             pending = self._commit()
-        self._persist(pending)
+        self._models.persist(pending)
         res.message = f"loaded {req.directory}: phase {self._status['phase']}"
 
     def _get_status(self, _req: GetStatus.Request, res: GetStatus.Response) -> GetStatus.Response:
@@ -377,7 +328,8 @@ class TransferLearnerNode(Node):
         res.descriptor_dim = int(s["descriptor_dim"])
         res.model_version = int(s["model_version"])
         res.training = self._training
-        res.message = f"phase {s['phase']}" + (f"; {self._unsaved}" if self._unsaved else "")
+        unsaved = self._models.unsaved
+        res.message = f"phase {s['phase']}" + (f"; {unsaved}" if unsaved else "")
         return res
 
     # -- topics ------------------------------------------------------------------------
@@ -395,9 +347,9 @@ class TransferLearnerNode(Node):
                     self._learner.add_prior_samples(values[None, :], [msg.label], names)
                     pending = self._commit()
                 elif msg.label and mode in ("auto", "task") and phase == "task":
-                    self._learner.add_sample(values, msg.label, names)
+                    self._learner.add_sample(values, msg.label, names, predict=False)
                     pending = self._commit()
-            self._persist(pending)
+            self._models.persist(pending)
         except LearnerError as exc:
             self._last_error = f"descriptor {msg.trial_id}: {exc}"
             self.get_logger().warning(f"descriptor {msg.trial_id} refused: {exc}")
@@ -422,32 +374,24 @@ class TransferLearnerNode(Node):
         s = self._status
         now = time.monotonic()
         rate = sum(1 for t in self._requests if now - t <= 10.0) / 10.0
-        level = (DiagnosticStatus.ERROR if self._unsaved else
+        level = (DiagnosticStatus.ERROR if self._models.unsaved else
                  DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK)
         status = DiagnosticStatus(
             level=level, name="transfer_learner", hardware_id="transfer_learner",
-            message=self._unsaved or self._last_error or f"phase {s['phase']}")
+            message=self._models.unsaved or self._last_error or f"phase {s['phase']}")
         pairs = {
             "phase": s["phase"], "method": s["method"], "priors": len(s["priors"]),
             "classes": len(s["classes"]), "prior_samples": s["n_prior_samples"],
             "task_samples": s["n_task_samples"], "model_version": s["model_version"],
             "request_rate_hz": f"{rate:.2f}", "training": self._training,
             "last_error": self._last_error, "model_dir": self._model_dir or "(memory only)",
-            "unsaved": self._unsaved,
+            "unsaved": self._models.unsaved,
         }
         status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]
         self._diag_pub.publish(array)
-
-
-def _same_directory(a: str, b: str) -> bool:
-    """Whether two paths name one directory (symlinks resolved; either may not exist yet)."""
-    try:
-        return Path(a).resolve() == Path(b).resolve()
-    except (OSError, RuntimeError):
-        return False
 
 
 def main(args: list[str] | None = None) -> None:

@@ -105,13 +105,14 @@ class Standardizer:
         """A no-op standardiser (mean 0, scale 1)."""
         return cls(mean=np.zeros(n_features), scale=np.ones(n_features))
 
-    def transform(self, X: ArrayLike) -> FloatArray:
-        """Standardise the rows of X (or a single vector)."""
-        arr = np.asarray(X, dtype=np.float64)
-        if arr.shape[-1:] != (self.n_features,):
-            raise ShapeError(f"expected {self.n_features} features, got shape {arr.shape}")
+    def transform(self, X: FloatArray) -> FloatArray:
+        """Standardise the rows of X (or a single vector) of ``n_features`` finite values.
+
+        The input is not checked again (the façade validated it where it entered); the
+        output is, because finite values far beyond the priors' range can overflow.
+        """
         with np.errstate(over="ignore", invalid="ignore"):
-            out: FloatArray = (arr - self.mean) / self.scale
+            out: FloatArray = (X - self.mean) / self.scale
             if self.projection is not None:
                 out = out @ self.projection
         if not np.all(np.isfinite(out)):

@@ -18,7 +18,8 @@ it). Loading reads only regular files, checks every size before reading (the npz
 uncompressed sizes included), then the checksum, the member list with shapes and dtypes,
 and the content, and builds a new learner; nothing is installed unless all of that
 succeeds. File I/O and encoding are separate steps, so a caller can encode under its own
-lock and write outside it.
+lock and write outside it; :class:`ModelDir` does that sequencing for a long-running host
+(the node). What the npz holds is :mod:`transfer_learner.codec`'s business.
 """
 
 from __future__ import annotations
@@ -33,24 +34,22 @@ import os
 import re
 import secrets
 import stat
+import threading
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 from texture_features.atomic_io import atomic_write
 from texture_features.safe_read import FileRefusedError, load_npz_bytes, read_regular_file
 
+from transfer_learner import codec
 from transfer_learner.errors import ModelFileError
-
-if TYPE_CHECKING:
-    from transfer_learner.learner import TransferLearner
+from transfer_learner.state import LearnerState
 
 FORMAT_NAME = "transfer_learner.model"
 FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)
-"""Version 2 added the learned metric (``standardizer.projection``, config ``metric``) and the
-refit schedule and λ-search stop options; a version-1 file loads with their old behaviour."""
+READABLE_VERSIONS = (2,)
 MANIFEST = "manifest.json"
 META_MEMBER = "meta.json"
 MAX_MANIFEST_BYTES = 4 * 1024 * 1024
@@ -74,9 +73,9 @@ class EncodedState:
     members: dict[str, dict[str, Any]]
 
 
-def encode_learner(learner: TransferLearner) -> EncodedState:
-    """Serialise the learner's whole state (CPU only, no file I/O: safe under a caller's lock)."""
-    arrays, meta = learner.to_state()
+def encode_state(state: LearnerState) -> EncodedState:
+    """Serialise a learner's whole state (CPU only, no file I/O: safe under a caller's lock)."""
+    arrays, meta = codec.encode(state)
     for key, arr in arrays.items():
         if arr.dtype == object:
             raise ModelFileError(f"member {key} has dtype object, which the format does not allow")
@@ -206,9 +205,22 @@ def write_state(state: EncodedState, directory: str | Path) -> Path:
     return root / MANIFEST
 
 
-def save_learner(learner: TransferLearner, directory: str | Path) -> Path:
-    """Save the learner's whole state into directory (created if needed); returns the manifest."""
-    return write_state(encode_learner(learner), directory)
+def save_state(state: LearnerState, directory: str | Path) -> Path:
+    """Save a learner's whole state into directory (created if needed); returns the manifest."""
+    return write_state(encode_state(state), directory)
+
+
+class Snapshots(Protocol):
+    """What :func:`save_learner` needs of a learner (the façade has it)."""
+
+    def snapshot(self) -> LearnerState:
+        """The learned state."""
+        ...
+
+
+def save_learner(learner: Snapshots, directory: str | Path) -> Path:
+    """Save a :class:`~transfer_learner.learner.TransferLearner`'s state into directory."""
+    return save_state(learner.snapshot(), directory)
 
 
 def read_manifest(directory: str | Path) -> dict[str, Any]:
@@ -311,12 +323,10 @@ def read_state(directory: str | Path) -> tuple[dict[str, NDArray[Any]], dict[str
     return arrays, meta
 
 
-def load_learner(directory: str | Path) -> TransferLearner:
-    """A new learner rebuilt from a saved model (raises ModelFileError, never half-loads)."""
-    from transfer_learner.learner import TransferLearner
-
+def load_state(directory: str | Path) -> LearnerState:
+    """The learner state saved in directory (raises ModelFileError, never half-loads)."""
     arrays, meta = read_state(directory)
-    return TransferLearner.from_state(arrays, meta)
+    return codec.decode(arrays, meta)
 
 
 def remove_stale_temp_files(directory: str | Path) -> list[str]:
@@ -332,8 +342,8 @@ def remove_stale_temp_files(directory: str | Path) -> list[str]:
     return removed
 
 
-def open_store(directory: str | Path) -> tuple[TransferLearner | None, list[str]]:
-    """Start-up: the learner saved in directory (None when empty or absent), temp files removed.
+def open_store(directory: str | Path) -> tuple[LearnerState | None, list[str]]:
+    """Start-up: the state saved in directory (None when empty or absent), temp files removed.
 
     A directory that is not empty and not a readable store of this learner raises
     ModelFileError naming it, the reason and what to do; its files are not touched. Only
@@ -343,10 +353,87 @@ def open_store(directory: str | Path) -> tuple[TransferLearner | None, list[str]
     root = Path(directory)
     try:
         manifest = inspect_store(root)
-        learner = None if manifest is None else load_learner(root)
+        learner = None if manifest is None else load_state(root)
     except ModelFileError as exc:
         raise ModelFileError(
             f"model_dir {root} is not a usable model store: {exc}; nothing in it was "
             "changed. Restore or repair its files, move them away, or set model_dir to an "
             "empty or new directory") from None
     return learner, remove_stale_temp_files(root) if root.is_dir() else []
+
+
+Pending = tuple[int, EncodedState]
+"""A serialised change waiting to be written: (its number in commit order, the bytes)."""
+
+
+class ModelDir:
+    """Keeps a model directory in step with a learner that concurrent requests change.
+
+    A host calls :meth:`commit` under its own lock after each change (it numbers and
+    serialises the state, no I/O) and :meth:`persist` after releasing it, before answering
+    (it writes). One writer at a time; states are cumulative, so when a newer one is
+    already on disk an older one is skipped, never written over it. :attr:`unsaved` says
+    why the newest change is not on disk ("" when it is). With an empty directory nothing
+    persists (memory only).
+    """
+
+    def __init__(self, directory: str) -> None:
+        self.directory = directory
+        self.unsaved = ""
+        self._write_lock = threading.Lock()
+        self._committed = 0  # states serialised (under the host's lock)
+        self._written = 0  # newest of them on disk (under _write_lock)
+
+    def commit(self, state: LearnerState) -> Pending | None:
+        """Serialise a changed state (host lock held); None without a directory."""
+        if not self.directory:
+            return None
+        self._committed += 1
+        return self._committed, encode_state(state)
+
+    def persist(self, pending: Pending | None) -> None:
+        """Write a committed state (host lock not held); ModelFileError saying what was lost."""
+        if pending is None:
+            return
+        seq, encoded = pending
+        with self._write_lock:
+            if seq <= self._written:
+                return
+            try:
+                write_state(encoded, self.directory)
+            except ModelFileError as exc:
+                self.unsaved = (f"the change was made in memory but not saved to model_dir "
+                                f"(the next change that saves writes it too): {exc}")
+                raise ModelFileError(self.unsaved) from None
+            self._written = seq
+            self.unsaved = ""
+
+    def snapshot(self, state: LearnerState) -> Pending:
+        """Serialise the current state for :meth:`save_copy` (host lock held)."""
+        return self._committed, encode_state(state)
+
+    def save_copy(self, directory: str, snapshot: Pending) -> Path:
+        """Save a snapshot into directory (host lock not held); returns the manifest path.
+
+        Saving into the model directory itself counts as persisting: a state older than the
+        one on disk is not written over it (the manifest on disk is returned instead).
+        """
+        seq, encoded = snapshot
+        own = bool(self.directory) and _same_directory(directory, self.directory)
+        with self._write_lock:
+            if own and seq < self._written:
+                return Path(self.directory) / MANIFEST
+            path = write_state(encoded, directory)
+            if own:
+                self._written = seq
+                if seq == self._committed:  # nothing newer waits to be saved
+                    self.unsaved = ""
+            return path
+
+
+def _same_directory(a: str, b: str) -> bool:
+    """Whether two paths name one directory (symlinks resolved; either may not exist yet)."""
+    try:
+        return Path(a).resolve() == Path(b).resolve()
+    except (OSError, RuntimeError):
+        return False
