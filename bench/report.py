@@ -232,6 +232,21 @@ def summary_rows(r: dict[str, Any]) -> list[list[str]]:
                      f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",
                      f"the bank's arrays: {num(mem['bank_arrays_mb'])} MB",
                      f"{num(mp['rss_mb'] / mem['bank_arrays_mb'])}×", "–"])
+    ld = r.get("load") or {}
+    for x in _get(ld, "sim_time", "rows") or []:
+        if x["config"] in ("sim_time", "shipped"):
+            floor = next((y for y in ld["sim_time"]["rows"] if y["config"] == "shipped"), x)
+            old = ld["sim_time"]["rows"][-1]["total_cpu_share"]
+            rows.append([f"Graph CPU at time_scale 4, {x['label']}", "< 80 % of one core",
+                         pct(x["total_cpu_share"]), f"/clock every frame: {pct(old)}",
+                         f"{num(x['total_cpu_share'] / floor['total_cpu_share'])}× as shipped",
+                         verdict(x["total_cpu_share"] < ld["sim_time"]["goal_cpu_share"])])
+    bz = ld.get("busy") or {}
+    if "lost_trials" in bz:
+        rows.append(["Trials lost on a busy machine (recorder + a core spinning)", "0",
+                     f"{bz['lost_trials']} of {bz['explorations_requested']}",
+                     f"{bz['replies_lost_and_retried']} replies lost and retried", "–",
+                     verdict(bz["goal_met"])])
     return rows
 
 
@@ -608,12 +623,55 @@ def learner_ros(r: dict[str, Any]) -> str:
     return "\n\n".join(parts)
 
 
+def load(r: dict[str, Any]) -> str:
+    """The graph at time_scale 4: CPU by sim-time configuration, and trials on a busy machine."""
+    miss = _missing(r, "load")
+    if miss:
+        return miss
+    parts = []
+    st = _get(r, "load", "sim_time") or {}
+    if "rows" in st:
+        rows = [[x["label"], pct(x["cpu_share"]["simulator"]), pct(x["cpu_share"]["feature_node"]),
+                 pct(x["cpu_share"]["learner"]), f"**{pct(x['total_cpu_share'])}**",
+                 num(x["clock_hz_received"]), num(x["sim_seconds_per_wall_second"]),
+                 f"{x['descriptors']} ({x['descriptors_with_lost_frames']})"]
+                for x in st["rows"]]
+        parts.append(
+            f"Simulator + feature node + learner at time_scale {num(st['time_scale'])}, short "
+            f"trials streaming, CPU from /proc over {num(st['rows'][0]['window_s'])} s per "
+            f"configuration (goal: below {pct(st['goal_cpu_share'])} of one core in total):\n\n"
+            + table(["configuration", "simulator", "feature node", "learner", "total",
+                     "/clock Hz received", "sim s per wall s",
+                     "descriptors (with lost frames)"], rows)
+            + f"\n\nGoal with the feature node and the learner on sim time: "
+            f"{verdict(st.get('goal_met_sim_time'))}; as shipped: "
+            f"{verdict(st.get('goal_met_shipped'))}.")
+    elif st:
+        parts.append(f"*Sim-time CPU not measured: {st.get('error')}*")
+    b = _get(r, "load", "busy") or {}
+    if "descriptors_received" in b:
+        cpu = ", ".join(f"{k.replace('_', ' ')} {pct(v)}" for k, v in b["cpu_share"].items())
+        parts.append(
+            f"Busy machine: the graph at time_scale {num(st.get('time_scale', 4.0))} with the "
+            f"bag recorder and a process spinning a core, {b['explorations_requested']} "
+            f"explorations requested through `/biotac_sim/explore` (three in flight, each with "
+            f"a request_id, sent again on a lost reply) in {num(b['wall_s'])} s: "
+            f"**{b['descriptors_received']} descriptors received, {b['lost_trials']} trials "
+            f"lost** ({verdict(b['goal_met'])}; goal 0); {b['descriptors_with_lost_frames']} "
+            f"descriptors counted lost frames; {b['replies_lost_and_retried']} replies were "
+            f"lost and retried, {b['refused']} requests refused; the learner collected "
+            f"{b['learner_prior_samples']} prior samples. CPU shares: {cpu}.")
+    elif b:
+        parts.append(f"*Busy-machine run not measured: {b.get('error')}*")
+    return "\n\n".join(parts)
+
+
 BLOCKS: dict[str, Callable[[dict[str, Any]], str]] = {
     "environment": environment, "summary": summary, "simulator": simulator,
     "ros_stream": ros_stream, "features": features, "feature_node": feature_node,
     "online": online, "transfer": transfer, "task_growth": task_growth,
     "prior_training": prior_training,
-    "prior_scale": prior_scale, "learner_ros": learner_ros,
+    "prior_scale": prior_scale, "learner_ros": learner_ros, "load": load,
 }
 
 

@@ -137,10 +137,14 @@ class Graph:
             self.context.try_shutdown()
 
     # -- client helpers ----------------------------------------------------------------
-    def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+    def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str,
+                   fail: bool = True) -> None:
+        """Spin until condition() holds; on timeout raise (or, with fail=False, return)."""
         deadline = time.monotonic() + timeout_s
         while not condition():
             if time.monotonic() > deadline:
+                if not fail:
+                    return
                 raise TimeoutError(f"timed out after {timeout_s:.0f} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.02)
 

@@ -24,7 +24,7 @@ RESULTS = ROOT / "results" / "bench.json"
 REPORT = ROOT / "docs" / "performance.md"
 SECTIONS: tuple[str, ...] = ("simulator_core", "features_core", "online_update",
                              "transfer_step", "task_growth", "prior_training", "prior_scale",
-                             "ros")
+                             "ros", "load")
 
 
 def _json_safe(value: Any) -> Any:
@@ -42,7 +42,15 @@ def _json_safe(value: Any) -> Any:
 
 def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any]:
     """Run the chosen sections in order; returns the results (errors recorded, not raised)."""
-    from bench import bench_features_core, bench_simulator_core, data, learning, prior_scale
+    from bench import (
+        bench_features_core,
+        bench_simulator_core,
+        data,
+        learning,
+        load,
+        prior_scale,
+        ros_bench,
+    )
 
     results: dict[str, Any] = {}
     errors: dict[str, str] = {}
@@ -87,6 +95,7 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any
         "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
         "prior_scale": scale,
         "ros": ros,
+        "load": lambda: load.run(ros_bench.pick_domain(), quick),
     }
     for name in sections:
         t0 = time.monotonic()

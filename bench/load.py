@@ -1,0 +1,201 @@
+"""The graph under load: what /clock and sim time cost, and whether a busy machine loses trials.
+
+``sim_time_cpu``: simulator + feature node + learner at time_scale 4, CPU from /proc over a
+window, in three configurations: the feature node and the learner on ``use_sim_time`` with
+/clock at its bounded rate, the same graph as it ships (no node on sim time), and /clock on
+every frame as before it was bounded. ``busy_graph``: the graph at time_scale 4 with the bag
+recorder and one extra process spinning a core (a bounded busy loop that ends itself), 100
+explorations requested through the service (each with a request_id, retried on a lost
+reply): how many of their descriptors arrive.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+from bench.common import cpu_seconds, rss_mb
+from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, reliable_qos
+
+TIME_SCALE = 4.0
+SIM: dict[str, object] = {"time_scale": TIME_SCALE, "sliding_duration_s": 1.0, "rest_s": 0.3}
+"""Short trials (1.9 s of simulated time, 0.475 s of wall time each) so a run sees many."""
+GOAL_CPU_SHARE = 0.8
+CONFIGS: tuple[tuple[str, str, dict[str, object], dict[str, object]], ...] = (
+    ("sim_time", "feature node and learner on use_sim_time, /clock at 40 Hz",
+     {}, {"use_sim_time": True}),
+    ("shipped", "as launched and in the demo: /clock at 40 Hz, no node on sim time", {}, {}),
+    ("clock_every_frame", "/clock on every frame (400 Hz, as before the bound), feature node "
+     "and learner on use_sim_time", {"clock_rate_hz": 400.0}, {"use_sim_time": True}),
+)
+
+
+def _has_items(items: list[Any]) -> Callable[[], bool]:
+    return lambda: len(items) > 0
+
+
+def _contains(items: dict[int, Any], key: int) -> Callable[[], bool]:
+    return lambda: key in items
+
+
+def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object],
+                 explore: bool) -> dict[str, Any]:
+    procs = {
+        "feature_node": g.node_proc("texture_features", "texture_features_node",
+                                    dict(node_params)),
+        "learner": g.node_proc("transfer_learner", "transfer_learner_node", dict(node_params)),
+    }
+    g.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 1
+                 and g.node.count_subscribers(DESCRIPTOR_TOPIC) >= 1, 60.0, "the nodes")
+    params = {**SIM, **sim_extra}
+    if explore:
+        params |= {"explore_objects": ["rough ball", "spray", "soap", "apple"],
+                   "trials_per_object": 1000}
+    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node", params)
+    return procs
+
+
+def _stop_all(g: Graph, procs: dict[str, Any]) -> None:
+    for proc in procs.values():
+        g.stop(proc)
+
+
+def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
+    """CPU shares of the three nodes in each configuration over ``window_s`` of streaming."""
+    from rosgraph_msgs.msg import Clock
+
+    from tactile_interfaces.msg import TextureDescriptor
+
+    rows: list[dict[str, Any]] = []
+    for key, label, sim_extra, node_params in CONFIGS:
+        got: list[Any] = []
+        clocks: list[int] = []
+
+        def on_clock(msg: Any, kept: list[int] = clocks) -> None:
+            kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+        subs = [g.node.create_subscription(TextureDescriptor, DESCRIPTOR_TOPIC, got.append,
+                                           reliable_qos(1000)),
+                g.node.create_subscription(Clock, "/clock", on_clock, 10)]
+        procs = _start_graph(g, sim_extra, node_params, explore=True)
+        try:
+            g.spin_until(_has_items(got), 60.0, "the first descriptor")
+            g.spin_for(2.0)
+            pids = {k: p.pid for k, p in procs.items()}
+            c0 = {k: cpu_seconds(p) for k, p in pids.items()}
+            n0, k0, t0 = len(got), len(clocks), time.monotonic()
+            g.spin_for(window_s)
+            wall = time.monotonic() - t0
+            sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
+            cpu = {k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}
+            window = got[n0:]
+            rows.append({
+                "config": key, "label": label, "window_s": wall, "cpu_share": cpu,
+                "total_cpu_share": sum(cpu.values()),
+                "clock_hz_received": (len(clocks) - k0) / wall,
+                "sim_seconds_per_wall_second": sim_s / wall,
+                "descriptors": len(window),
+                "descriptors_with_lost_frames": sum(d.missing_fraction > 0 for d in window),
+                "rss_mb": {k: rss_mb(p) for k, p in pids.items()},
+            })
+        finally:
+            for s in subs:
+                g.node.destroy_subscription(s)
+            _stop_all(g, procs)
+    by = {r["config"]: r for r in rows}
+    out: dict[str, Any] = {"rows": rows, "time_scale": TIME_SCALE, "goal_cpu_share": GOAL_CPU_SHARE}
+    for key in ("sim_time", "shipped"):
+        if key in by:
+            out[f"goal_met_{key}"] = by[key]["total_cpu_share"] < GOAL_CPU_SHARE
+    return out
+
+
+BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
+
+
+def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, Any]:
+    """Explorations on a loaded machine: requested ``in_flight`` at a time, each one trial of
+    a labelled prior object; counts descriptors received and replies lost."""
+    from biotac_driver_sim.objects import prior_objects
+
+    from tactile_interfaces.msg import TextureDescriptor
+    from tactile_interfaces.srv import GetStatus
+
+    objects = prior_objects()
+    got: dict[int, Any] = {}
+    sub = g.node.create_subscription(TextureDescriptor, DESCRIPTOR_TOPIC,
+                                     lambda m: got.__setitem__(int(m.trial_id), m),
+                                     reliable_qos(1000))
+    procs = _start_graph(g, {}, {}, explore=False)
+    procs["bag_recorder"] = g.node_proc("transfer_learner", "bag_recorder", {
+        "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
+    trial_wall_s = (1.0 + 0.3 + 0.6) / TIME_SCALE
+    budget_s = n_explorations * trial_wall_s + 60.0
+    ids: list[int] = []
+    lost_replies = refused = 0
+    try:
+        g.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2
+                     and g.node.count_subscribers("/exploration/trial") >= 2, 60.0,
+                     "the feature node and the recorder")
+        for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
+            res, _ = g.explore("spray", 1, False)
+            try:
+                g.spin_until(_contains(got, int(res.trial_ids[0])), 15.0, "a warm-up descriptor")
+                break
+            except TimeoutError:
+                continue
+        got.clear()
+        procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
+                                     "busy-loop")
+        pids = {k: p.pid for k, p in procs.items()}
+        c0 = {k: cpu_seconds(p) for k, p in pids.items()}
+        t0 = time.monotonic()
+        deadline = t0 + budget_s
+        while len(ids) + refused < n_explorations and time.monotonic() < deadline:
+            if sum(i not in got for i in ids) >= in_flight:
+                g.executor.spin_once(timeout_sec=0.02)
+                continue
+            res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
+            lost_replies += lost
+            if res.success:
+                ids += list(res.trial_ids)
+            else:
+                refused += 1
+        g.spin_until(lambda: all(i in got for i in ids), max(1.0, deadline - time.monotonic()),
+                     "the descriptors", fail=False)
+        wall = time.monotonic() - t0
+        cpu = {k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}
+        status = g.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
+    finally:
+        g.node.destroy_subscription(sub)
+        _stop_all(g, procs)
+    received = [i for i in ids if i in got]
+    return {
+        "explorations_requested": n_explorations, "explorations_queued": len(ids),
+        "descriptors_received": len(received), "lost_trials": n_explorations - len(received),
+        "descriptors_with_lost_frames": sum(got[i].missing_fraction > 0 for i in received),
+        "replies_lost_and_retried": lost_replies, "refused": refused,
+        "learner_prior_samples": int(status.n_prior_samples), "wall_s": wall,
+        "cpu_share": cpu, "goal_met": len(received) == n_explorations,
+    }
+
+
+def run(domain: int, quick: bool = False) -> dict[str, Any]:
+    """Both measurements on one private domain."""
+    from bench.ros_bench import graph
+
+    out: dict[str, Any] = {"domain_id": domain}
+    with graph(domain) as g:
+        parts: list[tuple[str, Callable[[], dict[str, Any]]]] = [
+            ("sim_time", lambda: sim_time_cpu(g, 5.0 if quick else 20.0)),
+            ("busy", lambda: busy_graph(g, 20 if quick else 100))]
+        for name, fn in parts:
+            t = time.monotonic()
+            try:
+                out[name] = fn()
+            except (RuntimeError, TimeoutError, OSError) as exc:
+                out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            out[name]["seconds"] = time.monotonic() - t
+    return out
