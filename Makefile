@@ -40,7 +40,7 @@ lint: setup
 	$(ENV) && ruff check src tests experiments bench scripts
 
 typecheck: setup
-	$(ENV) && mypy src/biotac_driver_sim/biotac_driver_sim src/texture_features/texture_features src/transfer_learner/transfer_learner src/tactile_bringup/tactile_bringup experiments bench scripts
+	$(ENV) && mypy src/tactile_common/tactile_common src/tactile_bags/tactile_bags src/biotac_driver_sim/biotac_driver_sim src/texture_features/texture_features src/transfer_learner/transfer_learner src/tactile_bringup/tactile_bringup experiments bench scripts
 
 unit: build
 	$(ENV) && python -m pytest $(PYTEST_ARGS)

@@ -20,8 +20,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from biotac_driver_sim.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PAC_RATE_HZ
 from numpy.typing import NDArray
+from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PAC_RATE_HZ
 from texture_features.descriptors import (
     BLOCKS,
     DEFAULT_CONFIG,

@@ -129,7 +129,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
                                      lambda m: got.__setitem__(int(m.trial_id), m),
                                      reliable_qos(1000))
     procs = _start_graph(g, {}, {}, explore=False)
-    procs["bag_recorder"] = g.node_proc("transfer_learner", "bag_recorder", {
+    procs["bag_recorder"] = g.node_proc("tactile_bags", "bag_recorder", {
         "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
     trial_wall_s = (1.0 + 0.3 + 0.6) / TIME_SCALE
     budget_s = n_explorations * trial_wall_s + 60.0

@@ -301,8 +301,8 @@ def _measure_stream(g: Graph, proc: subprocess.Popen[bytes], topic: str, nominal
                     warmup_s: float, window_s: float, reliable_probe: bool = False
                     ) -> dict[str, Any]:
     """Subscribe ``topic``, wait for data, then record a window with the publisher's CPU."""
-    from biotac_driver_sim.qos import SENSOR_STREAM_QOS
     from rclpy.event_handler import SubscriptionEventCallbacks
+    from tactile_common.qos import SENSOR_STREAM_QOS
 
     from tactile_interfaces.msg import BiotacAll
 

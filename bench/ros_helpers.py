@@ -19,9 +19,9 @@ from collections.abc import Sequence
 from typing import Any
 
 import rclpy
-from biotac_driver_sim.qos import SENSOR_STREAM_QOS
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from tactile_common.qos import SENSOR_STREAM_QOS
 
 TRIGGER_SERVICE = "/bench/trigger"
 FLOOR_TOPIC = "/bench/tactile"

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from biotac_driver_sim.layout import finger_index
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.synthesis import generate_trial
 from numpy.typing import NDArray
+from tactile_common.layout import finger_index
 from texture_features.dataset import RealDataset, default_dataset_path
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, descriptor_names
 from texture_features.trial import TrialWindow

@@ -17,7 +17,7 @@ T0 = 1_700_000_000 * 10**9
 
 
 def _run(exe: str, *args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([node_executable("transfer_learner", exe), *args], env=env,
+    return subprocess.run([node_executable("tactile_bags", exe), *args], env=env,
                           capture_output=True, text=True, timeout=60)
 
 
@@ -32,7 +32,7 @@ def _one_line_refusal(proc: subprocess.CompletedProcess[str], prog: str) -> str:
 def _frames_bag(path: Path, seconds: float, storage: str = "sqlite3") -> int:
     """A bag of `seconds` of 100 Hz BiotacAll messages from T0; returns the last stamp."""
     from rclpy.serialization import serialize_message
-    from transfer_learner.bags import GRAPH_TOPICS, BagRecorder
+    from tactile_bags.bags import GRAPH_TOPICS, BagRecorder
 
     from tactile_interfaces.msg import BiotacAll
 
@@ -47,12 +47,12 @@ def _frames_bag(path: Path, seconds: float, storage: str = "sqlite3") -> int:
 def test_a_killed_recorder_keeps_all_but_its_last_second_in_both_storages(
         start_node, client, ros_env, tmp_path):
     from rclpy.qos import qos_profile_sensor_data
-    from transfer_learner.bags import read_bag
+    from tactile_bags.bags import read_bag
 
     from tactile_interfaces.msg import BiotacAll
 
     bags = {s: tmp_path / f"{s}.bag" for s in ("sqlite3", "mcap")}
-    recorders = {s: start_node("transfer_learner", "bag_recorder", "-p", f"path:={bag}",
+    recorders = {s: start_node("tactile_bags", "bag_recorder", "-p", f"path:={bag}",
                                "-p", f"storage:={s}", "-p", "topics:=['/rh/tactile']")
                  for s, bag in bags.items()}
     start_node("biotac_driver_sim", "biotac_sim_node")
@@ -110,7 +110,7 @@ def test_replay_clock_is_bounded_and_never_ahead_of_the_bag(start_node, client, 
     clocks = client.collect(Clock, "/clock")
     for hz, most in (("40", 2.0 * 40 + 5), ("10", 2.0 * 10 + 5)):
         clocks.clear()
-        replay = start_node("transfer_learner", "bag_replay",
+        replay = start_node("tactile_bags", "bag_replay",
                             cli=(str(bag), "--rate", "2", "--clock", hz, "--start-delay", "2"))
         client.spin_until(lambda r=replay: r.poll() is not None, 60.0, "the replay to finish")
         client.spin_for(0.5)

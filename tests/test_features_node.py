@@ -12,7 +12,7 @@ pytestmark = pytest.mark.ros
 
 
 def _frame_msg(frame, stamp_ns):
-    from biotac_driver_sim.layout import ELECTRODES, PAC, PDC, TAC, TDC
+    from tactile_common.layout import ELECTRODES, PAC, PDC, TAC, TDC
 
     from tactile_interfaces.msg import BiotacAll
 
@@ -38,11 +38,11 @@ def _event(trial_id, phase, stamp_ns, fingers, label):
 
 
 def test_streamed_trial_equals_offline_descriptor(start_node, client):
-    from biotac_driver_sim.layout import finger_index
     from biotac_driver_sim.objects import shipped_library
-    from biotac_driver_sim.qos import SENSOR_STREAM_QOS
     from biotac_driver_sim.synthesis import generate_trial
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from tactile_common.layout import finger_index
+    from tactile_common.qos import SENSOR_STREAM_QOS
     from texture_features.descriptors import compute_descriptor, descriptor_names
 
     from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor

@@ -106,7 +106,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     sim = start_node("biotac_driver_sim", "biotac_sim_node", *SIM)
     features = start_node("texture_features", "texture_features_node")
     learner = start_node("transfer_learner", "transfer_learner_node")
-    recorder = start_node("transfer_learner", "bag_recorder", *SIM_TIME, "-p", f"path:={bag}")
+    recorder = start_node("tactile_bags", "bag_recorder", *SIM_TIME, "-p", f"path:={bag}")
     descriptors = client.collect(TextureDescriptor, "/texture_features/descriptors")
     recognitions = client.collect(TextureRecognition, "/transfer_learner/recognition")
     client.call_retrying(GetStatus, "/transfer_learner/get_status")
@@ -150,7 +150,7 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     client.forget_services()
     client.call_retrying(GetStatus, "/transfer_learner/get_status")
     n_live = len(descriptors)
-    replay = start_node("transfer_learner", "bag_replay",
+    replay = start_node("tactile_bags", "bag_replay",
                         cli=(str(bag), "--rate", "4", "--topics", "/rh/tactile",
                              "/exploration/trial"))
     client.spin_until(lambda: replay.poll() is not None, 240.0, "the replay to finish")
@@ -198,9 +198,9 @@ def test_bag_opens_with_independent_readers(start_node, client, tmp_path):
     from tactile_interfaces.msg import BiotacAll, ExplorationTrial
 
     topics = "topics:=['/rh/tactile', '/exploration/trial']"
-    sq = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'a.bag'}",
+    sq = start_node("tactile_bags", "bag_recorder", "-p", f"path:={tmp_path / 'a.bag'}",
                     "-p", topics)
-    mc = start_node("transfer_learner", "bag_recorder", "-p", f"path:={tmp_path / 'b.bag'}",
+    mc = start_node("tactile_bags", "bag_recorder", "-p", f"path:={tmp_path / 'b.bag'}",
                     "-p", "storage:=mcap", "-p", topics)
     events = client.collect(ExplorationTrial, "/exploration/trial")
     start_node("biotac_driver_sim", "biotac_sim_node", "-p", "sliding_duration_s:=1.0",

@@ -12,8 +12,12 @@
   <exec_depend>biotac_driver_sim</exec_depend>
   <exec_depend>texture_features</exec_depend>
   <exec_depend>transfer_learner</exec_depend>
+  <exec_depend>tactile_bags</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <!-- the demo's figure -->
+  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

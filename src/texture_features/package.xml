@@ -8,12 +8,16 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tactile_interfaces</exec_depend>
-  <exec_depend>biotac_driver_sim</exec_depend>
+  <exec_depend>tactile_common</exec_depend>
+  <exec_depend>tactile_bags</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
+  <!-- rosbags is on PyPI only (requirements.lock pins it) -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -3,22 +3,20 @@
 <package format="3">
   <name>transfer_learner</name>
   <version>0.1.0</version>
-  <description>Prior LS-SVM texture models, Multi-KT prior selection and online passive-aggressive learning with prior-augmented features, served over ROS 2 services and topics, with rosbag2 recording and replay.</description>
+  <description>Prior LS-SVM texture models, Multi-KT prior selection and online passive-aggressive learning with prior-augmented features, served over ROS 2 services and topics.</description>
   <maintainer email="maintainers@tactile-transfer.example.org">Tactile transfer maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>tactile_interfaces</exec_depend>
+  <exec_depend>tactile_common</exec_depend>
   <exec_depend>texture_features</exec_depend>
-  <exec_depend>biotac_driver_sim</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -13,8 +13,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Final
 
+from tactile_common.layout import FRAME_RATE_HZ
+
 from biotac_driver_sim.errors import ConfigError
-from biotac_driver_sim.layout import FRAME_RATE_HZ
 
 _RANGE_LIMITS: Final[dict[str, tuple[float, float]]] = {
     "speed_range_m_s": (0.002, 0.2),

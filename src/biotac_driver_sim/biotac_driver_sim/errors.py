@@ -27,6 +27,3 @@ class UnknownObjectError(SimulatorError, KeyError):
 class ConfigError(SimulatorError):
     """A synthesis or scheduler setting is out of range or of the wrong type."""
 
-
-class MessageLayoutError(SimulatorError):
-    """A message or frame does not have the BioTac layout."""

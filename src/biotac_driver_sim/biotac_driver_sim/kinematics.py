@@ -13,8 +13,7 @@ from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
-
-from biotac_driver_sim.layout import FINGERS, JOINT_LIMITS_DEG, JOINTS, N_JOINTS
+from tactile_common.layout import FINGERS, JOINT_LIMITS_DEG, JOINTS, N_JOINTS
 
 _REVERSAL_SHARPNESS: Final[float] = 4.0
 """v(t) = v0·clip(K sin(2πt/T), -1, 1): a plateau at v0 with smooth reversals."""

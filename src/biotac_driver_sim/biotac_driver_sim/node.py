@@ -29,13 +29,13 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from tactile_common.layout import FRAME_RATE_HZ, joint_names
+from tactile_common.messages import biotac_all_to_cdr
+from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
-from biotac_driver_sim.layout import FRAME_RATE_HZ, joint_names
-from biotac_driver_sim.messages import biotac_all_to_cdr
 from biotac_driver_sim.objects import load_library
-from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial
 from tactile_interfaces.srv import Explore

@@ -16,9 +16,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 from scipy import signal
-
-from biotac_driver_sim.errors import SimulatorError
-from biotac_driver_sim.layout import (
+from tactile_common.layout import (
     ADC_MAX,
     ELECTRODES,
     N_COLUMNS,
@@ -30,6 +28,8 @@ from biotac_driver_sim.layout import (
     TAC,
     TDC,
 )
+
+from biotac_driver_sim.errors import SimulatorError
 
 PAC_REST: Final[float] = 2048.0
 PAC_BAND_HZ: Final[tuple[float, float]] = (10.0, 1040.0)

@@ -22,11 +22,11 @@ from typing import Final, Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from tactile_common.layout import FRAME_RATE_HZ, N_PAC, PAC, PAC_RATE_HZ
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import ConfigError, SimulatorError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture
-from biotac_driver_sim.layout import FRAME_RATE_HZ, N_PAC, PAC, PAC_RATE_HZ
 from biotac_driver_sim.objects import ObjectLibrary
 from biotac_driver_sim.sensor import DriftProcess, HandSensors, add_noise, quantise
 from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial

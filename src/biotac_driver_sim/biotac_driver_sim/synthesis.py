@@ -16,6 +16,19 @@ from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
+from tactile_common.layout import (
+    ELECTRODES,
+    FINGERS,
+    FRAME_RATE_HZ,
+    N_COLUMNS,
+    N_FINGERS,
+    N_PAC,
+    PAC,
+    PAC_RATE_HZ,
+    PDC,
+    TAC,
+    TDC,
+)
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.contact import (
@@ -33,19 +46,6 @@ from biotac_driver_sim.kinematics import (
     joint_trajectory,
     smooth_noise,
     stroke_motion,
-)
-from biotac_driver_sim.layout import (
-    ELECTRODES,
-    FINGERS,
-    FRAME_RATE_HZ,
-    N_COLUMNS,
-    N_FINGERS,
-    N_PAC,
-    PAC,
-    PAC_RATE_HZ,
-    PDC,
-    TAC,
-    TDC,
 )
 from biotac_driver_sim.objects import ObjectSpec
 from biotac_driver_sim.sensor import Drift, HandSensors, add_noise, pac_bandpass, quantise

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from biotac_driver_sim.errors import ConfigError, UnknownObjectError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture
-from biotac_driver_sim.layout import ELECTRODES, FINGERS, PAC
 from biotac_driver_sim.sensor import HandSensors
 from biotac_driver_sim.stream import REMEMBERED_REQUESTS, ExplorationScheduler
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
@@ -15,6 +14,7 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import StratifiedKFold, cross_val_score
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
+from tactile_common.layout import ELECTRODES, FINGERS, PAC
 
 from biotac_driver_sim.config import SynthesisConfig
 

@@ -7,9 +7,9 @@ import pytest
 from biotac_driver_sim.contact import electrode_deltas, pdc_delta, skin_shear
 from biotac_driver_sim.errors import ConfigError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER
-from biotac_driver_sim.layout import ADC_MAX, ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC, TDC
 from biotac_driver_sim.sensor import HandSensors
 from biotac_driver_sim.synthesis import generate_trial
+from tactile_common.layout import ADC_MAX, ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC, TDC
 
 from biotac_driver_sim.config import SynthesisConfig
 
@@ -237,7 +237,7 @@ def test_skin_shear_builds_up_after_each_reversal():
 
 def test_joints_hold_three_fingers_flexed_and_move_the_sliding_two(library):
     from biotac_driver_sim.kinematics import rest_posture
-    from biotac_driver_sim.layout import JOINTS
+    from tactile_common.layout import JOINTS
 
     trial = generate_trial(library["apple"], np.random.default_rng(8))
     q = trial.joint_positions
@@ -249,14 +249,3 @@ def test_joints_hold_three_fingers_flexed_and_move_the_sliding_two(library):
             assert np.ptp(q[:, j3]) > 0.05  # strokes back and forth
         else:
             assert np.ptp(q[:, j3]) < 0.02  # holds still
-
-
-def test_comparison_statistics_run_on_simulated_trials(library):
-    from biotac_driver_sim.compare_real import simulated_trials, summary
-
-    stats, raw = simulated_trials(library, ["soap", "paper box"], 2, seed=0)
-    assert len(stats) == len(raw) == 4
-    assert all(s.pac_rms > 0 and s.pdc_delta > 50 for s in stats)
-    rows = summary(stats, stats)
-    assert len(rows) == 12
-    assert all(real == sim for _, real, sim in rows)

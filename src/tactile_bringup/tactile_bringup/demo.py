@@ -217,7 +217,7 @@ def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[Proc
         ProcessSpec("transfer_learner_node", (
             executable("transfer_learner", "transfer_learner_node"),), env),
         ProcessSpec("bag_recorder", (
-            executable("transfer_learner", "bag_recorder"), "--ros-args",
+            executable("tactile_bags", "bag_recorder"), "--ros-args",
             "-p", "use_sim_time:=true", "-p", f"path:={bag}",
             "-p", f"storage:={config.storage}"), env),
     ]

@@ -2,19 +2,32 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rosbags.rosbag2 import Writer
-from texture_features.dataset import default_dataset_path
-from texture_features.events import StampedTrialEvent
-from texture_features.typestore import (
+from tactile_common.messages import biotac_all_to_cdr
+from tactile_common.typestore import (
     BIOTAC_ALL,
     EXPLORATION_TRIAL,
-    biotac_all_message,
     exploration_trial_message,
     tactile_typestore,
 )
+from texture_features.dataset import default_dataset_path
+from texture_features.events import StampedTrialEvent
+from texture_features.messages import trial_message_fields
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "tactile_interfaces" / "msg"
+
+
+def frame_cdr(stamp_ns, frame):
+    """A BiotacAll's CDR bytes for a frame of (whole-number) counts."""
+    return biotac_all_to_cdr(stamp_ns, np.rint(np.asarray(frame)).astype(np.int16), "rh_distal")
+
+
+@pytest.fixture(name="frame_cdr")
+def frame_cdr_fixture():
+    """The frame encoder of the bags these tests write."""
+    return frame_cdr
 
 
 @pytest.fixture(scope="session")
@@ -57,12 +70,11 @@ def write_bag(store):
             for item in items:
                 if isinstance(item[1], StampedTrialEvent):
                     log_ns, event = item
-                    msg = exploration_trial_message(store, event)
+                    msg = exploration_trial_message(store, **trial_message_fields(event))
                     writer.write(trial, log_ns, store.serialize_cdr(msg, EXPLORATION_TRIAL))
                 else:
                     log_ns, stamp_ns, frame = item
-                    msg = biotac_all_message(store, stamp_ns, frame)
-                    writer.write(tact, log_ns, store.serialize_cdr(msg, BIOTAC_ALL))
+                    writer.write(tact, log_ns, frame_cdr(stamp_ns, frame))
         return path
 
     return write

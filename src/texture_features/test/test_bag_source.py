@@ -3,17 +3,16 @@
 import numpy as np
 import pytest
 from rosbags.rosbag2 import Writer
+from tactile_common.typestore import BIOTAC_ALL, EXPLORATION_TRIAL, exploration_trial_message
 from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.bag_source import read_bag_trials
 from texture_features.descriptors import compute_descriptor
 from texture_features.errors import SourceFormatError
 from texture_features.events import PHASE_END, PHASE_START, StampedTrialEvent
-from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
-from texture_features.typestore import (
-    BIOTAC_ALL,
-    EXPLORATION_TRIAL,
-    biotac_all_message,
-    exploration_trial_message,
+from texture_features.messages import (
+    event_from_exploration_trial,
+    frame_from_biotac_all,
+    trial_message_fields,
 )
 
 MS = 1_000_000
@@ -57,7 +56,8 @@ def test_round_trip_equals_direct_window(tmp_path, write_bag, msg_dir):
     assert stats.frames_received == keep.size
 
 
-def test_live_path_on_same_messages_gives_same_descriptor(tmp_path, write_bag, store, msg_dir):
+def test_live_path_on_same_messages_gives_same_descriptor(
+        tmp_path, write_bag, store, msg_dir, frame_cdr):
     # what the node does: deserialise-free message objects through the same conversions
     rng = np.random.default_rng(1)
     items, *_ = stream(rng)
@@ -67,11 +67,13 @@ def test_live_path_on_same_messages_gives_same_descriptor(tmp_path, write_bag, s
     for item in items:
         if isinstance(item[1], StampedTrialEvent):
             live += asm.add_event(
-                event_from_exploration_trial(exploration_trial_message(store, item[1]))
+                event_from_exploration_trial(
+                    exploration_trial_message(store, **trial_message_fields(item[1])))
             )
         else:
             live += asm.add_frame(
-                *frame_from_biotac_all(biotac_all_message(store, item[1], item[2]))
+                *frame_from_biotac_all(
+                    store.deserialize_cdr(frame_cdr(item[1], item[2]), BIOTAC_ALL))
             )
     live += asm.flush()
     assert len(live) == len(bag_trials) == 2
@@ -112,9 +114,9 @@ def test_no_trials_in_bag(tmp_path, write_bag, msg_dir):
         read_bag_trials(write_bag(tmp_path / "bag", items), msg_dir=msg_dir)
 
 
-def test_malformed_message_names_bag_topic_and_index(tmp_path, store, msg_dir):
-    good = biotac_all_message(store, T0, np.zeros((5, 44)))
-    bad = biotac_all_message(store, T0 + 10 * MS, np.zeros((5, 44)))
+def test_malformed_message_names_bag_topic_and_index(tmp_path, store, msg_dir, frame_cdr):
+    good = store.deserialize_cdr(frame_cdr(T0, np.zeros((5, 44))), BIOTAC_ALL)
+    bad = store.deserialize_cdr(frame_cdr(T0 + 10 * MS, np.zeros((5, 44))), BIOTAC_ALL)
     bad.tactiles[2].pac = np.zeros(21, dtype=np.int16)
     path = tmp_path / "bag"
     with Writer(path, version=9) as w:

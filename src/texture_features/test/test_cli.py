@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from biotac_driver_sim.layout import COLUMNS
+from tactile_common.layout import COLUMNS
 from texture_features.cli import main
 from texture_features.csv_source import CSV_HEADER
 from texture_features.descriptors import DEFAULT_CONFIG, DescriptorConfig, descriptor_names

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from biotac_driver_sim.layout import COLUMNS
+from tactile_common.layout import COLUMNS
 from texture_features.dataset import RealDataset, default_dataset_path
 from texture_features.errors import SourceFormatError
 

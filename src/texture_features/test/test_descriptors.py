@@ -7,9 +7,9 @@ from itertools import combinations, pairwise
 import numpy as np
 import pytest
 import scipy.signal
-from biotac_driver_sim.layout import ELECTRODES, N_COLUMNS, PAC, PDC, TAC, TDC
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tactile_common.layout import ELECTRODES, N_COLUMNS, PAC, PDC, TAC, TDC
 from texture_features.descriptors import (
     BLOCKS,
     DEFAULT_BLOCKS,

@@ -29,7 +29,7 @@ from typing import Final
 
 import numpy as np
 import numpy.typing as npt
-from biotac_driver_sim.layout import FRAME_RATE_HZ, N_COLUMNS, N_FINGERS, finger_index
+from tactile_common.layout import FRAME_RATE_HZ, N_COLUMNS, N_FINGERS, finger_index
 
 from texture_features.errors import ConfigError, WindowError
 from texture_features.events import StampedTrialEvent

@@ -1,9 +1,10 @@
-"""Reader for rosbag2 bags holding BiotacAll frames and ExplorationTrial events.
+"""Trials of rosbag2 bags holding BiotacAll frames and ExplorationTrial events.
 
-Messages are replayed in log-time order through the same message conversions
-and TrialAssembler the live node uses, so a recorded trial gives the same
-window (and descriptor) offline as it did live. No ROS installation is needed:
-the message types come from tactile_typestore().
+The bag is read by tactile_bags' reader (the project's one; it refuses a missing, foreign or
+unfinished bag saying what to do), and its messages go in log-time order through the same
+message conversions and TrialAssembler the live node uses, so a recorded trial gives the
+same window (and descriptor) offline as it did live. No ROS installation is needed: the
+message types come from tactile_typestore().
 """
 
 from __future__ import annotations
@@ -11,14 +12,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Final
 
-from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.typesys.store import Typestore
+from tactile_bags.bags import BagError, bag_topics, read_bag
+from tactile_common.errors import MessageTypesError
+from tactile_common.typestore import BIOTAC_ALL, EXPLORATION_TRIAL, tactile_typestore
 
 from texture_features.assembler import AssemblerConfig, AssemblerStats, TrialAssembler
 from texture_features.errors import SourceFormatError, TextureFeaturesError
-from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
+from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all_cdr
 from texture_features.trial import TrialWindow
-from texture_features.typestore import BIOTAC_ALL, EXPLORATION_TRIAL, tactile_typestore
 
 TACTILE_TOPIC: Final[str] = "/rh/tactile"
 TRIAL_TOPIC: Final[str] = "/exploration/trial"
@@ -41,43 +43,41 @@ def read_bag_trials(
     path = Path(path)
     if not path.exists():
         raise SourceFormatError(f"{path}: no such bag")
-    store = typestore if typestore is not None else tactile_typestore(msg_dir)
+    try:
+        store = typestore if typestore is not None else tactile_typestore(msg_dir)
+    except MessageTypesError as exc:
+        raise SourceFormatError(str(exc)) from None
     assembler = TrialAssembler(assembler_config, source=str(path))
     trials: list[TrialWindow] = []
     try:
-        with Reader(path) as reader:
-            conns = {c.topic: c for c in reader.connections}
-            for topic, msgtype in ((tactile_topic, BIOTAC_ALL), (trial_topic, EXPLORATION_TRIAL)):
-                if topic not in conns:
-                    raise SourceFormatError(
-                        f"{path}: no topic {topic} in bag (topics: {', '.join(sorted(conns))})"
-                    )
-                if conns[topic].msgtype != msgtype:
-                    raise SourceFormatError(
-                        f"{path}: topic {topic} has type {conns[topic].msgtype}, expected {msgtype}"
-                    )
-            wanted = [conns[tactile_topic], conns[trial_topic]]
-            counts = {tactile_topic: 0, trial_topic: 0}
-            for conn, log_ns, raw in reader.messages(connections=wanted):
-                index = counts[conn.topic]
-                counts[conn.topic] += 1
-                try:
-                    msg = store.deserialize_cdr(raw, conn.msgtype)
-                    if conn.topic == tactile_topic:
-                        stamp, frame = frame_from_biotac_all(msg)
-                        trials += assembler.add_frame(stamp, frame)
-                    else:
-                        trials += assembler.add_event(event_from_exploration_trial(msg))
-                except TextureFeaturesError as exc:
-                    raise SourceFormatError(
-                        f"{path}: {conn.topic} message {index} (log time {log_ns} ns): {exc}"
-                    ) from None
-                except (ValueError, TypeError, IndexError, AssertionError) as exc:
-                    raise SourceFormatError(
-                        f"{path}: {conn.topic} message {index} (log time {log_ns} ns) cannot "
-                        f"be decoded as {conn.msgtype}: {exc}"
-                    ) from None
-    except (ReaderError, FileNotFoundError) as exc:
+        types = bag_topics(path)
+        for topic, msgtype in ((tactile_topic, BIOTAC_ALL), (trial_topic, EXPLORATION_TRIAL)):
+            if topic not in types:
+                raise SourceFormatError(
+                    f"{path}: no topic {topic} in bag (topics: {', '.join(sorted(types))})"
+                )
+            if types[topic] != msgtype:
+                raise SourceFormatError(
+                    f"{path}: topic {topic} has type {types[topic]}, expected {msgtype}"
+                )
+        counts = {tactile_topic: 0, trial_topic: 0}
+        for message in read_bag(path, (tactile_topic, trial_topic)):
+            index = counts[message.topic]
+            counts[message.topic] += 1
+            where = f"{path}: {message.topic} message {index} (log time {message.stamp_ns} ns)"
+            try:
+                if message.topic == tactile_topic:
+                    trials += assembler.add_frame(*frame_from_biotac_all_cdr(
+                        message.data, lambda raw: store.deserialize_cdr(raw, BIOTAC_ALL)))
+                else:
+                    msg = store.deserialize_cdr(message.data, EXPLORATION_TRIAL)
+                    trials += assembler.add_event(event_from_exploration_trial(msg))
+            except TextureFeaturesError as exc:
+                raise SourceFormatError(f"{where}: {exc}") from None
+            except (ValueError, TypeError, IndexError, AssertionError) as exc:
+                raise SourceFormatError(
+                    f"{where} cannot be decoded as {message.msgtype}: {exc}") from None
+    except BagError as exc:
         raise SourceFormatError(f"{path}: not a readable rosbag2 bag ({exc})") from None
     trials += assembler.flush()
     if not trials:

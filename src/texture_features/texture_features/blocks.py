@@ -18,7 +18,7 @@ from functools import cached_property
 from typing import Final
 
 import numpy as np
-from biotac_driver_sim.layout import ELECTRODES, N_ELECTRODES, N_PAC, PAC, PDC, TAC, TDC
+from tactile_common.layout import ELECTRODES, N_ELECTRODES, N_PAC, PAC, PDC, TAC, TDC
 
 from texture_features.descriptor_config import BLOCKS, DEFAULT_CONFIG, DescriptorConfig
 from texture_features.errors import ConfigError

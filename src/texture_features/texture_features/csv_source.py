@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Final
 
 import numpy as np
-from biotac_driver_sim.layout import COLUMNS, N_COLUMNS, finger_index
+from tactile_common.layout import COLUMNS, N_COLUMNS, finger_index
 
 from texture_features.errors import SourceFormatError
 from texture_features.trial import TrialWindow

@@ -16,7 +16,7 @@ from typing import Final
 
 import numpy as np
 import numpy.typing as npt
-from biotac_driver_sim.layout import COLUMNS, N_COLUMNS, finger_index
+from tactile_common.layout import COLUMNS, N_COLUMNS, finger_index
 
 from texture_features.errors import SourceFormatError
 from texture_features.trial import TrialWindow

@@ -12,7 +12,7 @@ from functools import lru_cache
 from typing import Final
 
 import numpy as np
-from biotac_driver_sim.layout import FRAME_RATE_HZ, N_PAC
+from tactile_common.layout import FRAME_RATE_HZ, N_PAC
 
 from texture_features.errors import ConfigError
 from texture_features.signals import FloatArray

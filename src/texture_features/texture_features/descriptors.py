@@ -23,7 +23,7 @@ from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
-from biotac_driver_sim.layout import N_COLUMNS, N_FINGERS
+from tactile_common.layout import N_COLUMNS, N_FINGERS
 
 from texture_features.blocks import block_names, block_of_names, block_values, descriptor_names
 from texture_features.descriptor_config import (

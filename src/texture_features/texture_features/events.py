@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Final
 
-from biotac_driver_sim.layout import FINGERS
+from tactile_common.layout import FINGERS
 
 from texture_features.errors import TrialEventError
 

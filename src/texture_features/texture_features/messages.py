@@ -7,12 +7,13 @@ build identical frames from identical messages. No ROS module is imported.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from biotac_driver_sim.errors import MessageLayoutError
-from biotac_driver_sim.messages import biotac_all_to_frame
+from tactile_common.errors import MessageLayoutError
+from tactile_common.messages import biotac_all_from_cdr, biotac_all_to_frame
 
 from texture_features.errors import SourceFormatError
 from texture_features.events import StampedTrialEvent
@@ -26,7 +27,7 @@ def stamp_to_ns(stamp: Any) -> int:
 def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
     """(header stamp in ns, frame (5, 44) float64) from a BiotacAll message.
 
-    The layout checks are the driver package's (one reader of the message for the whole
+    The layout checks are tactile_common's (one reader of the message for the whole
     project); a wrong finger, PAC or electrode count raises SourceFormatError.
     """
     try:
@@ -34,6 +35,21 @@ def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
     except MessageLayoutError as exc:
         raise SourceFormatError(f"BiotacAll: {exc}") from None
     return stamp_to_ns(msg.header.stamp), frame.astype(np.float64)
+
+
+def frame_from_biotac_all_cdr(
+    data: bytes, deserialize: Callable[[bytes], Any]
+) -> tuple[int, npt.NDArray[np.float64]]:
+    """(header stamp in ns, frame (5, 44) float64) from a BiotacAll's CDR bytes.
+
+    The bytes are read directly when they have the plain layout (the live stream's and a
+    bag's frames, hundreds a second); anything else is deserialised by ``deserialize`` and
+    read by :func:`frame_from_biotac_all`, which says what is wrong with it.
+    """
+    fast = biotac_all_from_cdr(data)
+    if fast is None:
+        return frame_from_biotac_all(deserialize(data))
+    return fast[0], fast[1].astype(np.float64)
 
 
 def event_from_exploration_trial(msg: Any) -> StampedTrialEvent:
@@ -45,3 +61,15 @@ def event_from_exploration_trial(msg: Any) -> StampedTrialEvent:
         label=str(msg.object_name),
         sliding_fingers=tuple(str(f) for f in msg.sliding_fingers),
     )
+
+
+def trial_message_fields(event: StampedTrialEvent) -> dict[str, Any]:
+    """The ExplorationTrial fields of an event (the inverse of event_from_exploration_trial),
+    as keyword arguments of tactile_common.typestore.exploration_trial_message."""
+    return {
+        "trial_id": event.trial_id,
+        "phase": event.phase,
+        "stamp_ns": event.stamp_ns,
+        "object_name": event.label,
+        "sliding_fingers": event.sliding_fingers,
+    }

@@ -20,8 +20,6 @@ import time
 import numpy as np
 import rclpy
 import rclpy.exceptions
-from biotac_driver_sim.messages import biotac_all_from_cdr
-from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
@@ -29,12 +27,13 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.descriptors import DEFAULT_BLOCKS, DescriptorConfig, descriptor_names
 from texture_features.errors import TextureFeaturesError
-from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all
+from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all_cdr
 from texture_features.trial import TrialWindow
 
 
@@ -88,16 +87,12 @@ class TextureFeaturesNode(Node):
 
     def _on_frame(self, data: bytes) -> None:
         try:
-            fast = biotac_all_from_cdr(data)
-            if fast is None:
-                try:
-                    msg = deserialize_message(data, BiotacAll)
-                except RuntimeError as exc:  # rclpy's RCLError: bytes that are no BiotacAll
-                    self._error(f"frame refused: not a serialized BiotacAll ({exc})")
-                    return
-                stamp, frame = frame_from_biotac_all(msg)
-            else:
-                stamp, frame = fast[0], fast[1].astype(np.float64)
+            try:
+                stamp, frame = frame_from_biotac_all_cdr(
+                    data, lambda raw: deserialize_message(raw, BiotacAll))
+            except RuntimeError as exc:  # rclpy's RCLError: bytes that are no BiotacAll
+                self._error(f"frame refused: not a serialized BiotacAll ({exc})")
+                return
             if self._newest_stamp_ns is None or stamp > self._newest_stamp_ns:
                 self._newest_stamp_ns, self._newest_arrival_ns = stamp, time.monotonic_ns()
             self._emit(self._assembler.add_frame(stamp, frame))

@@ -14,15 +14,15 @@ from typing import Final
 
 import numpy as np
 import numpy.typing as npt
+from tactile_common.atomic_io import atomic_write
+from tactile_common.safe_read import FileRefusedError, load_npz_file
 
-from texture_features.atomic_io import atomic_write
 from texture_features.descriptors import (
     DEFAULT_CONFIG,
     DescriptorConfig,
     DescriptorExtractor,
 )
 from texture_features.errors import SourceFormatError
-from texture_features.safe_read import FileRefusedError, load_npz_file
 from texture_features.trial import TrialWindow
 
 MAX_TABLE_BYTES: Final[int] = 256 * 1024 * 1024

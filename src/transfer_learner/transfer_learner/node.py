@@ -24,7 +24,6 @@ from typing import Any, TypeVar
 import numpy as np
 import rclpy
 import rclpy.exceptions
-from biotac_driver_sim.qos import EVENT_QOS
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -36,6 +35,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from tactile_common.qos import EVENT_QOS
 from texture_features.errors import TextureFeaturesError
 from texture_features.table import DescriptorTable
 

@@ -40,8 +40,8 @@ from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from texture_features.atomic_io import atomic_write
-from texture_features.safe_read import FileRefusedError, load_npz_bytes, read_regular_file
+from tactile_common.atomic_io import atomic_write
+from tactile_common.safe_read import FileRefusedError, load_npz_bytes, read_regular_file
 
 from transfer_learner import codec
 from transfer_learner.errors import ModelFileError

@@ -1,9 +1,11 @@
-"""Conversion between frames and BioTac message fields, duck-typed (no ROS import).
+"""The one codec of ``tactile_interfaces/BiotacAll``: frames <-> messages, no ROS import.
 
-``frame_to_biotac_fields`` gives the field values of one ``tactile_interfaces/Biotac``
-for a (44,) frame row; ``biotac_all_to_frame`` reads any object with the
-``BiotacAll`` layout (``msg.tactiles[i].pac``, ``.pdc``, ``.tac``, ``.tdc``,
-``.electrodes``), so rclpy messages and rosbags-deserialised ones both work.
+A frame is an int16 (5, 44) array in the shared column layout (tactile_common.layout).
+:func:`biotac_all_to_cdr` is the encoder (the simulator publishes its bytes);
+:func:`biotac_all_from_cdr` reads the same bytes back (the feature node's fast path) and
+:func:`biotac_all_to_frame` reads any deserialised object with the ``BiotacAll`` layout
+(``msg.tactiles[i].pac``, ``.pdc``, ``.tac``, ``.tdc``, ``.electrodes``), rclpy's and
+rosbags' alike, saying what is wrong when the layout is not the BioTac one.
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from biotac_driver_sim.errors import MessageLayoutError
-from biotac_driver_sim.layout import (
+from tactile_common.errors import MessageLayoutError
+from tactile_common.layout import (
     ELECTRODES,
     FINGERS,
     N_COLUMNS,
@@ -56,36 +58,6 @@ def _as_int16(values: ArrayLike, what: str) -> NDArray[np.int16]:
         raise MessageLayoutError(f"{what} out of int16 range [{_INT16.min}, {_INT16.max}]")
     out: NDArray[np.int16] = arr.astype(np.int16)
     return out
-
-
-def frame_to_biotac_fields(frame_row: ArrayLike) -> dict[str, Any]:
-    """Field values of one Biotac message for a (44,) frame row in the shared layout.
-
-    ``pac0``/``pac1`` are the first two PAC samples; list fields are plain ``int`` lists.
-    """
-    row = _as_int16(frame_row, "frame row")
-    if row.shape != (N_COLUMNS,):
-        raise MessageLayoutError(f"frame row must have shape ({N_COLUMNS},), got {row.shape}")
-    pac = [int(v) for v in row[PAC]]
-    return {
-        "pac0": pac[0],
-        "pac1": pac[1],
-        "pac": pac,
-        "pdc": int(row[PDC]),
-        "tac": int(row[TAC]),
-        "tdc": int(row[TDC]),
-        "electrodes": [int(v) for v in row[ELECTRODES]],
-    }
-
-
-def frame_to_biotac_all_fields(frame: ArrayLike) -> list[dict[str, Any]]:
-    """Field values of the five Biotac messages of a BiotacAll for a (5, 44) frame."""
-    arr = _as_int16(frame, "frame")
-    if arr.shape != (N_FINGERS, N_COLUMNS):
-        raise MessageLayoutError(
-            f"frame must have shape ({N_FINGERS}, {N_COLUMNS}), got {arr.shape}"
-        )
-    return [frame_to_biotac_fields(row) for row in arr]
 
 
 def biotac_to_row(tactile: Any) -> NDArray[np.int16]:
@@ -186,7 +158,7 @@ def _cdr_template(frame_id: str) -> bytes:
 
 def biotac_all_to_cdr(stamp_ns: int, frame: NDArray[np.int16], frame_id: str) -> bytes:
     """The serialized ``BiotacAll`` of an int16 (5, 44) frame (pac0/pac1 the first two PAC
-    samples, as :func:`frame_to_biotac_fields` gives them), byte for byte what rclpy's
+    samples), byte for byte what rclpy's
     serialize_message makes of the same message."""
     if frame.dtype != np.int16 or frame.shape != (N_FINGERS, N_COLUMNS):
         raise MessageLayoutError(

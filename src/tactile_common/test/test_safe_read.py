@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from texture_features.safe_read import (
+from tactile_common.safe_read import (
     FileRefusedError,
     load_npz_bytes,
     load_npz_file,

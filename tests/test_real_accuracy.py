@@ -1,21 +1,28 @@
 """The default descriptor separates the 20 real materials (quick fixed-parameter check).
 
 The full nested-CV figure and the ablation are produced by
-``python -m texture_features.evaluate_real`` (docs/features.md); this test
+``python -m experiments.evaluate_real`` (docs/features.md); this test
 keeps the default set honest with one fast 5-fold run.
 """
 
 import numpy as np
+import pytest
 from sklearn.model_selection import StratifiedKFold, cross_val_score
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
-from texture_features.dataset import RealDataset
+from texture_features.dataset import RealDataset, default_dataset_path
 from texture_features.descriptors import DEFAULT_CONFIG, PAPER_BLOCKS, DescriptorConfig
-from texture_features.evaluate_real import ablation_sets, columns_for, descriptor_matrix
+
+from experiments.evaluate_real import ablation_sets, columns_for, descriptor_matrix
+
+DATASET = default_dataset_path()
 
 
-def test_default_descriptor_cv_accuracy_on_real_data(real_dataset_path):
+@pytest.mark.skipif(DATASET is None, reason="real dataset biotac_slide_20_50 not found "
+                    "(set BIOTAC_SLIDE_20_50)")
+def test_default_descriptor_cv_accuracy_on_real_data():
+    real_dataset_path = DATASET
     ds = RealDataset.load(real_dataset_path)
     x, ext = descriptor_matrix(ds, DEFAULT_CONFIG)
     assert np.isfinite(x).all()
@@ -39,7 +46,7 @@ def test_ablation_sets_cover_every_block():
 
 
 def test_evaluate_main_reports_missing_dataset(tmp_path, capsys):
-    from texture_features.evaluate_real import main
+    from experiments.evaluate_real import main
 
     assert main(["--dataset", str(tmp_path / "absent.npz"), "--no-ablation"]) == 1
     assert "no such file" in capsys.readouterr().err

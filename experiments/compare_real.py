@@ -2,7 +2,7 @@
 
 Run from the project root::
 
-    python -m biotac_driver_sim.compare_real --out docs/figures
+    python -m experiments.compare_real --out docs/figures
 
 (with ``src/biotac_driver_sim`` on ``PYTHONPATH`` or the package installed; needs
 matplotlib). The real data are read in place from
@@ -23,16 +23,15 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-from numpy.typing import NDArray
-from scipy import signal
-
-from biotac_driver_sim.layout import ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.sensor import HandSensors
 from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
+from numpy.typing import NDArray
+from scipy import signal
+from tactile_common.layout import ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC
 
 DEFAULT_DATA: Final[Path] = (
-    Path(__file__).resolve().parents[3].parent / "shared" / "datasets" / "biotac_slide_20_50"
+    Path(__file__).resolve().parents[1].parent / "shared" / "datasets" / "biotac_slide_20_50"
 )
 WELCH_SEGMENT: Final[int] = 512
 BANDS_HZ: Final[tuple[tuple[float, float], ...]] = ((0.0, 10.0), (10.0, 100.0), (100.0, 1100.0))
@@ -287,7 +286,7 @@ def make_figures(
 def main(argv: Sequence[str] | None = None) -> int:
     """Compute the comparison, print it as a markdown table and write the figures."""
     parser = argparse.ArgumentParser(
-        prog="python -m biotac_driver_sim.compare_real", description=__doc__.splitlines()[0]
+        prog="python -m experiments.compare_real", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="real dataset folder")
     parser.add_argument("--out", type=Path, default=Path("docs/figures"), help="figure folder")

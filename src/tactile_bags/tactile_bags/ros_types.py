@@ -1,14 +1,14 @@
-"""Message classes and QoS profiles for bag topics (the rclpy side of transfer_learner.bags)."""
+"""Message classes and QoS profiles for bag topics (the rclpy side of tactile_bags.bags)."""
 
 from __future__ import annotations
 
 import importlib
 from typing import Any
 
-from biotac_driver_sim.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from rclpy.qos import QoSProfile
+from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
-from transfer_learner.bags import BagError, TopicSpec
+from tactile_bags.bags import BagError, TopicSpec
 
 
 def message_class(msgtype: str) -> Any:

@@ -4,7 +4,7 @@ Simulated trials slide two fingers drawn at random per trial (the real data
 have one), so this is where the finger-count independence and the
 cross-finger block are exercised. Same classifier protocol as evaluate_real.
 
-Run: ``python -m texture_features.evaluate_sim [--trials 20] [--seed 0]``
+Run: ``python -m experiments.evaluate_sim [--trials 20] [--seed 0]``
 (needs biotac_driver_sim's synthesis module).
 """
 
@@ -16,8 +16,7 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
-from biotac_driver_sim.layout import finger_index
-
+from tactile_common.layout import finger_index
 from texture_features.descriptors import (
     BLOCKS,
     DEFAULT_CONFIG,
@@ -25,14 +24,15 @@ from texture_features.descriptors import (
     DescriptorExtractor,
     compute_descriptor,
 )
-from texture_features.evaluate_real import ablation_sets, score_sets
+
+from experiments.evaluate_real import ablation_sets, score_sets
 
 
 def simulated_matrix(
     n_trials: int, seed: int, config: DescriptorConfig
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """(descriptors, object index, number of distinct sliding-finger sets) for every object."""
-    # imported here: the rest of the package needs only biotac_driver_sim.layout
+    # imported here: the rest of the package needs only tactile_common.layout
     from biotac_driver_sim.objects import shipped_library
     from biotac_driver_sim.synthesis import generate_trial
 
@@ -53,7 +53,7 @@ def simulated_matrix(
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the ablation table on simulated trials; exit 0."""
     parser = argparse.ArgumentParser(
-        prog="python -m texture_features.evaluate_sim", description=__doc__.splitlines()[0]
+        prog="python -m experiments.evaluate_sim", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--trials", type=int, default=20, help="trials per object")
     parser.add_argument("--seed", type=int, default=0)

@@ -36,9 +36,9 @@ from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9
 from ruamel.yaml import YAML
-from texture_features.typestore import tactile_typestore
+from tactile_common.typestore import tactile_typestore
 
-from transfer_learner.bags import STORAGE_SUFFIXES, STORAGES, BagError, storage_files
+from tactile_bags.bags import STORAGE_SUFFIXES, STORAGES, BagError, storage_files
 
 _MCAP_MAGIC: Final[bytes] = b"\x89MCAP0\r\n"
 _OP_HEADER, _OP_FOOTER, _OP_DATA_END = 0x01, 0x02, 0x0F

@@ -9,7 +9,7 @@ A recording is made durable as it goes, so a killed recorder loses at most the l
 ``flush_period_s``: sqlite3 is written in WAL mode (rosbag2's "resilient" preset:
 ``journal_mode=WAL``, ``synchronous=NORMAL``) and committed every period, MCAP writes a
 chunk every period. metadata.yaml is written at close only, as rosbag2 does; after a kill,
-``bag_reindex`` (transfer_learner.bag_repair) rebuilds it from the storage file.
+``bag_reindex`` (tactile_bags.repair) rebuilds it from the storage file.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from rosbags.rosbag2 import (
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys.store import Typestore
-from texture_features.typestore import tactile_typestore
+from tactile_common.typestore import tactile_typestore
 
 Storage = Literal["sqlite3", "mcap"]
 STORAGES: Final[tuple[str, ...]] = ("sqlite3", "mcap")
@@ -73,9 +73,12 @@ def _qos(reliability: QosReliability, depth: int) -> Qos:
     )
 
 
-SENSOR_QOS: Final[Qos] = _qos(QosReliability.BEST_EFFORT, 5)
-"""rclpy's qos_profile_sensor_data, as stored in a bag."""
-EVENT_QOS: Final[Qos] = _qos(QosReliability.RELIABLE, 100)
+OFFERED_SENSOR_QOS: Final[Qos] = _qos(QosReliability.BEST_EFFORT, 5)
+"""What a bag's metadata records as offered for a sensor stream: rclpy's
+qos_profile_sensor_data (the live profiles are tactile_common.qos)."""
+OFFERED_EVENT_QOS: Final[Qos] = _qos(QosReliability.RELIABLE, 100)
+"""What a bag's metadata records as offered for events and results (tactile_common.qos's
+EVENT_QOS, in rosbags' terms)."""
 
 
 @dataclass(frozen=True)
@@ -208,7 +211,7 @@ class BagRecorder:
         self._connections = {
             topic: self._writer.add_connection(
                 topic, spec.msgtype, typestore=store,
-                offered_qos_profiles=[SENSOR_QOS if spec.sensor else EVENT_QOS])
+                offered_qos_profiles=[OFFERED_SENSOR_QOS if spec.sensor else OFFERED_EVENT_QOS])
             for topic, spec in topics.items()
         }
         self.counts: dict[str, int] = dict.fromkeys(topics, 0)

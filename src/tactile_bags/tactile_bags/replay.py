@@ -20,7 +20,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from transfer_learner.bags import (
+from tactile_bags.bags import (
     DEFAULT_CLOCK_HZ,
     GRAPH_TOPICS,
     MAX_CLOCK_HZ,
@@ -30,8 +30,8 @@ from transfer_learner.bags import (
     bag_topics,
     read_bag,
 )
-from transfer_learner.bags import replay_offsets as offsets_of
-from transfer_learner.ros_types import message_class, qos_for
+from tactile_bags.bags import replay_offsets as offsets_of
+from tactile_bags.ros_types import message_class, qos_for
 
 
 class BagReplayNode(Node):

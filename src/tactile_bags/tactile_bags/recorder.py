@@ -22,14 +22,14 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from transfer_learner.bags import (
+from tactile_bags.bags import (
     DEFAULT_FLUSH_PERIOD_S,
     GRAPH_TOPICS,
     STORAGES,
     BagError,
     BagRecorder,
 )
-from transfer_learner.ros_types import message_class, qos_for
+from tactile_bags.ros_types import message_class, qos_for
 
 
 class BagRecorderNode(Node):

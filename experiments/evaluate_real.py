@@ -6,7 +6,7 @@ fold, scored by stratified 5-fold cross-validation over the 20 materials x 50
 trials; plus an ablation (default minus each block, default plus each other
 block, and the paper's and the dataset README's reference sets).
 
-Run: ``python -m texture_features.evaluate_real [--dataset PATH]``.
+Run: ``python -m experiments.evaluate_real [--dataset PATH]``.
 """
 
 from __future__ import annotations
@@ -25,7 +25,6 @@ from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_sco
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
-
 from texture_features.dataset import RealDataset, default_dataset_path
 from texture_features.descriptors import (
     BLOCKS,
@@ -212,7 +211,7 @@ def evaluate(
 def main(argv: Sequence[str] | None = None) -> int:
     """Command-line entry point; exit 0 on success, 1 on data errors."""
     parser = argparse.ArgumentParser(
-        prog="python -m texture_features.evaluate_real", description=__doc__.splitlines()[0]
+        prog="python -m experiments.evaluate_real", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--dataset", type=Path, default=None, help="dataset npz path")
     parser.add_argument("--no-ablation", action="store_true", help="only the default set")

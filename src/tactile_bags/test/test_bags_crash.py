@@ -11,15 +11,15 @@ from pathlib import Path
 
 import pytest
 from rosbags.rosbag2 import Reader
-from transfer_learner.bag_repair import main as reindex_main
-from transfer_learner.bag_repair import reindex_bag
-from transfer_learner.bags import (
+from tactile_bags.bags import (
     GRAPH_TOPICS,
     BagError,
     BagRecorder,
     ClockPacer,
     read_bag,
 )
+from tactile_bags.repair import main as reindex_main
+from tactile_bags.repair import reindex_bag
 
 TOPICS = {t: GRAPH_TOPICS[t] for t in ("/rh/tactile", "/exploration/trial")}
 T0 = 1_700_000_000 * 10**9
@@ -29,7 +29,7 @@ T0 = 1_700_000_000 * 10**9
 # killed (SIGKILL: no handler, no close, no metadata.yaml).
 _CHILD = """
 import os, signal, sys, time
-from transfer_learner.bags import BagRecorder, GRAPH_TOPICS
+from tactile_bags.bags import BagRecorder, GRAPH_TOPICS
 path, storage, flushed, pending, period = sys.argv[1:6]
 topics = {t: GRAPH_TOPICS[t] for t in ("/rh/tactile", "/exploration/trial")}
 rec = BagRecorder(path, topics, storage, flush_period_s=float(period))

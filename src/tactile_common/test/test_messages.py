@@ -8,17 +8,24 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from biotac_driver_sim.errors import MessageLayoutError
-from biotac_driver_sim.layout import ELECTRODES, N_ELECTRODES, N_PAC, PAC, PDC, TAC, TDC
-from biotac_driver_sim.messages import (
-    biotac_all_to_frame,
-    biotac_to_row,
-    frame_to_biotac_all_fields,
-    frame_to_biotac_fields,
-)
-from biotac_driver_sim.synthesis import generate_trial
+from tactile_common.errors import MessageLayoutError
+from tactile_common.layout import ELECTRODES, N_ELECTRODES, N_PAC, PAC, PDC, TAC, TDC
+from tactile_common.messages import biotac_all_to_frame, biotac_to_row
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "tactile_interfaces" / "msg"
+
+
+def frame_to_biotac_fields(row):
+    """Field values of one Biotac for a (44,) int16 row, set by hand: the reference the
+    codec is checked against (pac0/pac1 are the first two PAC samples)."""
+    pac = [int(v) for v in row[PAC]]
+    return {"pac0": pac[0], "pac1": pac[1], "pac": pac, "pdc": int(row[PDC]),
+            "tac": int(row[TAC]), "tdc": int(row[TDC]),
+            "electrodes": [int(v) for v in row[ELECTRODES]]}
+
+
+def frame_to_biotac_all_fields(frame):
+    return [frame_to_biotac_fields(row) for row in frame]
 
 
 def msg_fields(name: str) -> dict[str, str]:
@@ -45,9 +52,9 @@ def test_fields_match_the_interface_definitions():
     assert tactiles == "Biotac[5]"
 
 
-def test_round_trip_through_duck_typed_messages(library):
-    trial = generate_trial(library["string ball"], np.random.default_rng(0))
-    for frame in trial.frames[::37]:
+def test_round_trip_through_duck_typed_messages():
+    rng = np.random.default_rng(0)
+    for frame in rng.integers(0, 4096, (6, 5, 44)).astype(np.int16):
         fields = frame_to_biotac_all_fields(frame)
         msg = SimpleNamespace(tactiles=[SimpleNamespace(**f) for f in fields])
         np.testing.assert_array_equal(biotac_all_to_frame(msg), frame)
@@ -75,12 +82,12 @@ def test_field_values_follow_the_column_layout():
 
 def test_layout_errors_are_clear():
     good = frame_to_biotac_fields(np.zeros(44, dtype=np.int16))
-    with pytest.raises(MessageLayoutError, match="shape"):
-        frame_to_biotac_fields(np.zeros(43))
     with pytest.raises(MessageLayoutError, match="whole numbers"):
-        frame_to_biotac_fields(np.full(44, 0.5))
+        biotac_to_row(SimpleNamespace(**(good | {"pac": [0.5] * 22})))
     with pytest.raises(MessageLayoutError, match="int16 range"):
-        frame_to_biotac_fields(np.full(44, 70000))
+        biotac_to_row(SimpleNamespace(**(good | {"electrodes": [70000] * 19})))
+    with pytest.raises(MessageLayoutError, match="numeric"):
+        biotac_to_row(SimpleNamespace(**(good | {"pac": ["a"] * 22})))
     with pytest.raises(MessageLayoutError, match="22 samples"):
         biotac_to_row(SimpleNamespace(**(good | {"pac": [0] * 21})))
     with pytest.raises(MessageLayoutError, match="19 values"):
@@ -91,8 +98,6 @@ def test_layout_errors_are_clear():
         biotac_all_to_frame(SimpleNamespace(tactiles=[SimpleNamespace(**good)] * 4))
     with pytest.raises(MessageLayoutError, match="no 'tactiles'"):
         biotac_all_to_frame(object())
-    with pytest.raises(MessageLayoutError, match="shape"):
-        frame_to_biotac_all_fields(np.zeros((4, 44)))
 
 
 def test_cdr_bytes_are_the_serialized_message_both_ways():
@@ -100,8 +105,8 @@ def test_cdr_bytes_are_the_serialized_message_both_ways():
     be what rclpy serialises (the padding bytes it leaves unset aside) and read back."""
     pytest.importorskip("rclpy")
     msgs = pytest.importorskip("tactile_interfaces.msg")
-    from biotac_driver_sim.messages import biotac_all_from_cdr, biotac_all_to_cdr
     from rclpy.serialization import deserialize_message, serialize_message
+    from tactile_common.messages import biotac_all_from_cdr, biotac_all_to_cdr
 
     rng = np.random.default_rng(1)
     for frame_id in ("rh_distal", "", "a_longer_frame_name"):
@@ -124,7 +129,7 @@ def test_cdr_bytes_are_the_serialized_message_both_ways():
 
 
 def test_cdr_reader_declines_what_it_does_not_know():
-    from biotac_driver_sim.messages import biotac_all_from_cdr, biotac_all_to_cdr
+    from tactile_common.messages import biotac_all_from_cdr, biotac_all_to_cdr
 
     data = biotac_all_to_cdr(0, np.zeros((5, 44), dtype=np.int16), "rh_distal")
     assert biotac_all_from_cdr(data) is not None

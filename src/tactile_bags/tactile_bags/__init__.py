@@ -1,0 +1,1 @@
+"""rosbag2 bags of the tactile graph: recording, replaying and repairing them."""

@@ -1,0 +1,5 @@
+"""Build script of the tactile_common ament_python package; what it builds is in setup.cfg."""
+
+from setuptools import setup
+
+setup()
