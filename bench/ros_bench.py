@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from tactile_bringup.bringup import executable
 
 from bench import BLAS_THREADS_FROM_USER
 from bench.common import ROOT, cpu_seconds, profile, quantiles, ratio, rss_mb
@@ -38,17 +39,6 @@ SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
 GOAL_DESCRIPTOR_LATENCY_MS = 20.0
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 NOGRACE_NODE = "texture_features_nograce"
-
-
-def _executable(package: str, name: str) -> str:
-    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
-        candidate = Path(prefix) / "lib" / package / name
-        if prefix and candidate.is_file():
-            return str(candidate)
-    found = shutil.which(name)
-    if not found:
-        raise FileNotFoundError(f"{package}/{name} is not installed; run `make build`")
-    return found
 
 
 def _param(name: str, value: object) -> list[str]:
@@ -69,9 +59,9 @@ class Graph:
     workdir: Path
     procs: list[subprocess.Popen[bytes]] = field(default_factory=list)
     context: Any = None
+    client: Any = None
     node: Any = None
     executor: Any = None
-    _clients: dict[str, Any] = field(default_factory=dict)
 
     def env(self, overrides: dict[str, str] | None = None) -> dict[str, str]:
         """Environment of node processes: private domain, localhost, the user's BLAS setting."""
@@ -99,7 +89,7 @@ class Graph:
                   ) -> subprocess.Popen[bytes]:
         """Start an installed node executable with parameters."""
         args = [a for k, v in params.items() for a in _param(k, v)]
-        return self.start([_executable(package, exe), "--ros-args", *args, *extra], exe,
+        return self.start([executable(package, exe), "--ros-args", *args, *extra], exe,
                           overrides)
 
     def helper(self, *args: str) -> subprocess.Popen[bytes]:
@@ -119,46 +109,35 @@ class Graph:
     def open_client(self) -> None:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+        from tactile_common.client import SyncClient
 
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain)
-        self.node = rclpy.create_node("bench_client", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        self.client = SyncClient("bench_client", self.context, step_s=0.02)
+        self.node, self.executor = self.client.node, self.client.executor
 
     def close(self) -> None:
         for proc in self.procs:
             self.stop(proc)
-        if self.executor is not None:
-            self.executor.shutdown()
-            self.node.destroy_node()
+        if self.client is not None:
+            self.client.close()
             self.context.try_shutdown()
 
     # -- client helpers ----------------------------------------------------------------
     def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str,
                    fail: bool = True) -> None:
         """Spin until condition() holds; on timeout raise (or, with fail=False, return)."""
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if time.monotonic() > deadline:
-                if not fail:
-                    return
-                raise TimeoutError(f"timed out after {timeout_s:.0f} s waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.02)
+        self.client.spin_until(condition, timeout_s, what, fail)
 
     def spin_for(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.005)
+        self.client.spin_for(seconds, 0.005)
 
     def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
         """One service call, waiting for the service first; raises on timeout."""
-        client = self._client(srv_type, name, timeout_s)
-        future = client.call_async(srv_type.Request(**fields))
-        self._wait(future, timeout_s, name, client)
-        return future.result()
+        response, _ = self.client.call_service(
+            self._client(srv_type, name, timeout_s), srv_type.Request(**fields), timeout_s)
+        return response
 
     def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
                 timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
@@ -166,44 +145,14 @@ class Graph:
         lost, so the trials are queued once; returns (response, attempts that timed out)."""
         from tactile_interfaces.srv import Explore
 
-        name = "/biotac_sim/explore"
-        client = self._client(Explore, name, 60.0)
         request = Explore.Request(object_name=object_name, n_trials=n_trials,
                                   publish_label=publish_label, request_id=uuid.uuid4().hex)
-        for attempt in range(attempts):
-            future = client.call_async(request)
-            try:
-                self._wait(future, timeout_s, name, client)
-            except TimeoutError:
-                if attempt == attempts - 1:
-                    raise
-                continue
-            return future.result(), attempt
-        raise AssertionError("unreachable")
-
-    def _wait(self, future: Any, timeout_s: float, name: str, client: Any = None) -> None:
-        """Spin until the future is done.
-
-        Not Executor.spin_until_future_complete: in rclpy 7.1 (Jazzy) every call leaves
-        tasks behind in the executor (ros2/rclpy#1374), so each later call gets slower
-        (measured: Trigger p50 2.8 → 5.3 → 8.0 ms over three blocks of 100 calls).
-        """
-        deadline = time.monotonic() + timeout_s
-        while not future.done():
-            if time.monotonic() > deadline:
-                if client is not None:
-                    client.remove_pending_request(future)  # a late reply is dropped
-                raise TimeoutError(f"service {name} did not answer within {timeout_s} s")
-            self.executor.spin_once(timeout_sec=min(1.0, timeout_s))
+        return self.client.call_service(  # type: ignore[no-any-return]
+            self._client(Explore, "/biotac_sim/explore", 60.0), request, timeout_s, attempts)
 
     def _client(self, srv_type: Any, name: str, timeout_s: float) -> Any:
-        client = self._clients.get(name)
-        if client is None:
-            client = self._clients[name] = self.node.create_client(srv_type, name)
-        deadline = time.monotonic() + timeout_s
-        while not client.wait_for_service(timeout_sec=0.1):
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"service {name} did not appear within {timeout_s} s")
+        client = self.client.client(srv_type, name)
+        self.client.wait_for_service(client, timeout_s)
         return client
 
     def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
@@ -212,11 +161,10 @@ class Graph:
         out = []
         for req in requests:
             t0 = time.perf_counter()
-            future = client.call_async(req)
-            self._wait(future, 10.0, name, client)
+            response, _ = self.client.call_service(client, req, 10.0)
             dt = time.perf_counter() - t0
-            if not getattr(future.result(), "success", True):
-                raise RuntimeError(f"{name} failed: {getattr(future.result(), 'message', '')}")
+            if not getattr(response, "success", True):
+                raise RuntimeError(f"{name} failed: {getattr(response, 'message', '')}")
             out.append(dt)
         return out
 
@@ -522,14 +470,13 @@ def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None,
     from std_srvs.srv import Trigger
 
     from bench.ros_helpers import TRIGGER_SERVICE
-    from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
+    from tactile_interfaces.srv import Classify, TrainPriors
 
     overrides = None if blas_threads is None else {"OPENBLAS_NUM_THREADS": blas_threads}
     learner = g.node_proc("transfer_learner", "transfer_learner_node", {}, overrides=overrides)
     trigger = g.helper("trigger")
     names = list(p.data.names)
-    labels = [str(v) for v in p.data.new.y_train]
-    raw_new, raw_test = p.data.new.X_train, p.data.new.X_test
+    raw_test = p.data.new.X_test
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
                            g.env(overrides).get("OPENBLAS_NUM_THREADS", "unset")}
     try:
@@ -537,11 +484,7 @@ def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None,
                      descriptor_file=_table_file(p, g.workdir))
         if not res.success:
             raise RuntimeError(f"train_priors failed: {res.message}")
-        g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
-        adds = g.timed_calls(AddSample, "/transfer_learner/add_sample", [
-            AddSample.Request(values=raw_new[i].tolist(), names=names, label=labels[i])
-            for i in p.stream])
-        out["add_sample_ms"] = quantiles([1e3 * v for v in adds])
+        out["add_sample_ms"] = quantiles([1e3 * v for v in _task_stream(g, p)])
         creq = [Classify.Request(values=raw_test[i % raw_test.shape[0]].tolist(), names=names)
                 for i in range(calls)]
         treq = [Trigger.Request() for _ in range(calls)]
@@ -570,6 +513,18 @@ def learner_round_trips(g: Graph, p: Prepared, calls: int, big: Any | None,
     return out
 
 
+def _task_stream(g: Graph, p: Prepared) -> list[float]:
+    """A new hybrid task, then the task stream through add_sample: seconds per call."""
+    from tactile_interfaces.srv import AddSample, ResetTask
+
+    names = list(p.data.names)
+    X, labels = p.data.new.X_train, [str(v) for v in p.data.new.y_train]
+    g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
+    return g.timed_calls(AddSample, "/transfer_learner/add_sample", [
+        AddSample.Request(values=X[i].tolist(), names=names, label=labels[i])
+        for i in p.stream])
+
+
 def _library_classify_ms(p: Prepared, names: list[str]) -> dict[str, float]:
     """TransferLearner.classify in this process, after the same task stream (ms per call)."""
     from transfer_learner.learner import TransferLearner
@@ -592,11 +547,8 @@ def _library_classify_ms(p: Prepared, names: list[str]) -> dict[str, float]:
 def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
                          creq: list[Any]) -> dict[str, Any]:
     """Load the big prior bank into the running node (load_models) and measure it there."""
-    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask
+    from tactile_interfaces.srv import Classify, LoadModels
 
-    names = list(p.data.names)
-    labels = [str(v) for v in p.data.new.y_train]
-    raw_new = p.data.new.X_train
     directory = g.workdir / "big-model"
     info = save_big_learner(p, big, directory)
     t0 = time.perf_counter()
@@ -605,10 +557,7 @@ def _learner_many_priors(g: Graph, p: Prepared, big: Any, pid: int,
     info["load_models_s"] = time.perf_counter() - t0
     if not res.success:
         raise RuntimeError(f"load_models failed: {res.message}")
-    g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
-    adds = g.timed_calls(AddSample, "/transfer_learner/add_sample", [
-        AddSample.Request(values=raw_new[i].tolist(), names=names, label=labels[i])
-        for i in p.stream])
+    adds = _task_stream(g, p)
     info["add_sample_ms"] = quantiles([1e3 * v for v in adds])
     info["first_repeat_add_sample_ms"] = 1e3 * adds[len(p.classes)]
     cls = g.timed_calls(Classify, "/transfer_learner/classify", creq[:100])

@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tactile_interfaces</exec_depend>
+  <exec_depend>tactile_common</exec_depend>
   <exec_depend>biotac_driver_sim</exec_depend>
   <exec_depend>texture_features</exec_depend>
   <exec_depend>transfer_learner</exec_depend>

@@ -19,11 +19,13 @@ import time
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from biotac_driver_sim.objects import new_objects, prior_objects
+from tactile_common.client import SyncClient
 
 from tactile_bringup.bringup import executable
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
@@ -62,7 +64,7 @@ CALL_TIMEOUT_S = 30.0
 """How long one attempt waits for a reply before it counts as lost."""
 
 
-class GraphClient:
+class GraphClient(SyncClient):
     """The application side: service clients and a descriptor subscription.
 
     Every call is bounded in time: a reply that never comes (the request or the reply lost
@@ -70,9 +72,6 @@ class GraphClient:
     """
 
     def __init__(self, context: Any = None, call_timeout_s: float = CALL_TIMEOUT_S) -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
@@ -86,9 +85,7 @@ class GraphClient:
             TrainPriors,
         )
 
-        self.node: Node = rclpy.create_node("tactile_demo", context=context)
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(self.node)
+        super().__init__("tactile_demo", context)
         self.call_timeout_s = call_timeout_s
         self.retries = 0
         events = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -100,19 +97,14 @@ class GraphClient:
             TextureRecognition, "/transfer_learner/recognition", self._on_recognition, events)
         lt = "/transfer_learner/"
         self.clients = {
-            "explore": self.node.create_client(Explore, "/biotac_sim/explore"),
-            "train_priors": self.node.create_client(TrainPriors, lt + "train_priors"),
-            "reset_task": self.node.create_client(ResetTask, lt + "reset_task"),
-            "add_sample": self.node.create_client(AddSample, lt + "add_sample"),
-            "classify": self.node.create_client(Classify, lt + "classify"),
-            "save_models": self.node.create_client(SaveModels, lt + "save_models"),
-            "get_status": self.node.create_client(GetStatus, lt + "get_status"),
+            "explore": self.client(Explore, "/biotac_sim/explore"),
+            "train_priors": self.client(TrainPriors, lt + "train_priors"),
+            "reset_task": self.client(ResetTask, lt + "reset_task"),
+            "add_sample": self.client(AddSample, lt + "add_sample"),
+            "classify": self.client(Classify, lt + "classify"),
+            "save_models": self.client(SaveModels, lt + "save_models"),
+            "get_status": self.client(GetStatus, lt + "get_status"),
         }
-
-    def close(self) -> None:
-        """Destroy the node (its clients and subscriptions) and the executor."""
-        self.executor.shutdown()
-        self.node.destroy_node()
 
     def _on_descriptor(self, msg: Any) -> None:
         self.descriptors[int(msg.trial_id)] = msg
@@ -123,16 +115,21 @@ class GraphClient:
     def wait_for_services(self, timeout_s: float = 60.0) -> None:
         deadline = time.monotonic() + timeout_s
         for name, client in self.clients.items():
-            while not client.wait_for_service(timeout_sec=0.5):
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f"service {client.srv_name} ({name}) did not appear")
+            try:
+                self.wait_for_service(client, max(0.0, deadline - time.monotonic()))
+            except TimeoutError:
+                raise RuntimeError(f"service {client.srv_name} ({name}) did not appear") from None
         # Explore only once every node listens: a trial event sent before is lost to it.
         for topic, count in (("/rh/tactile", 2), ("/exploration/trial", 2),
                              ("/texture_features/descriptors", 3)):
-            while self.node.count_subscribers(topic) < count:
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f"{topic} has fewer than {count} subscribers")
-                self.executor.spin_once(timeout_sec=0.1)
+            try:
+                self.spin_until(partial(self._subscribed, topic, count),
+                                max(0.0, deadline - time.monotonic()), topic)
+            except TimeoutError:
+                raise RuntimeError(f"{topic} has fewer than {count} subscribers") from None
+
+    def _subscribed(self, topic: str, count: int) -> bool:
+        return self.node.count_subscribers(topic) >= count
 
     def call(self, name: str, timeout_s: float | None = None, attempts: int | None = None,
              **fields: Any) -> Any:
@@ -143,27 +140,19 @@ class GraphClient:
         """
         client = self.clients[name]
         srv_type: Any = client.srv_type
-        request = srv_type.Request(**fields)
         tries = attempts if attempts is not None else (3 if name in IDEMPOTENT else 1)
         timeout_s = self.call_timeout_s if timeout_s is None else timeout_s
-        for attempt in range(1, tries + 1):
-            future = client.call_async(request)
-            # A spin_once loop: spin_until_future_complete leaves a task behind per call in
-            # this rclpy (ros2/rclpy#1374), so a long run of calls would slow down.
-            deadline = time.monotonic() + timeout_s
-            while not future.done() and time.monotonic() < deadline:
-                self.executor.spin_once(timeout_sec=0.05)
-            if future.done():
-                break
-            client.remove_pending_request(future)  # a late reply is dropped, not delivered
-            if attempt < tries:
-                self.retries += 1
-                _log(f"{client.srv_name}: no reply within {timeout_s:g} s; sending it again "
-                     f"(attempt {attempt + 1} of {tries})")
-        else:
-            raise RuntimeError(f"{client.srv_name} did not answer within {timeout_s:g} s "
-                               f"({tries} attempt(s))")
-        response = future.result()
+
+        def lost(attempt: int) -> None:
+            self.retries += 1
+            _log(f"{client.srv_name}: no reply within {timeout_s:g} s; sending it again "
+                 f"(attempt {attempt + 1} of {tries})")
+
+        try:
+            response, _ = self.call_service(client, srv_type.Request(**fields), timeout_s,
+                                            tries, lost)
+        except TimeoutError as exc:
+            raise RuntimeError(str(exc)) from None
         if not response.success:
             raise RuntimeError(f"{client.srv_name} refused: {response.message}")
         return response
@@ -176,21 +165,15 @@ class GraphClient:
                         request_id=uuid.uuid4().hex)
         return list(res.trial_ids)
 
-    def spin_until(self, condition: Any, timeout_s: float, what: str) -> None:
-        deadline = time.monotonic() + timeout_s
-        while not condition():
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"timed out waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.05)
-
     def warm_up(self, obj: str, trial_s: float) -> None:
         """Explore one unlabelled trial until its descriptor arrives: the graph has then
         matched end to end (a trial event published before that would be lost)."""
         for _ in range(5):
             trial = self.request_explore(obj, 1, False)[0]
             try:
-                self.spin_until(lambda t=trial: t in self.descriptors, 15.0 + trial_s, "warm-up")
-            except RuntimeError:
+                self.spin_until(partial(self.descriptors.__contains__, trial), 15.0 + trial_s,
+                                "warm-up")
+            except TimeoutError:
                 continue
             return
         raise RuntimeError("no descriptor arrived for five warm-up trials")
@@ -355,7 +338,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         out=args.out, storage=args.storage)
     try:
         run(config)
-    except RuntimeError as exc:
+    except (RuntimeError, TimeoutError) as exc:
         print(f"demo failed: {exc}", file=sys.stderr)
         return 1
     return 0
