@@ -15,12 +15,13 @@ import argparse
 import array
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
+from tactile_common.node import run_node
 from tactile_common.qos import SENSOR_STREAM_QOS
 
 TRIGGER_SERVICE = "/bench/trigger"
@@ -87,26 +88,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--topic", default=FLOOR_TOPIC)
     parser.add_argument("--rate", type=float, default=100.0)
     args = parser.parse_args(argv)
-    rclpy.init()
-    node: Any
-    if args.mode == "trigger":
-        node = _trigger()
-    elif args.mode == "sink":
-        node = _sink(args.topic)
-    else:
-        node = _pub(args.topic, args.rate)
-    try:
-        if args.mode == "trigger":
-            executor = MultiThreadedExecutor(num_threads=4)
-            executor.add_node(node)
-            executor.spin()
-        else:
-            rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    makers: dict[str, Callable[[], Node]] = {
+        "trigger": _trigger, "sink": lambda: _sink(args.topic),
+        "pub": lambda: _pub(args.topic, args.rate)}
+    run_node(makers[args.mode], "bench helper: ",
+             executor=(lambda: MultiThreadedExecutor(num_threads=4))
+             if args.mode == "trigger" else None)
     return 0
 
 

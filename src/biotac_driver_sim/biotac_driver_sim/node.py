@@ -14,23 +14,19 @@ The node only converts ticks to messages; all behaviour lives in the library.
 from __future__ import annotations
 
 import array
-import sys
 import time
 from typing import Any
 
-import rclpy
-import rclpy.exceptions
 import rclpy.time
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.clock import Clock as RclpyClock
 from rclpy.clock import ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from tactile_common.layout import FRAME_RATE_HZ, joint_names
 from tactile_common.messages import biotac_all_to_cdr
+from tactile_common.node import declare_parameters, described, float_range, int_range, run_node
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from biotac_driver_sim.config import SynthesisConfig
@@ -47,18 +43,6 @@ FAST_WAKE_PERIOD_S = 0.02
 publishes the frames due (8 at time_scale 4; the sensor QoS queue holds such bursts), so
 the executor's cost per wake-up, about a millisecond in rclpy, does not grow with the
 speed-up. At time_scale ≤ 1 the timer wakes once per frame."""
-
-
-def _float(lo: float, hi: float, text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        description=text, read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
-
-
-def _int(lo: int, hi: int, text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        description=text, read_only=True,
-        integer_range=[IntegerRange(from_value=lo, to_value=hi, step=1)])
 
 
 class BiotacSimNode(Node):
@@ -110,35 +94,28 @@ class BiotacSimNode(Node):
                                f"publishing /{prefix}/tactile")
 
     def _declare(self) -> dict[str, Any]:
-        specs: list[tuple[str, Any, ParameterDescriptor]] = [
-            ("objects_file", "", ParameterDescriptor(
-                description="Object library YAML; empty uses the shipped 22 objects.",
-                read_only=True)),
-            ("seed", 0, _int(0, 2**31 - 1, "Seed of the exploration stream.")),
-            ("hand_seed", 0, _int(0, 2**31 - 1, "Seed of the physical BioTac set.")),
-            ("sliding_duration_s", 3.0, _float(0.5, 30.0, "Sliding time per trial.")),
-            ("rest_s", 1.0, _float(0.05, 60.0, "Fingers lifted before each trial.")),
-            ("time_scale", 1.0, _float(0.1, 100.0,
-                                       "Simulated seconds per wall second; ≠ 1 publishes /clock.")),
-            ("clock_rate_hz", 40.0, _float(
+        values = declare_parameters(self, [
+            ("objects_file", "", described(
+                "Object library YAML; empty uses the shipped 22 objects.")),
+            ("seed", 0, int_range(0, 2**31 - 1, "Seed of the exploration stream.")),
+            ("hand_seed", 0, int_range(0, 2**31 - 1, "Seed of the physical BioTac set.")),
+            ("sliding_duration_s", 3.0, float_range(0.5, 30.0, "Sliding time per trial.")),
+            ("rest_s", 1.0, float_range(0.05, 60.0, "Fingers lifted before each trial.")),
+            ("time_scale", 1.0, float_range(
+                0.1, 100.0, "Simulated seconds per wall second; ≠ 1 publishes /clock.")),
+            ("clock_rate_hz", 40.0, float_range(
                 1.0, 10000.0, "/clock messages per wall second at time_scale ≠ 1 (sim time "
                 "then advances in steps of time_scale / clock_rate_hz s); at or above "
                 "100 x time_scale, one per frame.")),
-            ("noise_scale", 1.0, _float(0.0, 10.0, "Sensor noise, 1 = nominal.")),
-            ("drift_scale", 1.0, _float(0.0, 10.0, "Sensor drift, 1 = nominal.")),
-            ("hand_prefix", "rh", ParameterDescriptor(
-                description="Hand prefix of topics, joints and frame (rh or lh).",
-                read_only=True)),
-            ("explore_objects", [""], ParameterDescriptor(
-                description="Objects to explore at start-up, in order.", read_only=True)),
-            ("trials_per_object", 1, _int(1, 10000, "Start-up trials per object.")),
-            ("publish_labels", True, ParameterDescriptor(
-                description="Put object names into start-up trials' events.", read_only=True)),
-        ]
-        for name, default, desc in specs:
-            desc.name = name
-            self.declare_parameter(name, default, desc)
-        values = {name: self.get_parameter(name).value for name, _, _ in specs}
+            ("noise_scale", 1.0, float_range(0.0, 10.0, "Sensor noise, 1 = nominal.")),
+            ("drift_scale", 1.0, float_range(0.0, 10.0, "Sensor drift, 1 = nominal.")),
+            ("hand_prefix", "rh", described(
+                "Hand prefix of topics, joints and frame (rh or lh).")),
+            ("explore_objects", [""], described("Objects to explore at start-up, in order.")),
+            ("trials_per_object", 1, int_range(1, 10000, "Start-up trials per object.")),
+            ("publish_labels", True, described(
+                "Put object names into start-up trials' events.")),
+        ])
         values["explore_objects"] = [o for o in values["explore_objects"] if o]
         if values["hand_prefix"] not in ("rh", "lh"):
             raise SimulatorError(f"hand_prefix must be 'rh' or 'lh', got {values['hand_prefix']!r}")
@@ -210,17 +187,4 @@ class BiotacSimNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = BiotacSimNode()
-    except (SimulatorError, rclpy.exceptions.ParameterException) as exc:
-        print(f"biotac_sim_node: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(1) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(BiotacSimNode, "biotac_sim_node: cannot start: ", (SimulatorError,), args=args)

@@ -10,17 +10,12 @@ SIGINT); after a kill, ``bag_reindex BAG`` rebuilds metadata.yaml from the stora
 
 from __future__ import annotations
 
-import signal
 import sys
 from collections.abc import Callable
-from types import FrameType
 
-import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from tactile_common.node import declare_parameters, described, float_range, run_node
 
 from tactile_bags.bags import (
     DEFAULT_FLUSH_PERIOD_S,
@@ -37,26 +32,24 @@ class BagRecorderNode(Node):
 
     def __init__(self) -> None:
         super().__init__("bag_recorder")
-        self.declare_parameter("path", "", ParameterDescriptor(
-            description="Bag directory to create (must not exist).", read_only=True))
-        self.declare_parameter("storage", "sqlite3", ParameterDescriptor(
-            description=f"Storage plugin, one of: {', '.join(STORAGES)}.", read_only=True))
-        self.declare_parameter("topics", list(GRAPH_TOPICS), ParameterDescriptor(
-            description="Topics to record (of the graph's topics).", read_only=True))
-        self.declare_parameter("flush_period_s", DEFAULT_FLUSH_PERIOD_S, ParameterDescriptor(
-            description="Wall-clock seconds between flushes to the storage file: the most a "
-                        "kill of the recorder can cost.", read_only=True,
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0, step=0.0)]))
-        path = str(self.get_parameter("path").value)
+        p = declare_parameters(self, [
+            ("path", "", described("Bag directory to create (must not exist).")),
+            ("storage", "sqlite3", described("Storage plugin.", choices=STORAGES)),
+            ("topics", list(GRAPH_TOPICS), described("Topics to record (of the graph's topics).")),
+            ("flush_period_s", DEFAULT_FLUSH_PERIOD_S, float_range(
+                0.05, 60.0, "Wall-clock seconds between flushes to the storage file: the most "
+                "a kill of the recorder can cost.")),
+        ])
+        path = str(p["path"])
         if not path:
             raise BagError("parameter 'path' is required")
-        names = [str(t) for t in self.get_parameter("topics").value]
+        names = [str(t) for t in p["topics"]]
         unknown = [t for t in names if t not in GRAPH_TOPICS]
         if unknown:
             raise BagError(f"cannot record unknown topics {unknown}; known: {list(GRAPH_TOPICS)}")
         topics = {t: GRAPH_TOPICS[t] for t in names}
-        flush_period = float(self.get_parameter("flush_period_s").value)
-        self.recorder = BagRecorder(path, topics, str(self.get_parameter("storage").value),
+        flush_period = float(p["flush_period_s"])
+        self.recorder = BagRecorder(path, topics, str(p["storage"]),
                                     flush_period_s=flush_period)
         self._unclocked = 0
         for topic, spec in topics.items():
@@ -95,23 +88,6 @@ class BagRecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-
-    def _term(_signum: int, _frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, _term)
-    try:
-        node = BagRecorderNode()
-    except (BagError, InvalidParameterValueException) as exc:
-        print(f"bag_recorder: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(1) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.close()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    # SIGTERM as Ctrl-C: the spin ends with the context still up, so close() can log.
+    run_node(BagRecorderNode, "bag_recorder: ", (BagError,), args=args,
+             on_exit=BagRecorderNode.close, sigterm_interrupts=True)

@@ -14,19 +14,15 @@ simulator at any time_scale and a replayed bag.
 
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
-import rclpy
-import rclpy.exceptions
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from tactile_common.node import declare_parameters, described, diagnostics, float_range, run_node
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
@@ -37,32 +33,24 @@ from texture_features.messages import event_from_exploration_trial, frame_from_b
 from texture_features.trial import TrialWindow
 
 
-def _seconds(lo: float, hi: float, text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        description=text, read_only=True,
-        floating_point_range=[FloatingPointRange(from_value=lo, to_value=hi, step=0.0)])
-
-
 class TextureFeaturesNode(Node):
     """Subscribes the tactile stream and trial events, publishes descriptors."""
 
     def __init__(self) -> None:
         super().__init__("texture_features")
-        self.declare_parameter("blocks", list(DEFAULT_BLOCKS), ParameterDescriptor(
-            description="Descriptor blocks, in the library's order (docs/features.md).",
-            read_only=True))
-        self.declare_parameter("tactile_topic", "/rh/tactile", ParameterDescriptor(
-            description="BiotacAll stream to read.", read_only=True))
-        self.declare_parameter("grace_s", 0.01, _seconds(
-            0.0, 5.0, "How long after a trial's end late frames are still waited for."))
-        self.declare_parameter("max_trial_s", 60.0, _seconds(
-            1.0, 600.0, "A trial open longer than this is abandoned."))
-        self._config = DescriptorConfig(
-            blocks=tuple(str(b) for b in self.get_parameter("blocks").value))
+        p = declare_parameters(self, [
+            ("blocks", list(DEFAULT_BLOCKS), described(
+                "Descriptor blocks, in the library's order (docs/features.md).")),
+            ("tactile_topic", "/rh/tactile", described("BiotacAll stream to read.")),
+            ("grace_s", 0.01, float_range(
+                0.0, 5.0, "How long after a trial's end late frames are still waited for.")),
+            ("max_trial_s", 60.0, float_range(
+                1.0, 600.0, "A trial open longer than this is abandoned.")),
+        ])
+        self._config = DescriptorConfig(blocks=tuple(str(b) for b in p["blocks"]))
         self._names = list(descriptor_names(self._config))
         self._assembler = TrialAssembler(AssemblerConfig(
-            grace_s=float(self.get_parameter("grace_s").value),
-            max_trial_s=float(self.get_parameter("max_trial_s").value)), source="live")
+            grace_s=float(p["grace_s"]), max_trial_s=float(p["max_trial_s"])), source="live")
         events = EVENT_QOS
         self._pub = self.create_publisher(TextureDescriptor, "~/descriptors", events)
         self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -72,7 +60,7 @@ class TextureFeaturesNode(Node):
         # the incompatible-QoS one cannot fire, and each handler is one more entity in every
         # executor wait, which this subscription causes 400 times a second at time_scale 4.
         self.create_subscription(
-            BiotacAll, str(self.get_parameter("tactile_topic").value), self._on_frame,
+            BiotacAll, str(p["tactile_topic"]), self._on_frame,
             SENSOR_STREAM_QOS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
         self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
@@ -145,10 +133,6 @@ class TextureFeaturesNode(Node):
     def _publish_diagnostics(self) -> None:
         self._last_diag = time.monotonic()
         stats = self._assembler.stats
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK,
-            name="texture_features", hardware_id="texture_features",
-            message=self._last_error or "ok")
         lat = self._latency_ms[-100:]
         pairs = {
             "descriptors_published": self._published,
@@ -159,24 +143,10 @@ class TextureFeaturesNode(Node):
             "buffered_frames": self._assembler.buffered_frames,
             "compute_ms_median": f"{float(np.median(lat)):.3f}" if lat else "",
         }
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
-        array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
-        self._diag.publish(array)
+        level = DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK
+        self._diag.publish(diagnostics(self, level, self._last_error or "ok", pairs))
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = TextureFeaturesNode()
-    except (TextureFeaturesError, rclpy.exceptions.ParameterException) as exc:
-        print(f"texture_features_node: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(1) from None
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    run_node(TextureFeaturesNode, "texture_features_node: cannot start: ",
+             (TextureFeaturesError,), args=args)

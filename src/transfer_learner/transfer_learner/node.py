@@ -14,7 +14,6 @@ reason (exit code 1), its files untouched.
 from __future__ import annotations
 
 import dataclasses
-import sys
 import threading
 import time
 from collections import deque
@@ -22,19 +21,24 @@ from collections.abc import Callable
 from typing import Any, TypeVar
 
 import numpy as np
-import rclpy
-import rclpy.exceptions
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import (
-    FloatingPointRange,
-    IntegerRange,
-    ParameterDescriptor,
-    SetParametersResult,
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import (
+    CallbackGroup,
+    MutuallyExclusiveCallbackGroup,
+    ReentrantCallbackGroup,
 )
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from tactile_common.node import (
+    declare_parameters,
+    described,
+    diagnostics,
+    float_range,
+    int_range,
+    run_node,
+)
 from tactile_common.qos import EVENT_QOS
 from texture_features.errors import TextureFeaturesError
 from texture_features.table import DescriptorTable
@@ -57,13 +61,6 @@ from transfer_learner.store import ModelDir, Pending, load_state, open_store
 TOPIC_LEARNING = ("auto", "priors", "task", "none")
 Req = TypeVar("Req")
 Resp = TypeVar("Resp")
-
-
-def _descriptor(
-    name: str, description: str, *, read_only: bool = False, choices: tuple[str, ...] = ()
-) -> ParameterDescriptor:
-    text = description + (f" One of: {', '.join(choices)}." if choices else "")
-    return ParameterDescriptor(name=name, description=text, read_only=read_only)
 
 
 class TransferLearnerNode(Node):
@@ -109,18 +106,18 @@ class TransferLearnerNode(Node):
         mutating = MutuallyExclusiveCallbackGroup()
         reading = ReentrantCallbackGroup()
         ns = "~/"
-        self.create_service(TrainPriors, ns + "train_priors", self._guard(self._train_priors,
-                            TrainPriors.Response), callback_group=reading)
-        self.create_service(ResetTask, ns + "reset_task", self._guard(self._reset_task,
-                            ResetTask.Response), callback_group=mutating)
-        self.create_service(AddSample, ns + "add_sample", self._guard(self._add_sample,
-                            AddSample.Response), callback_group=mutating)
-        self.create_service(Classify, ns + "classify", self._guard(self._classify,
-                            Classify.Response), callback_group=reading)
-        self.create_service(SaveModels, ns + "save_models", self._guard(self._save_models,
-                            SaveModels.Response), callback_group=mutating)
-        self.create_service(LoadModels, ns + "load_models", self._guard(self._load_models,
-                            LoadModels.Response), callback_group=mutating)
+        # Every request but get_status goes through _guard (a refusal, never a crash).
+        guarded: list[tuple[Any, str, Callable[[Any, Any], None], CallbackGroup]] = [
+            (TrainPriors, "train_priors", self._train_priors, reading),
+            (ResetTask, "reset_task", self._reset_task, mutating),
+            (AddSample, "add_sample", self._add_sample, mutating),
+            (Classify, "classify", self._classify, reading),
+            (SaveModels, "save_models", self._save_models, mutating),
+            (LoadModels, "load_models", self._load_models, mutating),
+        ]
+        for srv_type, name, handler, group in guarded:
+            self.create_service(srv_type, ns + name, self._guard(handler, srv_type.Response),
+                                callback_group=group)
         self.create_service(GetStatus, ns + "get_status", self._get_status, callback_group=reading)
 
         events = EVENT_QOS
@@ -138,54 +135,33 @@ class TransferLearnerNode(Node):
     # -- parameters ------------------------------------------------------------------
     def _declare_parameters(self) -> None:
         defaults = LearnerConfig()
-        self.declare_parameter(
-            "model_dir", "", _descriptor("model_dir", "Directory the learner state persists "
-                                         "in; empty keeps it in memory only.", read_only=True))
-        self.declare_parameter(
-            "method", "hybrid", _descriptor("method", "Task learner of the next reset_task.",
-                                            choices=("hybrid", "no_transfer"), read_only=True))
-        self.declare_parameter(
-            "feature_metric", defaults.metric,
-            _descriptor("feature_metric", "Metric the next train_priors learns from the "
-                        "labelled prior samples (docs/results.md).", choices=METRICS,
-                        read_only=True))
-        self.declare_parameter(
-            "topic_learning", "auto",
-            _descriptor("topic_learning", "What labelled descriptors on "
-                        "/texture_features/descriptors train: auto = prior samples until the "
-                        "priors are trained, then the current task.", choices=TOPIC_LEARNING))
-        self.declare_parameter(
-            "unknown_threshold", 0.0,
-            _descriptor("unknown_threshold", "A winning score below this marks the texture "
-                        "unknown.", read_only=True))
-        self.declare_parameter(
-            "refit_each_sample", defaults.hybrid.refit_each_sample,
-            _descriptor("refit_each_sample", "Hybrid: re-run Multi-KT on all task samples at "
-                        "each step (most accurate; O(n^3) per sample) instead of PA-I updates.",
-                        read_only=True))
-        cap = ParameterDescriptor(
-            name="refit_max_samples", read_only=True,
-            description="Hybrid refit mode: task size up to which Multi-KT is re-run at every "
-                        "sample; beyond, only when the task grew by refit_growth (0: always).")
-        cap.integer_range = [IntegerRange(from_value=0, to_value=1_000_000, step=1)]
-        self.declare_parameter(
-            "refit_max_samples", defaults.hybrid.refit_max_samples or 0, cap)
-        growth = ParameterDescriptor(
-            name="refit_growth", read_only=True,
-            description="Hybrid refit mode beyond refit_max_samples: relative task growth "
-                        "between refits.")
-        growth.floating_point_range = [
-            FloatingPointRange(from_value=0.01, to_value=10.0, step=0.0)]
-        self.declare_parameter("refit_growth", defaults.hybrid.refit_growth, growth)
-        max_dim = ParameterDescriptor(
-            name="max_descriptor_dim", description="Largest descriptor accepted.",
-            read_only=True)
-        max_dim.integer_range = [IntegerRange(from_value=1, to_value=65536, step=1)]
-        self.declare_parameter("max_descriptor_dim", 4096, max_dim)
-        diag = ParameterDescriptor(
-            name="diagnostics_period_s", description="Period of /diagnostics.", read_only=True)
-        diag.floating_point_range = [FloatingPointRange(from_value=0.1, to_value=60.0, step=0.0)]
-        self.declare_parameter("diagnostics_period_s", 1.0, diag)
+        declare_parameters(self, [
+            ("model_dir", "", described("Directory the learner state persists in; empty "
+                                        "keeps it in memory only.")),
+            ("method", "hybrid", described("Task learner of the next reset_task.",
+                                           choices=("hybrid", "no_transfer"))),
+            ("feature_metric", defaults.metric, described(
+                "Metric the next train_priors learns from the labelled prior samples "
+                "(docs/results.md).", choices=METRICS)),
+            ("topic_learning", "auto", described(
+                "What labelled descriptors on /texture_features/descriptors train: auto = "
+                "prior samples until the priors are trained, then the current task.",
+                read_only=False, choices=TOPIC_LEARNING)),
+            ("unknown_threshold", 0.0, described(
+                "A winning score below this marks the texture unknown.")),
+            ("refit_each_sample", defaults.hybrid.refit_each_sample, described(
+                "Hybrid: re-run Multi-KT on all task samples at each step (most accurate; "
+                "O(n^3) per sample) instead of PA-I updates.")),
+            ("refit_max_samples", defaults.hybrid.refit_max_samples or 0, int_range(
+                0, 1_000_000, "Hybrid refit mode: task size up to which Multi-KT is re-run "
+                "at every sample; beyond, only when the task grew by refit_growth (0: "
+                "always).")),
+            ("refit_growth", defaults.hybrid.refit_growth, float_range(
+                0.01, 10.0, "Hybrid refit mode beyond refit_max_samples: relative task "
+                "growth between refits.")),
+            ("max_descriptor_dim", 4096, int_range(1, 65536, "Largest descriptor accepted.")),
+            ("diagnostics_period_s", 1.0, float_range(0.1, 60.0, "Period of /diagnostics.")),
+        ])
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
         for p in params:
@@ -376,9 +352,6 @@ class TransferLearnerNode(Node):
         rate = sum(1 for t in self._requests if now - t <= 10.0) / 10.0
         level = (DiagnosticStatus.ERROR if self._models.unsaved else
                  DiagnosticStatus.WARN if self._last_error else DiagnosticStatus.OK)
-        status = DiagnosticStatus(
-            level=level, name="transfer_learner", hardware_id="transfer_learner",
-            message=self._models.unsaved or self._last_error or f"phase {s['phase']}")
         pairs = {
             "phase": s["phase"], "method": s["method"], "priors": len(s["priors"]),
             "classes": len(s["classes"]), "prior_samples": s["n_prior_samples"],
@@ -387,30 +360,11 @@ class TransferLearnerNode(Node):
             "last_error": self._last_error, "model_dir": self._model_dir or "(memory only)",
             "unsaved": self._models.unsaved,
         }
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in pairs.items()]
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [status]
-        self._diag_pub.publish(array)
+        message = self._models.unsaved or self._last_error or f"phase {s['phase']}"
+        self._diag_pub.publish(diagnostics(self, level, message, pairs))
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node: TransferLearnerNode | None = None
-    try:
-        node = TransferLearnerNode()
-    except (LearnerError, rclpy.exceptions.ParameterException) as exc:
-        # A model_dir that cannot be loaded is refused at start-up rather than overwritten.
-        print(f"transfer_learner: cannot start: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        raise SystemExit(1) from None
-    try:
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    # A model_dir that cannot be loaded is refused at start-up rather than overwritten.
+    run_node(TransferLearnerNode, "transfer_learner: cannot start: ", (LearnerError,),
+             args=args, executor=lambda: MultiThreadedExecutor(num_threads=4))
