@@ -7,26 +7,10 @@ node table).
 """
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
-from launch_ros.parameter_descriptions import ParameterValue
+from tactile_common.launch import node_with_arguments
 
 ARGUMENTS = {"model_dir": ("", str), "method": ("hybrid", str), "topic_learning": ("auto", str)}
 
 
 def generate_launch_description() -> LaunchDescription:
-    return LaunchDescription(
-        [
-            *(DeclareLaunchArgument(name, default_value=v) for name, (v, _) in ARGUMENTS.items()),
-            Node(
-                package="transfer_learner",
-                executable="transfer_learner_node",
-                parameters=[{
-                    name: ParameterValue(LaunchConfiguration(name), value_type=kind)
-                    for name, (_, kind) in ARGUMENTS.items()
-                }],
-                output="screen",
-            ),
-        ]
-    )
+    return node_with_arguments("transfer_learner", "transfer_learner_node", ARGUMENTS)
