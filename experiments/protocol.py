@@ -95,25 +95,25 @@ def draw_split(
         raise ProtocolError(f"need at least 2 new textures, got {len(new)}")
     if set(priors) & set(new):
         raise ProtocolError(f"textures both prior and new: {sorted(set(priors) & set(new))}")
+
+    def shuffled(c: str, kind: str, needed: int) -> IntArray:
+        """The texture's trials in random order; at least ``needed`` of them."""
+        idx: IntArray = rng.permutation(data.indices(c))
+        if idx.size < needed:
+            raise ProtocolError(
+                f"{kind} texture {c!r} has {idx.size} trials, the protocol needs {needed}")
+        return idx
+
     ptr: list[int] = []
     pte: list[int] = []
     for c in priors:
-        idx = rng.permutation(data.indices(c))
-        if idx.size < protocol.per_prior:
-            raise ProtocolError(
-                f"prior texture {c!r} has {idx.size} trials, the protocol needs "
-                f"{protocol.per_prior}"
-            )
+        idx = shuffled(c, "prior", protocol.per_prior)
         ptr.extend(idx[: protocol.n_prior_train].tolist())
         pte.extend(idx[protocol.n_prior_train : protocol.per_prior].tolist())
     train: dict[str, IntArray] = {}
     nte: list[int] = []
     for c in new:
-        idx = rng.permutation(data.indices(c))
-        if idx.size < protocol.per_new:
-            raise ProtocolError(
-                f"new texture {c!r} has {idx.size} trials, the protocol needs {protocol.per_new}"
-            )
+        idx = shuffled(c, "new", protocol.per_new)
         train[c] = idx[: protocol.n_new_train]
         nte.extend(idx[protocol.n_new_train : protocol.per_new].tolist())
     rounds = []

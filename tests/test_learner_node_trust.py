@@ -152,6 +152,20 @@ def _blocked(monkeypatch, module, name):
     return entered, release
 
 
+def _assert_lock_free_inside(node, blocked, action, what):
+    """Run action in a thread, held inside the blocked file access: the lock must be free."""
+    entered, release = blocked
+    worker = threading.Thread(target=action)
+    worker.start()
+    try:
+        assert entered.wait(timeout=30), f"model_dir was never {what}"
+        assert node._lock.acquire(blocking=False), f"model_dir is {what} under the lock"
+        node._lock.release()
+    finally:
+        release.set()
+        worker.join(timeout=30)
+
+
 def test_the_learner_lock_is_free_while_model_files_are_written_or_read(
         node_in_process, monkeypatch, tmp_path):
     import transfer_learner.store as store
@@ -161,34 +175,16 @@ def test_the_learner_lock_is_free_while_model_files_are_written_or_read(
 
     node = node_in_process
     msg = TextureDescriptor(values=[1.0, 2.0], names=["a", "b"], label="rough")
-    entered, release = _blocked(monkeypatch, store, "atomic_write")
-    writer = threading.Thread(target=node._on_descriptor, args=(msg,))
-    writer.start()
-    try:
-        assert entered.wait(timeout=30), "the change was never written"
-        assert node._lock.acquire(blocking=False), "model_dir is written under the lock"
-        node._lock.release()
-    finally:
-        release.set()
-        writer.join(timeout=30)
+    _assert_lock_free_inside(node, _blocked(monkeypatch, store, "atomic_write"),
+                             lambda: node._on_descriptor(msg), "written")
     assert node._status["n_prior_samples"] == 1
     assert (tmp_path / "models" / "manifest.json").is_file()
 
     monkeypatch.undo()
     _saved_store(tmp_path / "other")
-    entered, release = _blocked(monkeypatch, store, "read_regular_file")
-    response = LoadModels.Response()
-    loader = threading.Thread(target=node._load_models,
-                              args=(LoadModels.Request(directory=str(tmp_path / "other")),
-                                    response))
-    loader.start()
-    try:
-        assert entered.wait(timeout=30), "the store was never read"
-        assert node._lock.acquire(blocking=False), "the store is read under the lock"
-        node._lock.release()
-    finally:
-        release.set()
-        loader.join(timeout=30)
+    request = LoadModels.Request(directory=str(tmp_path / "other"))
+    _assert_lock_free_inside(node, _blocked(monkeypatch, store, "read_regular_file"),
+                             lambda: node._load_models(request, LoadModels.Response()), "read")
     assert node._status["phase"] == "task"
 
 

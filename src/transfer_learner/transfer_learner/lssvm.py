@@ -215,7 +215,23 @@ def _make_kernel(kind: KernelKind, gamma: float) -> Kernel:
     return Kernel(kind=kind, gamma=gamma)
 
 
-class LSSVMClassifier:
+class _Fitted:
+    """Scores and labels of a fitted one-vs-all LS-SVM (``model_``, ``classes_``)."""
+
+    model_: LSSVMModel
+    classes_: NDArray[np.generic]
+
+    def decision_function(self, X: ArrayLike) -> FloatArray:
+        """One score per class and sample, shape (m, K)."""
+        return self.model_.decision_function(as_matrix(X, "X", self.model_.n_features))
+
+    def predict(self, X: ArrayLike) -> NDArray[np.generic]:
+        """Predicted labels (argmax of the one-vs-all scores)."""
+        out: NDArray[np.generic] = self.classes_[np.argmax(self.decision_function(X), axis=1)]
+        return out
+
+
+class LSSVMClassifier(_Fitted):
     """One-vs-all LS-SVM for fixed (γ, C); ``fit`` also gives the exact LOO outputs."""
 
     def __init__(self, gamma: float = 1.0, C: float = 1.0, kernel: KernelKind = "rbf") -> None:
@@ -240,15 +256,6 @@ class LSSVMClassifier:
         )
         self.loo_accuracy_ = float(np.mean(np.argmax(self.loo_decision_, axis=1) == y_idx))
         return self
-
-    def decision_function(self, X: ArrayLike) -> FloatArray:
-        """One score per class and sample, shape (m, K)."""
-        return self.model_.decision_function(as_matrix(X, "X", self.model_.n_features))
-
-    def predict(self, X: ArrayLike) -> NDArray[np.generic]:
-        """Predicted labels (argmax of the one-vs-all scores)."""
-        out: NDArray[np.generic] = self.classes_[np.argmax(self.decision_function(X), axis=1)]
-        return out
 
 
 def stratified_folds(y_idx: IntArray, n_folds: int, seed: int) -> IntArray:
@@ -333,7 +340,7 @@ def grid_scores(
     return GridScores(gammas, cs, acc, err, selection, (int(best[0]), int(best[1])))
 
 
-class LSSVMGridSearch:
+class LSSVMGridSearch(_Fitted):
     """LS-SVM with (γ, C) chosen on a grid by exact LOO (default) or k-fold CV, then refit.
 
     ``gammas`` None uses :data:`DEFAULT_GAMMA_FACTORS` times the median heuristic (kept
@@ -392,12 +399,3 @@ class LSSVMGridSearch:
         self.model_ = final.model_
         self.loo_accuracy_ = final.loo_accuracy_
         return self
-
-    def decision_function(self, X: ArrayLike) -> FloatArray:
-        """One score per class and sample, shape (m, K)."""
-        return self.model_.decision_function(as_matrix(X, "X", self.model_.n_features))
-
-    def predict(self, X: ArrayLike) -> NDArray[np.generic]:
-        """Predicted labels."""
-        out: NDArray[np.generic] = self.classes_[np.argmax(self.decision_function(X), axis=1)]
-        return out
