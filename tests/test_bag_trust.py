@@ -5,7 +5,6 @@ repaired by bag_reindex; bag_replay refuses a bad bag in one line and publishes 
 from __future__ import annotations
 
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -19,6 +18,15 @@ T0 = 1_700_000_000 * 10**9
 def _run(exe: str, *args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     return subprocess.run([node_executable("tactile_bags", exe), *args], env=env,
                           capture_output=True, text=True, timeout=60)
+
+
+def _frame_stamp(data: bytes) -> int:
+    """Header stamp (ns) of a recorded BiotacAll, read from its CDR bytes."""
+    from tactile_common.messages import biotac_all_from_cdr
+
+    decoded = biotac_all_from_cdr(data)
+    assert decoded is not None, "a recorded /rh/tactile message is not a BiotacAll"
+    return decoded[0]
 
 
 def _one_line_refusal(proc: subprocess.CompletedProcess[str], prog: str) -> str:
@@ -62,7 +70,10 @@ def test_a_killed_recorder_keeps_all_but_its_last_second_in_both_storages(
     client.spin_for(5.0)
     for proc in recorders.values():
         proc.kill()  # SIGKILL: no handler runs, the bag is never closed
-    killed_ns = time.time_ns()
+    # What the stream held at the kill, by the stamps this test's own subscriber received:
+    # measured against the stream rather than the wall clock, a simulator or recorder slowed
+    # by a busy machine is not read as a recorder that lost data.
+    seen = sorted(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in frames)
     for proc in recorders.values():
         proc.wait(timeout=10)
     for storage, bag in bags.items():
@@ -75,12 +86,16 @@ def test_a_killed_recorder_keeps_all_but_its_last_second_in_both_storages(
         assert repaired.returncode == 0, repaired.stderr
         stamps = [m.stamp_ns for m in read_bag(bag)]
         assert stamps, f"{storage}: nothing kept"
-        lost_s = (killed_ns - stamps[-1]) / 1e9
-        kept_s = (stamps[-1] - stamps[0]) / 1e9
-        print(f"{storage}: kept {len(stamps)} frames over {kept_s:.2f} s, "
-              f"the last {lost_s:.2f} s before the kill lost")
+        header = sorted(_frame_stamp(m.data) for m in read_bag(bag))
+        lost_s = (seen[-1] - header[-1]) / 1e9
+        window = (seen[0], seen[-1] - 15 * 10**8)  # all but the last 1.5 s of the stream
+        expected = sum(1 for s in seen if window[0] <= s <= window[1])
+        kept = sum(1 for s in header if window[0] <= s <= window[1])
+        print(f"{storage}: kept {len(stamps)} frames; of the {expected} frames this test "
+              f"received up to 1.5 s before the kill the bag holds {kept}; the last "
+              f"{lost_s:.2f} s of the stream before the kill lost")
         assert lost_s < 1.5, f"{storage}: {lost_s:.2f} s before the kill lost"
-        assert kept_s > 3.5 and len(stamps) > 0.8 * 100 * kept_s, (storage, len(stamps))
+        assert expected > 100 and kept >= 0.9 * expected, (storage, kept, expected)
 
 
 def test_bag_replay_refuses_a_bad_bag_in_one_line(ros_env, tmp_path):
