@@ -36,6 +36,7 @@ from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader, ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9
 from ruamel.yaml import YAML
+from tactile_common.atomic_io import atomic_write
 from tactile_common.typestore import tactile_typestore
 
 from tactile_bags.bags import STORAGE_SUFFIXES, STORAGES, BagError, storage_files
@@ -216,23 +217,6 @@ def _metadata(bag: Path, storage: str, files: list[Path]) -> tuple[dict[str, Any
     return {"rosbag2_bagfile_information": info}, total, counts, duration / 1e9
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    tmp = _free_name(path.with_name(f".{path.name}.tmp"))
-    try:
-        with tmp.open("x", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-
-
 def _readable(bag: Path) -> str | None:
     """None if the bag opens with its metadata.yaml, else why not."""
     try:
@@ -283,7 +267,7 @@ def reindex_bag(path: str | Path, storage: str | None = None, force: bool = Fals
     if meta.exists() or meta.is_symlink():
         backup = _free_name(bag / "metadata.yaml.bak")
         shutil.copy2(meta, backup, follow_symlinks=False)
-    _write_atomically(meta, stream.getvalue())
+    atomic_write(meta, stream.getvalue().encode())
     return Reindexed(bag, storage, total, counts, duration_s, notes, backup)
 
 
