@@ -136,7 +136,7 @@ def test_help_exits_zero(capsys):
 
 
 def test_table_validation():
-    with pytest.raises(SourceFormatError, match="do not match"):
+    with pytest.raises(SourceFormatError, match=r"shape \(1, 2\) but there are 1 names"):
         DescriptorTable(
             np.zeros((1, 2)),
             ("a",),

@@ -62,19 +62,26 @@ class DescriptorTable:
     sources: tuple[str, ...]
 
     def __post_init__(self) -> None:
-        n = self.values.shape[0]
-        if self.values.ndim != 2 or self.values.shape[1] != len(self.names):
+        """Every row has its label, id, fingers and source; every column its name and block."""
+        names = len(self.names)
+        if self.values.ndim != 2 or self.values.shape[1] != names:
             raise SourceFormatError(
-                f"descriptor table: values {self.values.shape} do not match {len(self.names)} names"
+                f"values is {_describe(self.values)} but there are {names} names; "
+                f"expected a matrix (trials, {names}), one column per name"
             )
-        if len(self.blocks) != len(self.names):
-            raise SourceFormatError("descriptor table: blocks and names differ in length")
+        n = self.values.shape[0]
+        for field in ("trial_ids", "missing_fraction"):
+            arr = getattr(self, field)
+            if arr.shape != (n,):
+                raise SourceFormatError(
+                    f"{field} is {_describe(arr)}; expected one entry per trial ({n})")
         for field in ("labels", "fingers", "sources"):
             if len(getattr(self, field)) != n:
-                raise SourceFormatError(f"descriptor table: {field} must have {n} entries")
-        for field in ("trial_ids", "missing_fraction"):
-            if getattr(self, field).shape != (n,):
-                raise SourceFormatError(f"descriptor table: {field} must have shape ({n},)")
+                raise SourceFormatError(f"{field} has {len(getattr(self, field))} entries; "
+                                        f"expected one per trial ({n})")
+        if len(self.blocks) != names:
+            raise SourceFormatError(
+                f"blocks has {len(self.blocks)} entries; expected one per name ({names})")
 
     def __len__(self) -> int:
         return int(self.values.shape[0])
@@ -174,44 +181,22 @@ class DescriptorTable:
                 raise SourceFormatError(f"{path}: {key} is {_describe(arr)}; expected {what}")
             return arr
 
-        names = strs("names")
         values = numbers("values", "fiu", "numbers")
-        if values.ndim != 2 or values.shape[1] != len(names):
-            raise SourceFormatError(
-                f"{path}: values is {_describe(values)} but there are {len(names)} names; "
-                f"expected a matrix (trials, {len(names)}), one column per name"
-            )
-        n = values.shape[0]
         out = np.asarray(values, dtype=np.float64)
         bad = int(np.count_nonzero(~np.isfinite(out)))
         if bad:
             raise SourceFormatError(f"{path}: values holds {bad} NaN or infinite entries")
-        trial_ids = numbers("trial_ids", "iu", "integers")
-        missing_fraction = numbers("missing_fraction", "fiu", "numbers")
-        rows = {"labels": strs("labels"), "fingers": strs("fingers"), "sources": strs("sources")}
-        for key, arr in (("trial_ids", trial_ids), ("missing_fraction", missing_fraction)):
-            if arr.shape != (n,):
-                raise SourceFormatError(
-                    f"{path}: {key} is {_describe(arr)}; expected one entry per trial ({n})")
-        for key, items in rows.items():
-            if len(items) != n:
-                raise SourceFormatError(
-                    f"{path}: {key} has {len(items)} entries; expected one per trial ({n})")
-        blocks = strs("blocks")
-        if len(blocks) != len(names):
-            raise SourceFormatError(
-                f"{path}: blocks has {len(blocks)} entries; expected one per name ({len(names)})")
-        return cls(
-            values=out,
-            names=names,
-            blocks=blocks,
-            labels=rows["labels"],
-            trial_ids=np.asarray(trial_ids, dtype=np.int64),
-            fingers=rows["fingers"],
-            missing_fraction=np.asarray(missing_fraction, dtype=np.float64),
-            sources=rows["sources"],
-        )
-
+        names, blocks = strs("names"), strs("blocks")
+        labels, fingers, sources = strs("labels"), strs("fingers"), strs("sources")
+        trial_ids = np.asarray(numbers("trial_ids", "iu", "integers"), dtype=np.int64)
+        missing_fraction = np.asarray(numbers("missing_fraction", "fiu", "numbers"),
+                                      dtype=np.float64)
+        try:
+            return cls(values=out, names=names, blocks=blocks, labels=labels,
+                       trial_ids=trial_ids, fingers=fingers, missing_fraction=missing_fraction,
+                       sources=sources)
+        except SourceFormatError as exc:
+            raise SourceFormatError(f"{path}: {exc}") from None
 
 def _describe(arr: npt.NDArray[np.generic]) -> str:
     """How a message shows an array: its dtype and shape."""
