@@ -24,23 +24,24 @@ def stamp_to_ns(stamp: Any) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.float64]]:
-    """(header stamp in ns, frame (5, 44) float64) from a BiotacAll message.
+def frame_from_biotac_all(msg: Any) -> tuple[int, npt.NDArray[np.int16]]:
+    """(header stamp in ns, frame (5, 44) int16, as the sensor gives it) from a BiotacAll.
 
-    The layout checks are tactile_common's (one reader of the message for the whole
-    project); a wrong finger, PAC or electrode count raises SourceFormatError.
+    The assembler makes the one float64 copy it keeps. The layout checks are
+    tactile_common's (one reader of the message for the whole project); a wrong finger,
+    PAC or electrode count raises SourceFormatError.
     """
     try:
         frame = biotac_all_to_frame(msg)
     except MessageLayoutError as exc:
         raise SourceFormatError(f"BiotacAll: {exc}") from None
-    return stamp_to_ns(msg.header.stamp), frame.astype(np.float64)
+    return stamp_to_ns(msg.header.stamp), frame
 
 
 def frame_from_biotac_all_cdr(
     data: bytes, deserialize: Callable[[bytes], Any]
-) -> tuple[int, npt.NDArray[np.float64]]:
-    """(header stamp in ns, frame (5, 44) float64) from a BiotacAll's CDR bytes.
+) -> tuple[int, npt.NDArray[np.int16]]:
+    """(header stamp in ns, frame (5, 44) int16) from a BiotacAll's CDR bytes.
 
     The bytes are read directly when they have the plain layout (the live stream's and a
     bag's frames, hundreds a second); anything else is deserialised by ``deserialize`` and
@@ -49,7 +50,7 @@ def frame_from_biotac_all_cdr(
     fast = biotac_all_from_cdr(data)
     if fast is None:
         return frame_from_biotac_all(deserialize(data))
-    return fast[0], fast[1].astype(np.float64)
+    return fast
 
 
 def event_from_exploration_trial(msg: Any) -> StampedTrialEvent:
