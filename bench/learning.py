@@ -1,4 +1,4 @@
-"""Learner benchmarks: online updates, the paper's transfer step, prior training.
+"""Learner benchmarks: the shared data and stream, the paper's transfer step, prior training.
 
 Every contender runs on the same standardised simulated descriptors (bench.data) and
 the same sample stream, and contenders are interleaved repetition by repetition so a
@@ -10,7 +10,6 @@ busy machine slows them alike.
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import partial
@@ -21,7 +20,7 @@ from numpy.typing import NDArray
 from transfer_learner.kernels import median_heuristic_gamma
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.lssvm import DEFAULT_CS, DEFAULT_GAMMA_FACTORS, LSSVMGridSearch
-from transfer_learner.online import HybridLearner, KernelPA
+from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
@@ -29,7 +28,6 @@ from bench.common import interleaved, profile, quantiles, ratio, time_calls
 from bench.data import BenchData
 
 PAPER_TRANSFER_MS = 360.0
-GOAL_UPDATE_SPEEDUP = 50.0
 GOAL_TRANSFER_MS = 5.0
 
 
@@ -67,104 +65,10 @@ def prepare(data: BenchData, seed: int = 0) -> Prepared:
                     stream.astype(np.int64), classes)
 
 
-def _sgd() -> Any:
+def make_sgd() -> Any:
     from sklearn.linear_model import SGDClassifier
 
     return SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0)
-
-
-# -- online updates ---------------------------------------------------------------------
-def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
-    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
-
-    Each repetition replays the stream from scratch; the first sample of every class
-    (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
-    following updates (t = 2..10, known classes) is timed on its own.
-    """
-    M = len(p.classes)
-    labels = [str(v) for v in p.data.new.y_train]
-    first, rest = p.stream[:M], p.stream[M:]
-    kernel = p.bank.groups[0].kernel
-    all_classes = np.asarray(p.classes)
-
-    def _run(name: str, make: Callable[[], Any], step: Callable[[Any, int], None],
-             init: Callable[[Any], None] | None = None) -> Callable[[], float]:
-        def once() -> float:
-            learner = make()
-            for i in first:
-                step(learner, int(i))
-            if init is not None:
-                init(learner)
-            times = np.empty(rest.shape[0])
-            for j, i in enumerate(rest):
-                t0 = time.perf_counter()
-                step(learner, int(i))
-                times[j] = time.perf_counter() - t0
-            per_rep.setdefault(name, []).extend(times.tolist())
-            return float(np.median(times))
-        return once
-
-    per_rep: dict[str, list[float]] = {}
-
-    def hybrid_step(h: HybridLearner, i: int) -> None:
-        h.learn_one(p.Zn[i], labels[i])
-
-    def pa_step(pa: KernelPA, i: int) -> None:
-        pa.learn_one(p.Zn[i], labels[i])
-
-    def sgd_step(clf: Any, i: int) -> None:
-        clf.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=all_classes)
-
-    def make_hybrid() -> HybridLearner:
-        return HybridLearner(p.bank)
-
-    def make_pa() -> KernelPA:
-        return KernelPA(kernel, p.Zn.shape[1])
-
-    runs = {
-        "hybrid": _run("hybrid", make_hybrid, hybrid_step, lambda h: h.lambdas()),
-        "no_transfer_pa": _run("no_transfer_pa", make_pa, pa_step),
-        "sklearn_sgd_partial_fit": _run("sklearn_sgd_partial_fit", _sgd, sgd_step),
-    }
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for run in runs.values():  # warm-up: imports, first-call caches
-            run()
-        per_rep.clear()
-        medians = interleaved(runs, repeats)
-    pooled = per_rep
-    out: dict[str, Any] = {"updates_per_repeat": int(rest.shape[0]), "repeats": repeats,
-                           "classes": M, "descriptor_dim": int(p.Zn.shape[1])}
-    for name in runs:
-        out[name] = {"median_of_repeat_medians_us": 1e6 * float(np.median(medians[name])),
-                     "pooled_us": {k: 1e6 * v if k != "n" else v
-                                   for k, v in quantiles(pooled[name]).items()}}
-    sgd = out["sklearn_sgd_partial_fit"]["median_of_repeat_medians_us"]
-    for name in ("hybrid", "no_transfer_pa"):
-        out[name]["speedup_vs_sgd"] = ratio(sgd, out[name]["median_of_repeat_medians_us"])
-        out[name]["goal_met"] = out[name]["speedup_vs_sgd"] >= GOAL_UPDATE_SPEEDUP
-    out["accuracy_after_t10"] = _final_accuracy(p)
-    return out
-
-
-def _final_accuracy(p: Prepared) -> dict[str, float]:
-    """Test accuracy after the whole stream: the contenders learn, not just run."""
-    labels = [str(v) for v in p.data.new.y_train]
-    truth = p.data.new.y_test
-    h = HybridLearner(p.bank)
-    pa = KernelPA(p.bank.groups[0].kernel, p.Zn.shape[1])
-    sgd = _sgd()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for i in p.stream:
-            h.learn_one(p.Zn[i], labels[i])
-            pa.learn_one(p.Zn[i], labels[i])
-            sgd.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=np.asarray(p.classes))
-    return {
-        "hybrid": float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)),
-        "no_transfer_pa": float(np.mean(np.asarray(pa.predict(p.Zn_test)) == truth)),
-        "sklearn_sgd_partial_fit": float(np.mean(sgd.predict(p.Zn_test) == truth)),
-    }
 
 
 # -- the paper's transfer step ------------------------------------------------------------
@@ -387,50 +291,4 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
         out[name]["accuracy_minus_sklearn"] = out[name]["test_accuracy"] - peer["test_accuracy"]
         out[name]["goal_met"] = (out[name]["speedup_vs_sklearn"] > 1.0
                                  and out[name]["accuracy_minus_sklearn"] >= 0.0)
-    return out
-
-
-# -- long tasks: the refit default's cost as the task grows -----------------------------
-def _grown_stream(p: Prepared, n: int, rng: np.random.Generator) -> tuple[NDArray[np.float64],
-                                                                         list[str]]:
-    """n task samples: the new training samples cycled with small jitter (timing only)."""
-    idx = np.resize(p.stream, n)
-    labels = [str(p.data.new.y_train[i]) for i in idx]
-    return p.Zn[idx] + 0.05 * rng.standard_normal((n, p.Zn.shape[1])), labels
-
-
-def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[str, Any]:
-    """Per-sample cost of predict-then-learn (what add_sample does) once the task holds n.
-
-    Contenders: the façade's hybrid (refit mode, refit_max_samples 300), the same without
-    the cap (a refit at every sample), and the paper's PA-step hybrid. Each learner first
-    holds n samples and learns one more (untimed), then learns the next ``window``
-    samples, each timed: the mean is the amortised cost, the max the worst request.
-    """
-    rng = np.random.default_rng(0)
-    capped = LearnerConfig().hybrid
-    configs = {"refit_capped": capped, "refit_every_sample": replace(capped,
-                                                                     refit_max_samples=None),
-               "pa_steps": replace(capped, refit_each_sample=False)}
-    out: dict[str, Any] = {"sizes": list(sizes), "cap": capped.refit_max_samples,
-                           "growth": capped.refit_growth, "results": {}}
-    for n in sizes:
-        window = max(10, int(np.ceil(n * capped.refit_growth)) + 1)
-        X, labels = _grown_stream(p, n + 1 + window, rng)
-        row: dict[str, Any] = {}
-        for name, cfg in configs.items():
-            h = HybridLearner(p.bank, cfg)
-            h.partial_fit(X[:n], labels[:n])
-            # One untimed step first: a refit is lazy, so sample i's refit runs in call i + 1.
-            h.learn_one(X[n], labels[n], return_prediction=True)
-            w = window if name != "refit_every_sample" or n <= 300 else 3
-            times = []
-            for i in range(n + 1, n + 1 + w):
-                t0 = time.perf_counter()
-                h.learn_one(X[i], labels[i], return_prediction=True)
-                times.append(time.perf_counter() - t0)
-            row[name] = {"samples_timed": w, "mean_ms": 1e3 * float(np.mean(times)),
-                         "median_ms": 1e3 * float(np.median(times)),
-                         "max_ms": 1e3 * float(np.max(times))}
-        out["results"][str(n)] = row
     return out

@@ -48,6 +48,7 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any
         data,
         learning,
         load,
+        online,
         prior_scale,
         ros_bench,
     )
@@ -88,9 +89,9 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any
         "simulator_core": lambda: bench_simulator_core.run(2 if quick else 5,
                                                            1000 if quick else 5000),
         "features_core": lambda: bench_features_core.run(50 if quick else 300),
-        "online_update": lambda: learning.online_updates(prepared(), 3 if quick else 15),
+        "online_update": lambda: online.online_updates(prepared(), 3 if quick else 15),
         "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
-        "task_growth": lambda: learning.task_growth(prepared(), (100, 300) if quick
+        "task_growth": lambda: online.task_growth(prepared(), (100, 300) if quick
                                                     else (100, 300, 1000)),
         "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
         "prior_scale": scale,

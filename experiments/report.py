@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from experiments.records import table
+
 T_SHOWN: tuple[int, ...] = (1, 2, 3, 5, 10)
 CURVE_RUNS: tuple[str, ...] = ("fig3a", "fig3b", "fig3c", "real", "real-5priors",
                                "real-negative")
@@ -28,18 +30,14 @@ def curve_table(result: dict[str, Any]) -> str:
     """Methods x selected t, mean ± std."""
     t = list(result["t"])
     idx = [t.index(v) for v in T_SHOWN if v in t]
-    head = "| method | " + " | ".join(f"t = {t[i]}" for i in idx) + " |"
-    sep = "|---|" + "---|" * len(idx)
-    rows = [head, sep]
     blocks = [("**hybrid (default)**", result["hybrid"]),
               ("**no transfer (PA)**", result["no_transfer"]),
               ("hybrid minus no transfer (paired)", result["hybrid_minus_no_transfer"])]
     if "hybrid_minus_batch_lssvm" in result:
         blocks.append(("hybrid minus batch_lssvm (paired)", result["hybrid_minus_batch_lssvm"]))
     blocks += list(result.get("variants", {}).items())
-    for name, block in blocks:
-        rows.append(f"| {name} | " + " | ".join(_cell(block, i) for i in idx) + " |")
-    return "\n".join(rows)
+    return table([{"method": name, **{f"t = {t[i]}": _cell(block, i) for i in idx}}
+                  for name, block in blocks])
 
 
 def goals_list(result: dict[str, Any]) -> str:
@@ -52,12 +50,9 @@ def goals_list(result: dict[str, Any]) -> str:
 
 def tuning_table(rows: list[dict[str, Any]]) -> str:
     """One tuning run: candidate, t = 1, 5, 10, mean over t, worst difference to PA."""
-    out = ["| candidate | t = 1 | t = 5 | t = 10 | mean over t | worst vs PA |",
-           "|---|---|---|---|---|---|"]
-    for r in rows:
-        out.append(f"| {r['method']} | {r['t1']:.3f} | {r['t5']:.3f} | {r['t10']:.3f} | "
-                   f"{r['mean']:.3f} | {r['worst_vs_pa']:+.3f} |")
-    return "\n".join(out)
+    return table([{"candidate": r["method"], "t = 1": f"{r['t1']:.3f}", "t = 5": f"{r['t5']:.3f}",
+                   "t = 10": f"{r['t10']:.3f}", "mean over t": f"{r['mean']:.3f}",
+                   "worst vs PA": f"{r['worst_vs_pa']:+.3f}"} for r in rows])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
