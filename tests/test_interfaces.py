@@ -61,3 +61,24 @@ def test_descriptor_and_recognition_fields():
     assert {"header", "trial_id", "phase", "object_name", "sliding_fingers",
             "holding_fingers"} <= set(e)
     assert ExplorationTrial.PHASE_START != ExplorationTrial.PHASE_END
+
+
+def test_actions_have_the_documented_goal_feedback_and_result():
+    from tactile_interfaces.action import ExploreObject, FitPriors, RecognizeObject
+
+    assert _fields(ExploreObject.Goal) == {
+        "object_name": "string", "n_trials": "uint32", "publish_label": "boolean"}
+    assert ExploreObject.Goal().n_trials == 1
+    assert set(_fields(ExploreObject.Feedback)) == {"trial_id", "trials_done", "trials_total"}
+    assert {"success", "message", "trial_ids"} <= set(_fields(ExploreObject.Result))
+    goal = _fields(RecognizeObject.Goal)
+    assert {"object_name", "n_trials", "label"} <= set(goal)
+    assert RecognizeObject.Goal().n_trials == 1
+    assert {"trial_id", "trials_done", "trials_total"} <= set(_fields(RecognizeObject.Feedback))
+    assert {"success", "message", "label", "confidence", "unknown", "classes", "scores",
+            "trial_ids"} <= set(_fields(RecognizeObject.Result))
+    assert set(_fields(FitPriors.Feedback)) == {"candidates_done", "candidates_total"}
+    import tactile_interfaces.srv as srv
+
+    assert _fields(FitPriors.Goal) == _fields(srv.TrainPriors.Request)
+    assert _fields(FitPriors.Result) == _fields(srv.TrainPriors.Response)

@@ -4,6 +4,7 @@ project(tactile_interfaces)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Biotac.msg"
@@ -19,7 +20,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/ResetTask.srv"
   "srv/SaveModels.srv"
   "srv/TrainPriors.srv"
-  DEPENDENCIES std_msgs
+  "action/ExploreObject.action"
+  "action/FitPriors.action"
+  "action/RecognizeObject.action"
+  DEPENDENCIES std_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>tactile_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages and services of the tactile transfer-learning stack: BioTac frames in the Shadow Robot layout, exploration trials, texture descriptors and recognitions, and the learner's and simulator's services.</description>
+  <description>Messages and services of the tactile transfer-learning stack: BioTac frames in the Shadow Robot layout, exploration trials, texture descriptors and recognitions, the learner's and simulator's services, and the actions for long work (explore, recognise, fit priors).</description>
   <maintainer email="maintainers@tactile-transfer.example.org">Tactile transfer maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>std_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 
