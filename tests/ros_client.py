@@ -70,3 +70,15 @@ class RosClient(SyncClient):
         """Block until ``count`` nodes subscribe ``topic`` (so nothing published is lost)."""
         self.spin_until(lambda: self.node.count_subscribers(topic) >= count, timeout_s,
                         f"{count} subscriber(s) of {topic}")
+
+    def goal(self, action_type: Any, name: str, timeout_s: float = 30.0,
+             **fields: Any) -> tuple[Any, list[Any]]:
+        """Send one goal (waiting for the server), return (goal handle, feedback list)."""
+        fresh = name not in self._actions
+        client = self.action_client(action_type, name)
+        self.wait_for_action_server(client, timeout_s)
+        if fresh:
+            self.spin_for(0.5, 0.02)  # as for a service: let discovery settle first
+        feedback: list[Any] = []
+        handle = self.send_goal(client, action_type.Goal(**fields), timeout_s, feedback.append)
+        return handle, feedback

@@ -2,8 +2,11 @@
 
 Publishes ``/<hand>/tactile`` (BiotacAll, 100 Hz of simulated time, sensor-data QoS, frame
 ``<hand>_distal``), ``/joint_states`` and ``/exploration/trial`` from the library's
-ExplorationScheduler, and serves ``~/explore``. With ``time_scale`` ≠ 1 it runs faster
-(or slower) than real time and publishes ``/clock`` for ``use_sim_time`` consumers at
+ExplorationScheduler, serves ``~/explore`` and the ``~/explore_object`` action
+(:mod:`biotac_driver_sim.explore_action`; it spins on a multi-threaded executor, since an
+action goal waits for the frame timer's end events). With ``time_scale`` ≠ 1 it runs faster
+(or slower) than real time and publishes ``/clock`` (the rule is
+``tactile_common.sim_time.publishes_clock``) for ``use_sim_time`` consumers at
 ``clock_rate_hz`` per wall second (40 by default, as rosbag2's player does with
 ``--clock``), not once per frame: every sim-time node handles each /clock message. The
 node's timers run on the steady clock (it is the clock source, sim time would be circular),
@@ -21,6 +24,7 @@ import rclpy.time
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock as RclpyClock
 from rclpy.clock import ClockType
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -28,9 +32,12 @@ from tactile_common.layout import FRAME_RATE_HZ, joint_names
 from tactile_common.messages import biotac_all_to_cdr
 from tactile_common.node import declare_parameters, described, float_range, int_range, run_node
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
+from tactile_common.sim_time import publishes_clock
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import SimulatorError
+from biotac_driver_sim.explore_action import ExploreObjectServer
+from biotac_driver_sim.goals import MAX_ACTIVE_GOALS, ExploreGoals
 from biotac_driver_sim.objects import load_library
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial
@@ -62,6 +69,7 @@ class BiotacSimNode(Node):
         self._frame_id = f"{prefix}_distal"
         self._joint_names = list(joint_names(prefix))
         self._scale = p["time_scale"]
+        self._goals = ExploreGoals(self._scheduler, self._scale)
         self._tactile_pub = self.create_publisher(
             BiotacAll, f"/{prefix}/tactile", SENSOR_STREAM_QOS)
         self._joint_pub = self.create_publisher(JointState, "/joint_states", SENSOR_STREAM_QOS)
@@ -69,11 +77,12 @@ class BiotacSimNode(Node):
             ExplorationTrial, "/exploration/trial",
             EVENT_QOS)
         self._clock_pub = (self.create_publisher(Clock, "/clock", 10)
-                           if self._scale != 1.0 else None)
+                           if publishes_clock(self._scale) else None)
         # One /clock per frame when the rate asks for at least that many (the old behaviour).
         self._clock_every_frame = p["clock_rate_hz"] >= FRAME_RATE_HZ * self._scale
         self._last_stamp: Time | None = None
         self.create_service(Explore, "~/explore", self._explore)
+        self._explore_object = ExploreObjectServer(self, self._goals)
         self._t0_wall = time.monotonic()
         self._epoch_ns = time.time_ns()
         self._published = 0
@@ -123,7 +132,7 @@ class BiotacSimNode(Node):
 
     def _explore(self, req: Explore.Request, res: Explore.Response) -> Explore.Response:
         try:
-            answer = self._scheduler.submit(
+            answer = self._goals.submit(
                 req.object_name, int(req.n_trials), bool(req.publish_label), req.request_id)
         except SimulatorError as exc:  # unknown object, bad count, full queue, reused id
             res.success = False
@@ -135,17 +144,17 @@ class BiotacSimNode(Node):
         if answer.repeat:
             res.message = (f"repeat of request_id {req.request_id!r}: its {len(ids)} trial(s) "
                            f"of {req.object_name} were already queued, nothing queued again; "
-                           f"{self._scheduler.pending_trials} pending")
+                           f"{self._goals.pending_trials} pending")
         else:
             res.message = (f"queued {len(ids)} trial(s) of {req.object_name}; "
-                           f"{self._scheduler.pending_trials} pending")
+                           f"{self._goals.pending_trials} pending")
         return res
 
     def _on_timer(self) -> None:
         now = time.monotonic()
         due = int((now - self._t0_wall) * FRAME_RATE_HZ * self._scale)
         for _ in range(min(MAX_BURST, due - self._published)):
-            self._publish(self._scheduler.tick())
+            self._publish(self._goals.tick())
             self._published += 1
         # /clock rides on the frame timer (one wake-up less per message), at most one per
         # wake and on average clock_rate_hz (the due time advances by whole periods).
@@ -187,4 +196,6 @@ class BiotacSimNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    run_node(BiotacSimNode, "biotac_sim_node: cannot start: ", (SimulatorError,), args=args)
+    # One thread per explore_object goal that may wait, plus the timer's and a spare.
+    run_node(BiotacSimNode, "biotac_sim_node: cannot start: ", (SimulatorError,), args=args,
+             executor=lambda: MultiThreadedExecutor(num_threads=MAX_ACTIVE_GOALS + 2))

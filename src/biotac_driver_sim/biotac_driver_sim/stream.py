@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict, deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import Final, Literal
 
@@ -211,6 +211,23 @@ class ExplorationScheduler:
         dropped = len(self._queue)
         self._queue.clear()
         return dropped
+
+    def cancel(self, trial_ids: Iterable[int]) -> tuple[int, ...]:
+        """Drop the queued trials among ``trial_ids`` (a trial already running goes on to its
+        end); returns the ids dropped, in queue order. Other requests' trials keep their
+        place."""
+        wanted = set(trial_ids)
+        dropped = tuple(job.trial_id for job in self._queue if job.trial_id in wanted)
+        if dropped:
+            self._queue = deque(job for job in self._queue if job.trial_id not in wanted)
+        return dropped
+
+    @property
+    def trial_s(self) -> float:
+        """Simulated seconds one trial takes: rest, approach, slide and release."""
+        frames = (self._rest_frames + self._approach_frames + self._release_frames
+                  + self.config.n_frames)
+        return frames / FRAME_RATE_HZ
 
     # ---- streaming ---------------------------------------------------------------------
     @property

@@ -5,6 +5,8 @@ its own single-threaded executor sends a request and spins until the reply comes
 attempt's timeout passes. A late reply is dropped (``remove_pending_request``), never
 delivered to a later call. Repeating a request is the caller's decision (``attempts``):
 only an idempotent one (a read, an explore carrying a ``request_id``) may be sent again.
+Actions go the same way (``send_goal``, ``wait_result``, ``cancel_goal``): each step waits
+at most its timeout; a goal is never re-sent, since a lost acceptance may still run it.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from collections.abc import Callable
 from typing import Any
 
 import rclpy
+from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.client import Client
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -33,6 +37,7 @@ class SyncClient:
         self.executor.add_node(self.node)
         self.step_s = step_s
         self._clients: dict[str, Client] = {}
+        self._actions: dict[str, ActionClient] = {}
 
     def client(self, srv_type: Any, name: str) -> Client:
         """The node's client of service ``name`` (created once)."""
@@ -83,6 +88,48 @@ class SyncClient:
         raise TimeoutError(f"service {client.srv_name} did not answer within {timeout_s:g} s "
                            f"({attempts} attempt(s))")
 
+    def action_client(self, action_type: Any, name: str) -> ActionClient:
+        """The node's client of action ``name`` (created once)."""
+        found = self._actions.get(name)
+        if found is None:
+            found = self._actions[name] = ActionClient(self.node, action_type, name)
+        return found
+
+    def wait_for_action_server(self, client: ActionClient, timeout_s: float) -> None:
+        """Block until the action server appears; TimeoutError after ``timeout_s``."""
+        self.spin_until(client.server_is_ready, timeout_s,
+                        f"action server {self._action_name(client)}")
+
+    def _action_name(self, client: ActionClient) -> str:
+        return next((n for n, c in self._actions.items() if c is client), "(unnamed)")
+
+    def send_goal(self, client: ActionClient, goal: Any, timeout_s: float,
+                  feedback: Callable[[Any], None] | None = None) -> ClientGoalHandle:
+        """Send ``goal`` once and wait up to ``timeout_s`` for the server to accept or reject
+        it (``handle.accepted``); ``feedback`` gets each feedback message. TimeoutError when
+        no answer came (the goal may still run: do not send it again blindly)."""
+        future = client.send_goal_async(
+            goal, feedback_callback=None if feedback is None else
+            (lambda msg: feedback(msg.feedback)))
+        self.spin_until(future.done, timeout_s,
+                        f"action server {self._action_name(client)} to accept the goal")
+        handle: ClientGoalHandle = future.result()
+        return handle
+
+    def wait_result(self, handle: ClientGoalHandle, timeout_s: float) -> tuple[int, Any]:
+        """(status, result) of an accepted goal, waiting up to ``timeout_s``; the status is
+        action_msgs' GoalStatus (STATUS_SUCCEEDED, _CANCELED, _ABORTED)."""
+        future = handle.get_result_async()
+        self.spin_until(future.done, timeout_s, "the goal's result")
+        response = future.result()
+        return int(response.status), response.result
+
+    def cancel_goal(self, handle: ClientGoalHandle, timeout_s: float) -> Any:
+        """Ask the server to cancel the goal; its CancelGoal response within ``timeout_s``."""
+        future = handle.cancel_goal_async()
+        self.spin_until(future.done, timeout_s, "the cancel response")
+        return future.result()
+
     def spin_until(self, condition: Callable[[], bool], timeout_s: float, what: str,
                    fail: bool = True) -> None:
         """Spin until condition() holds; on timeout raise TimeoutError (or, with
@@ -103,5 +150,7 @@ class SyncClient:
 
     def close(self) -> None:
         """Shut the executor down and destroy the node."""
+        for action in self._actions.values():
+            action.destroy()
         self.executor.shutdown()
         self.node.destroy_node()
