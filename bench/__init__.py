@@ -17,6 +17,7 @@ BLAS_THREADS_FROM_USER = os.environ.get("OPENBLAS_NUM_THREADS")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 _SRC = Path(__file__).resolve().parents[1] / "src"
-for _pkg in ("biotac_driver_sim", "texture_features", "transfer_learner"):
+for _pkg in ("tactile_common", "tactile_bags", "biotac_driver_sim", "texture_features",
+             "transfer_learner", "tactile_bringup"):
     if str(_SRC / _pkg) not in sys.path:
         sys.path.insert(0, str(_SRC / _pkg))

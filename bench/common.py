@@ -3,23 +3,22 @@
 from __future__ import annotations
 
 import cProfile
-import gc
 import importlib.metadata
 import io
 import os
 import platform
 import pstats
 import subprocess
-import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from experiments.records import pct
+
 ROOT = Path(__file__).resolve().parents[1]
 CLK_TCK = os.sysconf("SC_CLK_TCK")
-PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
 
 def quantiles(values: Sequence[float]) -> dict[str, float]:
@@ -39,9 +38,7 @@ def ratio(numerator: float, denominator: float) -> float:
     return numerator / denominator
 
 
-def interleaved(
-    runs: Mapping[str, Callable[[], float]], repeats: int
-) -> dict[str, list[float]]:
+def interleaved(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
     """Call each run ``repeats`` times, alternating between them, and collect what they return.
 
     Alternating A, B, A, B... means a contender and its peer see the same machine load;
@@ -54,26 +51,10 @@ def interleaved(
     return out
 
 
-def time_calls(fn: Callable[[], object], calls: int) -> float:
-    """Wall seconds per call of ``fn`` over ``calls`` calls (garbage collector paused)."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        return (time.perf_counter() - t0) / calls
-    finally:
-        if enabled:
-            gc.enable()
+def profile(fn: Callable[[], object], runs: int, top: int = 10) -> list[dict[str, Any]]:
+    """cProfile of ``runs`` calls of fn: the functions with the most own time, per call.
 
-
-def profile(fn: Callable[[], object], runs: int, focus: str, top: int = 12) -> dict[str, Any]:
-    """cProfile of ``runs`` calls of fn: where the time goes, per call.
-
-    ``top_tottime``: the functions with the most own time (any module);
-    ``top_cumtime``: the functions of modules whose path contains ``focus``, by
-    inclusive time. Times are inflated by the profiler; shares are what to read.
+    The profiler inflates every Python call, so the shares are what to read.
     """
     prof = cProfile.Profile()
     prof.enable()
@@ -82,20 +63,12 @@ def profile(fn: Callable[[], object], runs: int, focus: str, top: int = 12) -> d
     prof.disable()
     raw: dict[Any, Any] = pstats.Stats(prof, stream=io.StringIO()).stats  # type: ignore[attr-defined]
     total = sum(v[2] for v in raw.values())
-    rows = []
-    for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items():
-        if "/bench/" in fname:
-            continue  # the harness's own lambdas and loops
-        short = fname.split("/site-packages/")[-1].split("/src/")[-1]
-        if short.startswith("/"):
-            short = "/".join(short.split("/")[-2:])
-        rows.append({"function": f"{short}:{line}({func})", "calls": ncalls / runs,
-                     "tottime_ms": 1e3 * tottime / runs, "cumtime_ms": 1e3 * cumtime / runs,
-                     "tottime_share": ratio(tottime, total)})
-    own = [r for r in rows if focus in r["function"]]
-    return {"runs": runs, "profiled_ms_per_call": 1e3 * total / runs,
-            "top_tottime": sorted(rows, key=lambda r: -r["tottime_ms"])[:top],
-            "top_cumtime": sorted(own, key=lambda r: -r["cumtime_ms"])[:top]}
+    rows = [{"function": f"`{fname.split('/src/')[-1].split('/site-packages/')[-1]}:{line}"
+                         f"({func})`", "calls": ncalls / runs, "own µs": 1e6 * tottime / runs,
+             "incl. µs": 1e6 * cumtime / runs, "own share": pct(ratio(tottime, total))}
+            for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items()
+            if "/bench/" not in fname]  # not the harness's own lambdas and loops
+    return sorted(rows, key=lambda r: -float(r["own µs"]))[:top]
 
 
 # -- /proc ----------------------------------------------------------------------------
@@ -135,13 +108,16 @@ def _version(dist: str) -> str:
         return "not installed"
 
 
-def _git(*args: str) -> str:
-    try:
-        out = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True,
-                             timeout=10, check=False)
-    except (OSError, subprocess.TimeoutExpired):
-        return "unknown"
-    return out.stdout.strip() or "unknown"
+def git_commit() -> str:
+    """Short commit of the checkout, "+changes" when src/ or bench/ differ from it."""
+    def git(*args: str) -> str:
+        try:
+            return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True,
+                                  text=True, timeout=10, check=False).stdout.strip()
+        except (OSError, subprocess.TimeoutExpired):
+            return "unknown"
+    dirty = git("status", "--porcelain", "--", "src", "bench")
+    return git("rev-parse", "--short", "HEAD") + (" with uncommitted changes" if dirty else "")
 
 
 def environment() -> dict[str, Any]:
@@ -150,11 +126,9 @@ def environment() -> dict[str, Any]:
     import sklearn  # noqa: F401
     from threadpoolctl import threadpool_info
 
-    blas = [
-        {k: info.get(k) for k in ("internal_api", "num_threads", "version", "architecture",
-                                   "threading_layer", "prefix")}
-        for info in threadpool_info()
-    ]
+    blas = "; ".join(f"{b.get('internal_api')} {b.get('version')} ({b.get('prefix')}, "
+                     f"{b.get('num_threads')} thread(s), {b.get('architecture')})"
+                     for b in threadpool_info())
     return {
         "cpu_model": _cpu_model(),
         "logical_cpus": os.cpu_count(),
@@ -162,13 +136,9 @@ def environment() -> dict[str, Any]:
         "memory_gb": round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1),
         "kernel": platform.release(),
         "python": platform.python_version(),
-        "versions": {d: _version(d) for d in
+        "versions": {d.replace("-", "_"): _version(d) for d in
                      ("numpy", "scipy", "scikit-learn", "threadpoolctl", "rclpy")},
         "rmw_implementation": os.environ.get("RMW_IMPLEMENTATION", "default"),
         "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS", "unset"),
         "blas": blas,
-        "git_commit": _git("rev-parse", "--short", "HEAD"),
-        "git_dirty": bool(_git("status", "--porcelain", "--", "src", "bench") not in
-                          ("", "unknown")),
-        "loadavg_start": loadavg(),
     }

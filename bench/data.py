@@ -8,8 +8,8 @@ copy in results/ for quicker re-runs while developing the harness.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from pathlib import Path
+import time
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,44 +52,27 @@ def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> Tr
 
     X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
     y = np.asarray(labels, dtype=np.str_)
-    per = n_train + n_test
-    idx = np.arange(X.shape[0]) % per
-    train = idx < n_train
+    train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
     return TrainTest(X[train], y[train], X[~train], y[~train])
 
 
 def load(seed: int = 0, cache: bool = False) -> BenchData:
     """Simulated descriptors for the benchmarks, regenerated unless ``cache`` finds a copy."""
-    import time
-
     from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
 
     path = ROOT / "results" / f".bench-descriptors-{seed}.npz"
+    parts = [f.name for f in fields(TrainTest)]
     if cache and path.is_file():
-        return _read(path)
+        with np.load(path, allow_pickle=False) as z:
+            prior, new = (TrainTest(*(z[f"{s}_{f}"] for f in parts)) for s in ("prior", "new"))
+            return BenchData(prior, new, tuple(str(n) for n in z["names"]), float(z["seconds"]))
     t0 = time.perf_counter()
-    prior = _split(PRIOR_OBJECTS, PRIOR_TRAIN, PRIOR_TEST, seed)
-    new = _split(NEW_OBJECTS, NEW_TRAIN, NEW_TEST, seed + 1)
-    data = BenchData(prior, new, descriptor_names(DEFAULT_CONFIG), time.perf_counter() - t0)
+    data = BenchData(_split(PRIOR_OBJECTS, PRIOR_TRAIN, PRIOR_TEST, seed),
+                     _split(NEW_OBJECTS, NEW_TRAIN, NEW_TEST, seed + 1),
+                     descriptor_names(DEFAULT_CONFIG), time.perf_counter() - t0)
     if cache:
-        _write(path, data)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez(path, names=np.asarray(data.names), seconds=np.asarray(data.seconds_to_generate),
+                 **{f"{s}_{f}": getattr(getattr(data, s), f) for s in ("prior", "new")
+                    for f in parts})
     return data
-
-
-def _write(path: Path, data: BenchData) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    arrays = {f"{part}_{field}": getattr(getattr(data, part), field)
-              for part in ("prior", "new") for field in ("X_train", "y_train", "X_test", "y_test")}
-    np.savez(path, names=np.asarray(data.names), seconds=np.asarray(data.seconds_to_generate),
-             **arrays)
-
-
-def _read(path: Path) -> BenchData:
-    with np.load(path, allow_pickle=False) as z:
-        splits = {
-            part: TrainTest(z[f"{part}_X_train"], z[f"{part}_y_train"], z[f"{part}_X_test"],
-                            z[f"{part}_y_test"])
-            for part in ("prior", "new")
-        }
-        return BenchData(splits["prior"], splits["new"], tuple(str(n) for n in z["names"]),
-                         float(z["seconds"]))

@@ -1,6 +1,6 @@
-"""Core descriptor time per trial per finger for an 8 s trial (goal <= 1 ms).
+"""Core descriptor time per trial per finger for an 8 s trial.
 
-Run alone: ``python -m bench.bench_features_core``. Times compute_descriptor on random
+Times compute_descriptor on random
 800-frame windows in ADC counts, for the default block set and for all blocks, with 1
 and 2 sliding fingers, and divides the time per call by the number of fingers. The
 floor beside it is a textbook numpy Hjorth of PAC and the 19 electrodes (``np.var`` of
@@ -10,11 +10,11 @@ cost without interference), median batch, and mean CPU time; the goal is checked
 the CPU time (the cost of the computation, whatever else runs on the machine).
 """
 
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
+
 from __future__ import annotations
 
-import argparse
 import statistics
-import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -30,6 +30,7 @@ from texture_features.descriptors import (
 )
 
 from bench.common import profile
+from experiments.records import Record, num
 
 GOAL_MS = 1.0
 
@@ -86,35 +87,19 @@ def run(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
                 return textbook_hjorth(w) if config is None else compute_descriptor(w, config)
 
             best, median, cpu = (t / n_fingers * 1e3 for t in time_per_call(call, reps))
-            rows.append({"config": label, "fingers": n_fingers, "best_ms": best,
-                         "median_ms": median, "cpu_ms": cpu})
-    floor = {r["fingers"]: r["best_ms"] for r in rows if r["config"].startswith("textbook")}
+            rows.append({"blocks": label, "fingers": n_fingers, "CPU": cpu,
+                         "best wall batch": best, "median wall batch": median})
+    floor = {r["fingers"]: r["CPU"] for r in rows if r["blocks"].startswith("textbook")}
     for r in rows:
-        r["over_floor"] = r["best_ms"] / floor[r["fingers"]]
-    default_cpu = max(r["cpu_ms"] for r in rows if r["config"] == "default")
+        r["CPU over the floor"] = f"{num(r['CPU'] / floor[r['fingers']])}×"
+    worst = max((r for r in rows if r["blocks"] == "default"), key=lambda r: r["CPU"])
     w1 = np.rint(rng.uniform(0, 4095, size=(frames, 1, 44)))
-    return {"frames": frames, "trial_s": frames / FRAME_RATE_HZ, "reps": reps, "rows": rows,
-            "goal_ms": GOAL_MS, "goal_met": default_cpu <= GOAL_MS,
-            "profile_default_1_finger": profile(lambda: compute_descriptor(w1, DEFAULT_CONFIG),
-                                                100, "texture_features/")}
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Print the table; exit 1 when the default set misses the goal."""
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--reps", type=int, default=200)
-    parser.add_argument("--frames", type=int, default=800, help="frames per trial (8 s)")
-    args = parser.parse_args(argv)
-    res = run(args.reps, args.frames)
-    print(f"descriptor core, {args.frames} frames ({res['trial_s']:.0f} s trial)")
-    for r in res["rows"]:
-        print(f"  {r['config']:24s} {r['fingers']} finger(s): {r['best_ms']:.3f} ms per trial "
-              f"per finger (median wall {r['median_ms']:.3f}, CPU {r['cpu_ms']:.3f}; "
-              f"{r['over_floor']:.1f}x the floor)")
-    print(f"goal <= {GOAL_MS} ms CPU for the default set: "
-          f"{'met' if res['goal_met'] else 'NOT met'}")
-    return 0 if res["goal_met"] else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return {"frames": frames, "trial_s": frames / FRAME_RATE_HZ, "reps": reps, "table": rows,
+            "profile": profile(lambda: compute_descriptor(w1, DEFAULT_CONFIG), 100, 8),
+            "records": [Record(
+                "Descriptor core, 8 s trial", f"≤ {num(GOAL_MS)} ms per trial per finger",
+                f"{num(worst['CPU'])} ms CPU (best wall batch {num(worst['best wall batch'])} "
+                f"ms; {worst['fingers']} finger, default blocks)",
+                f"textbook numpy Hjorth of PAC + electrodes: {num(floor[worst['fingers']])} ms",
+                f"{num(worst['CPU'] / floor[worst['fingers']])}× the floor",
+                worst["CPU"] <= GOAL_MS).row()]}

@@ -5,14 +5,13 @@ the same sample stream, and contenders are interleaved repetition by repetition 
 busy machine slows them alike.
 """
 
-
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign, Greek)
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
-from functools import partial
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -24,8 +23,9 @@ from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, profile, quantiles, ratio, time_calls
+from bench.common import interleaved, profile, quantiles, ratio
 from bench.data import BenchData
+from experiments.records import Record, num, pct
 
 PAPER_TRANSFER_MS = 360.0
 GOAL_TRANSFER_MS = 5.0
@@ -63,6 +63,13 @@ def prepare(data: BenchData, seed: int = 0) -> Prepared:
     return Prepared(data, std, Zp, std.transform(data.prior.X_test),
                     std.transform(data.new.X_train), std.transform(data.new.X_test), bank,
                     stream.astype(np.int64), classes)
+
+
+def describe(data: BenchData) -> dict[str, Any]:
+    """The data's sizes, for the document."""
+    return {"seconds_to_generate": data.seconds_to_generate, "descriptor_dim": len(data.names),
+            **{f"{part}_{split}": int(getattr(getattr(data, part), f"X_{split}").shape[0])
+               for part in ("prior", "new") for split in ("train", "test")}}
 
 
 def make_sgd() -> Any:
@@ -118,113 +125,29 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     via_facade()
     segments.clear()
     res = interleaved({"core": core, "facade": via_facade}, repeats)
-    med = {k: 1e3 * float(np.median([s[k] for s in segments])) for k in segments[0]}
-    total = 1e3 * float(np.median(res["core"]))
-    facade_ms = 1e3 * float(np.median(res["facade"]))
+    seg = {k: 1e3 * float(np.median([s[k] for s in segments])) for k in segments[0]}
+    lib, fac = (quantiles([1e3 * v for v in res[k]]) for k in ("core", "facade"))
+    speedup = ratio(PAPER_TRANSFER_MS, lib["median"])
+    paper = f"vs the paper's {num(PAPER_TRANSFER_MS)} ms"
     return {
-        "repeats": repeats,
-        "samples": int(p.stream.shape[0]),
-        "priors": p.bank.n_priors,
-        "classes": len(p.classes),
-        "core_ms": quantiles([1e3 * v for v in res["core"]]),
-        "core_segments_median_ms": med,
-        "facade_add_sample_ms": quantiles([1e3 * v for v in res["facade"]]),
-        "paper_ms": PAPER_TRANSFER_MS,
-        "speedup_vs_paper": ratio(PAPER_TRANSFER_MS, total),
-        "facade_speedup_vs_paper": ratio(PAPER_TRANSFER_MS, facade_ms),
-        "goal_ms": GOAL_TRANSFER_MS,
-        "goal_met": total <= GOAL_TRANSFER_MS,
-        "breakdown_us": transfer_breakdown(p),
-        "lambda_iterations": lambda_iterations(p),
-        "profile": profile_transfer(p, labels, 20),
+        "repeats": repeats, "samples": int(p.stream.shape[0]), "priors": p.bank.n_priors,
+        "classes": len(p.classes), "core_ms": lib, "core_segments_median_ms": seg,
+        "facade_add_sample_ms": fac,
+        "table": [{"path": "library (HybridLearner.learn_one × 120)", "median": lib["median"],
+                   "p10": lib["p10"], "p90": lib["p90"], paper: f"{num(speedup)}×"},
+                  {"path": "library, process CPU time", "median": seg["cpu"], "p10": "",
+                   "p90": "", paper: ""},
+                  {"path": "façade (TransferLearner.add_sample × 120: standardise, predict, "
+                   "learn)", "median": fac["median"], "p10": fac["p10"], "p90": fac["p90"],
+                   paper: f"{num(ratio(PAPER_TRANSFER_MS, fac['median']))}×"}],
+        "profile": profile(lambda: _transfer_once(p, labels), 20, 12),
+        "records": [Record(
+            "Transfer step (Multi-KT, 12 classes, 10 priors, to t = 10)",
+            f"≤ {num(GOAL_TRANSFER_MS)} ms",
+            f"{num(lib['median'])} ms (library); {num(fac['median'])} ms via add_sample",
+            f"paper: {num(PAPER_TRANSFER_MS)} ms (i7-4510U)", f"{num(speedup)}× faster",
+            lib["median"] <= GOAL_TRANSFER_MS).row()],
     }
-
-
-def transfer_breakdown(p: Prepared, calls: int = 2000) -> dict[str, float]:
-    """Microseconds of the pieces of the transfer step, each timed alone (public APIs only).
-
-    One hybrid PA step = input validation + the active priors on the sample
-    (PriorBank.decision_row) + a kernel row against the stored samples + the learner's
-    own glue (scores, PA coefficients, storing), which is the remainder. Multi-KT = the
-    priors on the 12 first samples + their kernel matrix + fit_multikt (of which the λ
-    search is the part that optimize_lambda=False skips) + installing the models.
-    """
-    from transfer_learner.multikt import fit_multikt
-    from transfer_learner.validation import as_vector
-
-    M = len(p.classes)
-    labels = [str(v) for v in p.data.new.y_train]
-    kernel = p.bank.groups[0].kernel
-    x = p.Zn[int(p.stream[-1])]
-    xsq = float(x @ x)
-    X12 = p.Zn[p.stream[:M]]
-    mid = p.Zn[p.stream[: p.stream.shape[0] // 2]]
-    mid_sq = np.einsum("ij,ij->i", mid, mid)
-    h = HybridLearner(p.bank)
-    for i in p.stream[:M]:
-        h.learn_one(p.Zn[i], labels[i])
-    h.lambdas()
-    cfg = h.config.multikt
-    Y = -np.ones((M, M)) + 2.0 * np.eye(M)
-    P = p.bank.decision_function(X12)
-    omega = kernel(X12)
-    eligible = p.bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
-    no_lambda = replace(cfg, optimize_lambda=False)
-    few = max(50, calls // 20)
-    return {
-        "validate_input_us": 1e6 * time_calls(lambda: as_vector(x, "x", x.shape[0]), calls),
-        "prior_row_us": 1e6 * time_calls(lambda: p.bank.decision_row(x, xsq), calls),
-        "kernel_row_mid_stream_us": 1e6 * time_calls(
-            lambda: kernel.row(x, mid, xsq, mid_sq), calls),
-        "multikt_prior_outputs_us": 1e6 * time_calls(lambda: p.bank.decision_function(X12),
-                                                     few),
-        "multikt_kernel_matrix_us": 1e6 * time_calls(lambda: kernel(X12), few),
-        "fit_multikt_us": 1e6 * time_calls(
-            lambda: fit_multikt(omega, Y, P, h.C, cfg, eligible), few),
-        "fit_multikt_without_lambda_search_us": 1e6 * time_calls(
-            lambda: fit_multikt(omega, Y, P, h.C, no_lambda, eligible), few),
-    }
-
-
-def lambda_iterations(p: Prepared, draws: int = 10,
-                      max_iters: tuple[int, ...] = (50, 20, 10)) -> list[dict[str, float]]:
-    """Cost and effect of the λ search's iteration budget, on the same task draws.
-
-    For each ``max_iter``: fit_multikt time on the 12 first samples, the summed LOO
-    hinge loss it reaches, and the test accuracy of the hybrid learner at t = 1.
-    """
-    from transfer_learner.multikt import fit_multikt
-    from transfer_learner.online import HybridConfig
-
-    M = len(p.classes)
-    y = p.data.new.y_train
-    rng = np.random.default_rng(5)
-    firsts = [[int(rng.choice(np.flatnonzero(y == c))) for c in p.classes] for _ in range(draws)]
-    base = HybridLearner(p.bank)
-    kernel = p.bank.groups[0].kernel
-    Y = 2.0 * np.eye(M) - 1.0  # sample j is the first of class j
-    rows = []
-    for max_iter in max_iters:
-        cfg = replace(base.config.multikt, max_iter=max_iter)
-        eligible = p.bank.eligible(cfg.min_prior_auc, cfg.min_prior_z)
-        loss, acc, secs = [], [], []
-        for idx in firsts:
-            X = p.Zn[idx]
-            args = (kernel(X), Y, p.bank.decision_function(X), base.C, cfg, eligible)
-            loss.append(float(fit_multikt(*args).loo_loss.sum()))
-            secs.append(time_calls(partial(fit_multikt, *args), 30))
-            h = HybridLearner(p.bank, HybridConfig(multikt=cfg))
-            for i in idx:
-                h.learn_one(p.Zn[i], str(y[i]))
-            acc.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == p.data.new.y_test)))
-        rows.append({"max_iter": float(max_iter), "fit_multikt_ms": 1e3 * float(np.median(secs)),
-                     "loo_loss": float(np.mean(loss)), "accuracy_t1": float(np.mean(acc))})
-    return rows
-
-
-def profile_transfer(p: Prepared, labels: list[str], runs: int) -> dict[str, Any]:
-    """cProfile of ``runs`` transfer steps: the functions that take the time."""
-    return profile(lambda: _transfer_once(p, labels), runs, "transfer_learner/")
 
 
 # -- prior training ------------------------------------------------------------------------
@@ -285,10 +208,24 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
                       "selection_accuracy": float(m.best_score_)}
         out[name] = {"seconds": quantiles(values), "test_accuracy": acc, "chosen": chosen}
     peer = out["sklearn_kernelridge_gridsearchcv"]
-    for name in ("lssvm_loo", "lssvm_kfold"):
-        out[name]["speedup_vs_sklearn"] = ratio(peer["seconds"]["median"],
-                                                out[name]["seconds"]["median"])
-        out[name]["accuracy_minus_sklearn"] = out[name]["test_accuracy"] - peer["test_accuracy"]
-        out[name]["goal_met"] = (out[name]["speedup_vs_sklearn"] > 1.0
-                                 and out[name]["accuracy_minus_sklearn"] >= 0.0)
+    labels = {"lssvm_loo": "LSSVMGridSearch, exact LOO (default)",
+              "lssvm_kfold": "LSSVMGridSearch, stratified 5-fold",
+              "sklearn_kernelridge_gridsearchcv": "KernelRidge in GridSearchCV, same 5 folds"}
+    for x in (out[name] for name in labels):
+        x["speedup_vs_sklearn"] = ratio(peer["seconds"]["median"], x["seconds"]["median"])
+        x["goal_met"] = bool(x["speedup_vs_sklearn"] > 1.0
+                             and x["test_accuracy"] >= peer["test_accuracy"])
+    out["table"] = [{"contender": label, "median s": x["seconds"]["median"],
+                     "p90 s": x["seconds"]["p90"], "speed": f"{num(x['speedup_vs_sklearn'])}×",
+                     "test accuracy": pct(x["test_accuracy"]),
+                     "selection accuracy": pct(x["chosen"]["selection_accuracy"]),
+                     "γ chosen": x["chosen"]["gamma"], "C chosen": x["chosen"]["C"]}
+                    for name, label in labels.items() for x in [out[name]]]
+    a = out["lssvm_loo"]
+    out["records"] = [Record(
+        "Prior training + (γ, C) search, 10 priors × 30", "faster, ≥ accuracy",
+        f"{num(a['seconds']['median'])} s, test accuracy {pct(a['test_accuracy'])}",
+        f"KernelRidge+GridSearchCV {num(peer['seconds']['median'])} s, "
+        f"{pct(peer['test_accuracy'])}", f"{num(a['speedup_vs_sklearn'])}× faster",
+        a["goal_met"]).row()]
     return out

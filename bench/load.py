@@ -9,15 +9,16 @@ explorations requested through the service (each with a request_id, retried on a
 reply): how many of their descriptors arrive.
 """
 
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
+
 from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
 from typing import Any
 
-from bench.common import cpu_seconds, rss_mb
-from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, reliable_qos
+from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, graph, parts, reliable_qos
+from experiments.records import Record, num, pct, verdict
 
 TIME_SCALE = 4.0
 SIM: dict[str, object] = {"time_scale": TIME_SCALE, "sliding_duration_s": 1.0, "rest_s": 0.3}
@@ -32,14 +33,6 @@ CONFIGS: tuple[tuple[str, str, dict[str, object], dict[str, object]], ...] = (
 )
 
 
-def _has_items(items: list[Any]) -> Callable[[], bool]:
-    return lambda: len(items) > 0
-
-
-def _contains(items: dict[int, Any], key: int) -> Callable[[], bool]:
-    return lambda: key in items
-
-
 def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object],
                  explore: bool) -> dict[str, Any]:
     procs = {
@@ -47,19 +40,14 @@ def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, 
                                     dict(node_params)),
         "learner": g.node_proc("transfer_learner", "transfer_learner_node", dict(node_params)),
     }
-    g.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 1
-                 and g.node.count_subscribers(DESCRIPTOR_TOPIC) >= 1, 60.0, "the nodes")
+    g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 1
+                        and g.node.count_subscribers(DESCRIPTOR_TOPIC) >= 1, 60.0, "the nodes")
     params = {**SIM, **sim_extra}
     if explore:
         params |= {"explore_objects": ["rough ball", "spray", "soap", "apple"],
                    "trials_per_object": 1000}
     procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node", params)
     return procs
-
-
-def _stop_all(g: Graph, procs: dict[str, Any]) -> None:
-    for proc in procs.values():
-        g.stop(proc)
 
 
 def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
@@ -81,35 +69,39 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
                 g.node.create_subscription(Clock, "/clock", on_clock, 10)]
         procs = _start_graph(g, sim_extra, node_params, explore=True)
         try:
-            g.spin_until(_has_items(got), 60.0, "the first descriptor")
-            g.spin_for(2.0)
-            pids = {k: p.pid for k, p in procs.items()}
-            c0 = {k: cpu_seconds(p) for k, p in pids.items()}
-            n0, k0, t0 = len(got), len(clocks), time.monotonic()
-            g.spin_for(window_s)
-            wall = time.monotonic() - t0
+            g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
+            g.client.spin_for(2.0, 0.005)
+            n0, k0 = len(got), len(clocks)
+            cpu = g.cpu_window({k: p.pid for k, p in procs.items()},
+                               lambda: g.client.spin_for(window_s, 0.005))
+            wall = cpu.pop("window_s")
             sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
-            cpu = {k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}
-            window = got[n0:]
             rows.append({
                 "config": key, "label": label, "window_s": wall, "cpu_share": cpu,
                 "total_cpu_share": sum(cpu.values()),
                 "clock_hz_received": (len(clocks) - k0) / wall,
-                "sim_seconds_per_wall_second": sim_s / wall,
-                "descriptors": len(window),
-                "descriptors_with_lost_frames": sum(d.missing_fraction > 0 for d in window),
-                "rss_mb": {k: rss_mb(p) for k, p in pids.items()},
-            })
+                "sim_seconds_per_wall_second": sim_s / wall, "descriptors": len(got) - n0,
+                "descriptors_with_lost_frames": sum(d.missing_fraction > 0 for d in got[n0:])})
         finally:
             for s in subs:
                 g.node.destroy_subscription(s)
-            _stop_all(g, procs)
+            g.stop(*procs.values())
     by = {r["config"]: r for r in rows}
-    out: dict[str, Any] = {"rows": rows, "time_scale": TIME_SCALE, "goal_cpu_share": GOAL_CPU_SHARE}
-    for key in ("sim_time", "shipped"):
-        if key in by:
-            out[f"goal_met_{key}"] = by[key]["total_cpu_share"] < GOAL_CPU_SHARE
-    return out
+    records = [Record(
+        f"Graph CPU at time_scale {num(TIME_SCALE)}, {by[k]['label']}",
+        f"< {pct(GOAL_CPU_SHARE)} of one core", pct(by[k]["total_cpu_share"]),
+        f"/clock every frame: {pct(rows[-1]['total_cpu_share'])}",
+        f"{num(by[k]['total_cpu_share'] / by['shipped']['total_cpu_share'])}× as shipped",
+        by[k]["total_cpu_share"] < GOAL_CPU_SHARE).row() for k in ("sim_time", "shipped")]
+    return {"rows": rows, "window_s": rows[0]["window_s"], "goal_cpu_share": GOAL_CPU_SHARE,
+            "records": records, "table": [{
+        "configuration": r["label"], **{k: pct(r["cpu_share"][n]) for k, n in (
+            ("simulator", "simulator"), ("feature node", "feature_node"),
+            ("learner", "learner"))},
+        "total": f"**{pct(r['total_cpu_share'])}**", "/clock Hz received": r["clock_hz_received"],
+        "sim s per wall s": r["sim_seconds_per_wall_second"],
+        "descriptors (with lost frames)":
+        f"{r['descriptors']} ({r['descriptors_with_lost_frames']})"} for r in rows]}
 
 
 BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
@@ -134,68 +126,66 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
     trial_wall_s = (1.0 + 0.3 + 0.6) / TIME_SCALE
     budget_s = n_explorations * trial_wall_s + 60.0
     ids: list[int] = []
-    lost_replies = refused = 0
     try:
-        g.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2
+        g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2
                      and g.node.count_subscribers("/exploration/trial") >= 2, 60.0,
                      "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             res, _ = g.explore("spray", 1, False)
             try:
-                g.spin_until(_contains(got, int(res.trial_ids[0])), 15.0, "a warm-up descriptor")
+                first = int(res.trial_ids[0])
+                g.client.spin_until(lambda first=first: first in got, 15.0,
+                                    "a warm-up descriptor")
                 break
             except TimeoutError:
                 continue
         got.clear()
         procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")
-        pids = {k: p.pid for k, p in procs.items()}
-        c0 = {k: cpu_seconds(p) for k, p in pids.items()}
-        t0 = time.monotonic()
-        deadline = t0 + budget_s
-        while len(ids) + refused < n_explorations and time.monotonic() < deadline:
-            if sum(i not in got for i in ids) >= in_flight:
-                g.executor.spin_once(timeout_sec=0.02)
-                continue
-            res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
-            lost_replies += lost
-            if res.success:
-                ids += list(res.trial_ids)
-            else:
-                refused += 1
-        g.spin_until(lambda: all(i in got for i in ids), max(1.0, deadline - time.monotonic()),
-                     "the descriptors", fail=False)
-        wall = time.monotonic() - t0
-        cpu = {k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}
+        counts = {"lost": 0, "refused": 0}
+
+        def explore_all() -> None:
+            deadline = time.monotonic() + budget_s
+            while len(ids) + counts["refused"] < n_explorations and time.monotonic() < deadline:
+                if sum(i not in got for i in ids) >= in_flight:
+                    g.client.executor.spin_once(timeout_sec=0.02)
+                    continue
+                res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
+                counts["lost"] += lost
+                if res.success:
+                    ids.extend(res.trial_ids)
+                else:
+                    counts["refused"] += 1
+            g.client.spin_until(lambda: all(i in got for i in ids),
+                                max(1.0, deadline - time.monotonic()), "the descriptors",
+                                fail=False)
+
+        cpu = g.cpu_window({k: p.pid for k, p in procs.items()}, explore_all)
         status = g.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
     finally:
         g.node.destroy_subscription(sub)
-        _stop_all(g, procs)
+        g.stop(*procs.values())
     received = [i for i in ids if i in got]
     return {
         "explorations_requested": n_explorations, "explorations_queued": len(ids),
         "descriptors_received": len(received), "lost_trials": n_explorations - len(received),
         "descriptors_with_lost_frames": sum(got[i].missing_fraction > 0 for i in received),
-        "replies_lost_and_retried": lost_replies, "refused": refused,
-        "learner_prior_samples": int(status.n_prior_samples), "wall_s": wall,
-        "cpu_share": cpu, "goal_met": len(received) == n_explorations,
-    }
+        "replies_lost_and_retried": counts["lost"], "refused": counts["refused"],
+        "learner_prior_samples": int(status.n_prior_samples), "wall_s": cpu.pop("window_s"),
+        "cpu_share": cpu, "cpu": ", ".join(f"{k.replace('_', ' ')} {pct(v)}"
+                                           for k, v in cpu.items()),
+        "verdict": verdict(len(received) == n_explorations),
+        "records": [Record("Trials lost on a busy machine (recorder + a core spinning)", "0",
+                           f"{n_explorations - len(received)} of {n_explorations}",
+                           f"{counts['lost']} replies lost and retried", "–",
+                           len(received) == n_explorations).row()]}
 
 
 def run(domain: int, quick: bool = False) -> dict[str, Any]:
     """Both measurements on one private domain."""
-    from bench.ros_bench import graph
-
-    out: dict[str, Any] = {"domain_id": domain}
+    out: dict[str, Any] = {"domain_id": domain, "time_scale": TIME_SCALE}
     with graph(domain) as g:
-        parts: list[tuple[str, Callable[[], dict[str, Any]]]] = [
-            ("sim_time", lambda: sim_time_cpu(g, 5.0 if quick else 20.0)),
-            ("busy", lambda: busy_graph(g, 20 if quick else 100))]
-        for name, fn in parts:
-            t = time.monotonic()
-            try:
-                out[name] = fn()
-            except (RuntimeError, TimeoutError, OSError) as exc:
-                out[name] = {"error": f"{type(exc).__name__}: {exc}"}
-            out[name]["seconds"] = time.monotonic() - t
+        parts(out, g, {"sim_time": lambda g: sim_time_cpu(g, 5.0 if quick else 20.0),
+                       "busy": lambda g: busy_graph(g, 20 if quick else 100)})
+    out["records"] = [r for k in ("sim_time", "busy") for r in out[k].pop("records", [])]
     return out

@@ -13,7 +13,7 @@ as for trained priors. The bank of K priors is the 10 real ones plus the first
 K - 10 synthetic ones.
 """
 
-
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign, minus)
 
 from __future__ import annotations
 
@@ -33,6 +33,7 @@ from transfer_learner.priors import PriorBank
 
 from bench.common import quantiles, ratio, rss_mb
 from bench.learning import Prepared
+from experiments.records import Record, num, pct
 
 SIZES: tuple[int, ...] = (10, 100, 1_000, 10_000, 100_000)
 GOAL_SECONDS_100K = 1.0
@@ -205,19 +206,38 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
             exhaustive_ok = row["select_exhaustive_s"]["median"] < EXHAUSTIVE_BUDGET_S
         rows.append(row)
     last = rows[-1]
+    gaps = [r["accuracy_top50_minus_exhaustive"] for r in rows
+            if "accuracy_top50_minus_exhaustive" in r]
+    met = (last["priors"] >= 100_000 and last["select_top50_s"]["median"] < GOAL_SECONDS_100K
+           and min(gaps, default=0.0) >= 0.0)
+    ms = {k: 1e3 * r[k]["median"] for r in [last]
+          for k in ("select_top50_s", "evaluate_all_priors_floor_s")}
     out = {
         "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "
                "priors + random label problems (1-3 prior objects vs rest, 0-30% labels "
                "flipped), one eigendecomposition for all",
-        "synthesis_s": synth_s,
-        "rss_mb_before": rss0,
-        "rss_mb_with_100k_bank": rss_big,
-        "task_draws": task_draws,
-        "timing_repeats": timing_repeats,
-        "rows": rows,
-        "goal_s": GOAL_SECONDS_100K,
-        "goal_met": last["priors"] >= 100_000
-        and last["select_top50_s"]["median"] < GOAL_SECONDS_100K
-        and all(r.get("accuracy_top50_minus_exhaustive", 0.0) >= 0.0 for r in rows),
+        "synthesis_s": synth_s, "rss_mb_before": rss0, "rss_mb_with_100k_bank": rss_big,
+        "task_draws": task_draws, "timing_repeats": timing_repeats, "rows": rows,
+        "largest_bank_mb": last["bank_mb"],
+        "table": [{"priors": f"{r['priors']:,}", "eligible": f"{r['eligible']:,}",
+                   "bank MB": r["bank_mb"],
+                   "select ms (top-50)": 1e3 * r["select_top50_s"]["median"],
+                   "floor: evaluate all ms": 1e3 * r["evaluate_all_priors_floor_s"]["median"],
+                   "over floor": f"{num(r['select_over_floor'])}×",
+                   "peak alloc MB": r["select_peak_alloc_mb"],
+                   "exhaustive ms": 1e3 * r["select_exhaustive_s"]["median"]
+                   if "select_exhaustive_s" in r else "not run",
+                   "accuracy top-50": pct(r["accuracy_t1_top50"]),
+                   "accuracy exhaustive": pct(r.get("accuracy_t1_exhaustive")),
+                   "paper's: top-50": pct(r.get("paper_accuracy_t1_top50")),
+                   "paper's: exhaustive": pct(r.get("paper_accuracy_t1_exhaustive"))}
+                  for r in rows],
+        "records": [Record(
+            f"Prior selection, {last['priors']:,} priors",
+            f"< {num(GOAL_SECONDS_100K)} s, no accuracy loss",
+            f"{num(ms['select_top50_s'])} ms; accuracy − exhaustive ≥ "
+            f"{pct(min(gaps, default=None))} at every size",
+            f"evaluating all priors once: {num(ms['evaluate_all_priors_floor_s'])} ms",
+            f"{num(last['select_over_floor'])}× the floor", met).row()],
     }
     return out, big

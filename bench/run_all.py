@@ -2,7 +2,8 @@
 
 Usage: ``python -m bench.run_all [--quick] [--only SECTION ...] [--reuse-data]``.
 ``--quick`` cuts repetitions (to check the harness, not for numbers); ``--only`` runs
-some sections and keeps the others from the previous results/bench.json;
+some sections and keeps the others from the previous results/bench.json (each section
+records the run it comes from, so the document can be regenerated from partial runs);
 ``--reuse-data`` keeps the simulated descriptors in results/ between runs. A section
 that fails is recorded with its error and the rest still run; the exit status is 1 then.
 """
@@ -18,7 +19,8 @@ from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from bench.common import ROOT, environment, loadavg
+from bench import data
+from bench.common import ROOT, environment, git_commit, loadavg
 
 RESULTS = ROOT / "results" / "bench.json"
 REPORT = ROOT / "docs" / "performance.md"
@@ -40,33 +42,18 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any]:
-    """Run the chosen sections in order; returns the results (errors recorded, not raised)."""
-    from bench import (
-        bench_features_core,
-        bench_simulator_core,
-        data,
-        learning,
-        load,
-        online,
-        prior_scale,
-        ros_bench,
-    )
+def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
+        ) -> dict[str, Any]:
+    """Run the chosen sections in order; each result carries its run (errors recorded)."""
+    from bench import features_core, learning, load, online, prior_scale, ros_bench, simulator_core
 
     results: dict[str, Any] = {}
-    errors: dict[str, str] = {}
     state: dict[str, Any] = {}
 
     def prepared() -> learning.Prepared:
         if "prepared" not in state:
-            d = data.load(0, cache=reuse_data)
-            results["data"] = {"seconds_to_generate": d.seconds_to_generate,
-                               "prior_train": int(d.prior.X_train.shape[0]),
-                               "prior_test": int(d.prior.X_test.shape[0]),
-                               "new_train": int(d.new.X_train.shape[0]),
-                               "new_test": int(d.new.X_test.shape[0]),
-                               "descriptor_dim": len(d.names)}
-            state["prepared"] = learning.prepare(d)
+            state["prepared"] = learning.prepare(data.load(0, cache=reuse_data))
+            results["data"] = learning.describe(state["prepared"].data)
         prep: learning.Prepared = state["prepared"]
         return prep
 
@@ -75,46 +62,36 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool) -> dict[str, Any
                                                     2 if quick else 5)
         return out
 
-    def ros() -> dict[str, Any]:
-        from bench import ros_bench
-
-        p = prepared()
-        big = state.get("big")
-        out = ros_bench.run(p, big, quick)
-        if big is not None:
-            out["in_process_memory"] = ros_bench.in_process_memory(big)
-        return out
-
     jobs: dict[str, Callable[[], dict[str, Any]]] = {
-        "simulator_core": lambda: bench_simulator_core.run(2 if quick else 5,
-                                                           1000 if quick else 5000),
-        "features_core": lambda: bench_features_core.run(50 if quick else 300),
+        "simulator_core": lambda: simulator_core.run(2 if quick else 5, 1000 if quick else 5000),
+        "features_core": lambda: features_core.run(50 if quick else 300),
         "online_update": lambda: online.online_updates(prepared(), 3 if quick else 15),
         "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
         "task_growth": lambda: online.task_growth(prepared(), (100, 300) if quick
-                                                    else (100, 300, 1000)),
+                                                  else (100, 300, 1000)),
         "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
         "prior_scale": scale,
-        "ros": ros,
+        "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
         "load": lambda: load.run(ros_bench.pick_domain(), quick),
     }
     for name in sections:
-        t0 = time.monotonic()
+        started, load0, t0 = datetime.now(UTC), loadavg(), time.monotonic()
         print(f"bench: {name} ...", flush=True)
         try:
             results[name] = jobs[name]()
         except Exception as exc:  # a failed section is reported, the others still run
-            errors[name] = f"{type(exc).__name__}: {exc}"
+            results[name] = {"error": f"{type(exc).__name__}: {exc}"}
             traceback.print_exc()
-            continue
-        results[name]["section_seconds"] = time.monotonic() - t0
+        results[name]["run"] = {"started_utc": started.isoformat(timespec="seconds"),
+                                "seconds": time.monotonic() - t0, "command": command,
+                                "commit": git_commit(), "quick": quick,
+                                "loadavg_start": load0, "loadavg_end": loadavg()}
         print(f"bench: {name} done in {time.monotonic() - t0:.1f} s", flush=True)
-    results["errors"] = errors
     return results
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run, then write both files."""
+    """Run, merge into results/bench.json (other sections kept), write docs/performance.md."""
     from bench import report
 
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
@@ -126,31 +103,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     sections = tuple(args.only) if args.only else SECTIONS
     if "ros" in sections and "prior_scale" not in sections:
         print("bench: ros without prior_scale measures the learner at 10 priors only")
-    started = datetime.now(UTC)
-    t0 = time.monotonic()
+    command = " ".join(["python -m bench.run_all",
+                        *(argv if argv is not None else sys.argv[1:])])
     env = environment()
-    results = run(sections, args.quick, args.reuse_data)
-    env["loadavg_end"] = loadavg()
-    merged: dict[str, Any] = {}
-    if args.only and RESULTS.is_file():
-        merged = json.loads(RESULTS.read_text())
-    errors = {k: v for k, v in merged.get("errors", {}).items() if k not in sections}
-    merged.update(results)
-    merged["errors"] = {**errors, **results["errors"]}
-    merged["environment"] = env
-    merged["meta"] = {"started_utc": started.isoformat(timespec="seconds"),
-                      "seconds": time.monotonic() - t0, "quick": args.quick,
-                      "sections_run": list(sections), "command": " ".join(
-                          ["python -m bench.run_all", *(argv if argv is not None
-                                                        else sys.argv[1:])])}
-    merged = _json_safe(merged)
+    merged: dict[str, Any] = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
+    merged.update(_json_safe(run(sections, args.quick, args.reuse_data, command)))
+    merged["environment"] = _json_safe(env)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
-    REPORT.write_text(report.render(merged))
-    print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)} "
-          f"in {merged['meta']['seconds']:.0f} s; load average {env['loadavg_end']}")
-    print(report.summary_text(merged))
-    return 1 if merged["errors"] else 0
+    REPORT.write_text(report.render(merged, SECTIONS))
+    print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)}")
+    print(report.summary_text(merged, SECTIONS))
+    return 1 if any("error" in merged[s] for s in sections) else 0
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
-"""Core simulator speed: trial generation as a multiple of real time, 5 fingers (goal >= 50x).
+"""Core simulator speed: trial generation as a multiple of real time, 5 fingers.
 
-Run alone: ``python -m bench.bench_simulator_core``. Generates whole trials (all five
+Generates whole trials (all five
 BioTacs, 2.2 kHz PAC, joints) for every shipped object with generate_trial and reports
 simulated seconds per CPU second (real time is the reference, 1x); also times the
 100 Hz stream (ExplorationScheduler.tick) including its trials, which bounds the node's
@@ -8,18 +8,20 @@ time_scale from the library side. Times are process CPU time, so other load on t
 machine does not count against the simulator; wall time is reported too.
 """
 
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
+
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from biotac_driver_sim.objects import shipped_library
 from biotac_driver_sim.stream import ExplorationScheduler
 from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
+
+from experiments.records import Record, num
 
 GOAL_X_REALTIME = 50.0
 
@@ -68,36 +70,18 @@ def stream_speed(n_ticks: int, seed: int) -> dict[str, float]:
 
 
 def run(rounds: int = 5, ticks: int = 5000, seed: int = 0) -> dict[str, Any]:
-    """Both measurements, with the goal verdict (median round against 50x)."""
-    gen = generation_speed(rounds, seed)
-    return {
-        "generate_trial": gen,
-        "stream_tick": stream_speed(ticks, seed),
-        "goal_x_realtime": GOAL_X_REALTIME,
-        "goal_met": gen["x_realtime_median"] >= GOAL_X_REALTIME,
-    }
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Print the benchmark; exit 0 (the goal is reported, not enforced)."""
-    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=5, help="rounds over all 22 objects")
-    parser.add_argument("--ticks", type=int, default=5000, help="stream ticks to time")
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
-    res = run(args.rounds, args.ticks, args.seed)
-    gen, st = res["generate_trial"], res["stream_tick"]
-    print(f"generate_trial, {gen['trial_s']:g} s trials, 5 fingers, "
-          f"{int(gen['trials'])} trials over 22 objects:")
-    print(f"  CPU per trial: best round {gen['cpu_ms_per_trial_best']:.2f} ms, "
-          f"median round {gen['cpu_ms_per_trial_median']:.2f} ms")
-    print(f"  speed: {gen['x_realtime_best']:.0f}x real time (best round), "
-          f"{gen['x_realtime_median']:.0f}x (median), {gen['x_realtime_wall']:.0f}x by wall clock"
-          f" — goal >= {GOAL_X_REALTIME:.0f}x: {'met' if res['goal_met'] else 'NOT met'}")
-    print(f"stream (ExplorationScheduler.tick, trials included): {st['us_per_tick']:.0f} us per "
-          f"tick = {st['x_realtime']:.0f}x real time at 100 Hz")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    """Both measurements; the goal is checked on the median round."""
+    gen, st = generation_speed(rounds, seed), stream_speed(ticks, seed)
+    x = gen["x_realtime_median"]
+    return {"generate_trial": gen, "stream_tick": st, "records": [Record(
+        "Simulator core, 5 fingers", f"≥ {num(GOAL_X_REALTIME)}× real time",
+        f"{num(x)}× real time (CPU, median round)", "real time (1×)", f"{num(x)}×",
+        x >= GOAL_X_REALTIME).row()], "table": [
+        {"What": "generate_trial (whole trial, 5 BioTacs, joints)",
+         "Simulated": f"{num(gen['trial_s'])} s trial",
+         "Cost": f"{num(gen['cpu_ms_per_trial_median'])} ms CPU (median round)",
+         "× real time": f"{num(x)}× (best round {num(gen['x_realtime_best'])}×, wall "
+                        f"{num(gen['x_realtime_wall'])}×)"},
+        {"What": "ExplorationScheduler.tick (100 Hz stream incl. trials)",
+         "Simulated": "10 ms of stream", "Cost": f"{num(st['us_per_tick'])} µs CPU",
+         "× real time": f"{num(st['x_realtime'])}×"}]}
