@@ -47,3 +47,8 @@ class ModelFileError(LearnerError):
 
 class UnusableModelError(LearnerError):
     """Training produced a model that is no better than chance or would not load back."""
+
+
+class CancelledError(LearnerError):
+    """A long job (prior training, a recognition) was cancelled by its caller; nothing of it
+    was installed."""

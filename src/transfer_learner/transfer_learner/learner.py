@@ -35,6 +35,7 @@ from transfer_learner.lssvm import (
     SELECTIONS,
     LSSVMGridSearch,
     LSSVMModel,
+    Progress,
     Selection,
     chance_accuracy,
     check_cs,
@@ -230,8 +231,12 @@ class TransferLearner:
         names: Sequence[str] | None = None,
         *,
         require_skill: bool = True,
+        progress: Progress | None = None,
     ) -> PreparedPriors:
         """Train prior models without installing them (no state change).
+
+        ``progress`` follows the (gamma, C) search (LSSVMGridSearch.fit); an exception it
+        raises (a cancel) ends the training with nothing changed.
 
         With X None the collected prior samples are used; otherwise X and labels
         replace them when the result is committed. Priors no better than chance are
@@ -292,7 +297,7 @@ class TransferLearner:
         search = LSSVMGridSearch(
             gammas=grids["gammas"], cs=grids["cs"], selection=sel,
             n_folds=KFOLD_FOLDS, random_state=KFOLD_SEED,
-        ).fit(Z, np.asarray(labs, dtype=np.str_))
+        ).fit(Z, np.asarray(labs, dtype=np.str_), progress)
         model = search.model_
         result = PriorTrainingResult(
             priors=model.classes, gamma=search.gamma_, C=search.C_,

@@ -14,7 +14,7 @@ Talbot 2004), exact and free once α is known.
 
 # ruff: noqa: RUF001, RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -33,6 +33,8 @@ from transfer_learner.validation import (
 )
 
 Selection = Literal["loo", "kfold"]
+Progress = Callable[[int, int], None]
+"""Told (candidates done, candidates in the grid) as the (γ, C) search goes."""
 SELECTIONS: tuple[Selection, ...] = ("loo", "kfold")
 
 DEFAULT_GAMMA_FACTORS: tuple[float, ...] = tuple(2.0**p for p in range(-4, 4))
@@ -292,8 +294,14 @@ def grid_scores(
     n_folds: int = 5,
     seed: int = 0,
     kernel: KernelKind = "rbf",
+    progress: Progress | None = None,
 ) -> GridScores:
-    """Score the grid by exact LOO or stratified k-fold CV; best = max accuracy, then min error."""
+    """Score the grid by exact LOO or stratified k-fold CV; best = max accuracy, then min error.
+
+    ``progress(done, total)`` is told after each scored (γ, C) candidate (by exact LOO) or
+    each γ row (k-fold scores a row's C values together); an exception it raises (a
+    cancel) ends the search.
+    """
     Y = one_vs_all_targets(y_idx, n_classes)
     n = X.shape[0]
     acc = np.zeros((gammas.shape[0], cs.shape[0]))
@@ -301,6 +309,7 @@ def grid_scores(
     if selection == "kfold":
         folds = stratified_folds(y_idx, n_folds, seed)
         fold_ids = [f for f in range(n_folds) if np.any(folds == f)]
+    total = gammas.shape[0] * cs.shape[0]
     for gi, gamma in enumerate(gammas):
         omega = _make_kernel(kernel, float(gamma))(X)
         if selection == "loo":
@@ -310,10 +319,12 @@ def grid_scores(
                 alpha, _, h = system.solve(float(C), Y, UtY)
                 if not np.isfinite(alpha).all():
                     err[gi, ci] = np.nan  # marked broken below
-                    continue
-                loo = loo_outputs(Y, alpha, h)
-                acc[gi, ci] = np.mean(np.argmax(loo, axis=1) == y_idx)
-                err[gi, ci] = np.mean((loo - Y) ** 2)
+                else:
+                    loo = loo_outputs(Y, alpha, h)
+                    acc[gi, ci] = np.mean(np.argmax(loo, axis=1) == y_idx)
+                    err[gi, ci] = np.mean((loo - Y) ** 2)
+                if progress is not None:
+                    progress(gi * cs.shape[0] + ci + 1, total)
             continue
         for f in fold_ids:
             te = folds == f
@@ -327,6 +338,8 @@ def grid_scores(
                 out = cross @ alpha + b
                 acc[gi, ci] += np.sum(np.argmax(out, axis=1) == y_idx[te])
                 err[gi, ci] += np.sum((out - Y[te]) ** 2)
+        if progress is not None:
+            progress((gi + 1) * cs.shape[0], total)
     if selection == "kfold":
         acc /= n
         err /= n
@@ -364,8 +377,14 @@ class LSSVMGridSearch(_Fitted):
         self.random_state = random_state
         self.kernel = kernel
 
-    def fit(self, X: ArrayLike, y: ArrayLike) -> "LSSVMGridSearch":
-        """Search the grid, then refit on all of X with the best pair."""
+    def fit(
+        self, X: ArrayLike, y: ArrayLike, progress: Progress | None = None
+    ) -> "LSSVMGridSearch":
+        """Search the grid, then refit on all of X with the best pair.
+
+        ``progress(done, total)`` follows the search (see :func:`grid_scores`); raising in
+        it (e.g. a cancel) stops the fit and leaves the estimator as it was.
+        """
         Xa = as_matrix(X, "X")
         classes, y_idx = _encode(y, Xa.shape[0])
         if self.selection not in SELECTIONS:
@@ -387,7 +406,7 @@ class LSSVMGridSearch(_Fitted):
         cs = check_cs(DEFAULT_CS if self.cs is None else self.cs)
         scores = grid_scores(
             Xa, y_idx, classes.shape[0], gammas, cs, self.selection, self.n_folds,
-            self.random_state, self.kernel,
+            self.random_state, self.kernel, progress,
         )
         gi, ci = scores.best
         self.scores_ = scores

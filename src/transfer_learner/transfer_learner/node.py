@@ -8,7 +8,9 @@ No file is read or written under the learner lock: a change is serialised under 
 written after it is released (one writer at a time, never an older state over a newer
 one); a load reads and validates outside it and only swaps under it. A ``model_dir``
 that is not empty and not a readable store of this learner stops the start-up with the
-reason (exit code 1), its files untouched.
+reason (exit code 1), its files untouched. The actions (recognize_object, fit_priors) are
+served by :mod:`transfer_learner.learner_actions` through the few methods below that it
+calls (``recognition_refusal``, ``classify_values``, ``learn_values``, ``fit_priors``).
 """
 
 from __future__ import annotations
@@ -55,7 +57,11 @@ from tactile_interfaces.srv import (
 )
 from transfer_learner.errors import LearnerError
 from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.learner_actions import ACTION_THREADS, LearnerActions, fill_training
+from transfer_learner.lssvm import Progress
+from transfer_learner.results import Classification
 from transfer_learner.standardize import METRICS
+from transfer_learner.state import PriorTrainingResult
 from transfer_learner.store import ModelDir, Pending, load_state, open_store
 
 TOPIC_LEARNING = ("auto", "priors", "task", "none")
@@ -119,6 +125,7 @@ class TransferLearnerNode(Node):
             self.create_service(srv_type, ns + name, self._guard(handler, srv_type.Response),
                                 callback_group=group)
         self.create_service(GetStatus, ns + "get_status", self._get_status, callback_group=reading)
+        self._actions = LearnerActions(self, self)
 
         events = EVENT_QOS
         self._recognition_pub = self.create_publisher(
@@ -206,6 +213,14 @@ class TransferLearnerNode(Node):
 
     # -- services ----------------------------------------------------------------------
     def _train_priors(self, req: TrainPriors.Request, res: TrainPriors.Response) -> None:
+        fill_training(res, *self.fit_priors(req))
+
+    def fit_priors(
+        self, req: Any, progress: Progress | None = None
+    ) -> tuple[PriorTrainingResult, str]:
+        """Train and install priors for a train_priors request or a fit_priors goal (the
+        same fields); ``progress`` follows the grid search and may raise to cancel, which
+        leaves the current priors untouched. Returns the result and its message."""
         with self._lock:
             if self._training:
                 raise LearnerError("prior training is already in progress")
@@ -223,21 +238,44 @@ class TransferLearnerNode(Node):
                 X, labels, names = table.values, list(table.labels), list(table.names)
             prepared = self._learner.prepare_priors(
                 X, labels, list(req.gammas) or None, list(req.cs) or None,
-                req.selection or None, names)
+                req.selection or None, names, progress=progress)
             with self._lock:
                 result = self._learner.commit_priors(prepared)
                 pending = self._commit()
         finally:
             self._training = False
         self._models.persist(pending)
-        res.priors = list(result.priors)
-        res.gamma = float(result.gamma)
-        res.c = float(result.C)
-        res.selection_accuracy = float(result.selection_accuracy)
-        res.n_samples = int(result.n_samples)
-        res.message = (f"trained {len(result.priors)} priors on {result.n_samples} samples: "
-                       f"gamma={result.gamma:.4g}, C={result.C:.4g}, {result.selection} "
-                       f"accuracy {result.selection_accuracy:.3f}")
+        return result, (f"trained {len(result.priors)} priors on {result.n_samples} samples: "
+                        f"gamma={result.gamma:.4g}, C={result.C:.4g}, {result.selection} "
+                        f"accuracy {result.selection_accuracy:.3f}")
+
+    # -- what the actions call ---------------------------------------------------------
+    def recognition_refusal(self, label: str) -> str:
+        """Why a recognize goal cannot run now ("" when it can)."""
+        s = self._status
+        if s["phase"] != "task":
+            return (f"the learner is in phase {s['phase']}, not task: train the priors "
+                    "(train_priors or fit_priors) and start a task (reset_task) first")
+        if not s["classes"] and not label:
+            return ("the task has no classes yet: learn some first (add_sample, or a "
+                    "recognize_object goal with a label)")
+        return ""
+
+    def classify_values(self, values: Any, names: list[str]) -> Classification | None:
+        """The learner's answer for one descriptor; None while the task has no class."""
+        with self._lock:
+            if not self._status["classes"]:
+                return None
+            return self._learner.classify(np.asarray(values), names)
+
+    def learn_values(self, values: Any, names: list[str], label: str) -> None:
+        """Learn one task sample as add_sample does (persisted before it returns)."""
+        self._add_sample(AddSample.Request(values=list(values), names=names, label=label),
+                         AddSample.Response())
+
+    @property
+    def unknown_threshold(self) -> float:
+        return float(self.get_parameter("unknown_threshold").value)
 
     def _reset_task(self, req: ResetTask.Request, res: ResetTask.Response) -> None:
         with self._lock:
@@ -310,6 +348,7 @@ class TransferLearnerNode(Node):
 
     # -- topics ------------------------------------------------------------------------
     def _on_descriptor(self, msg: TextureDescriptor) -> None:
+        self._actions.descriptor(msg)  # a recognize goal may be waiting for this trial
         mode = str(self.get_parameter("topic_learning").value)
         values = np.asarray(msg.values)
         names = list(msg.names)
@@ -367,4 +406,5 @@ class TransferLearnerNode(Node):
 def main(args: list[str] | None = None) -> None:
     # A model_dir that cannot be loaded is refused at start-up rather than overwritten.
     run_node(TransferLearnerNode, "transfer_learner: cannot start: ", (LearnerError,),
-             args=args, executor=lambda: MultiThreadedExecutor(num_threads=4))
+             args=args,
+             executor=lambda: MultiThreadedExecutor(num_threads=4 + ACTION_THREADS))
