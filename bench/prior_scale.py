@@ -31,7 +31,7 @@ from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online import HybridConfig, HybridLearner
 from transfer_learner.priors import PriorBank
 
-from bench.common import quantiles, ratio, rss_mb
+from bench.common import ratio, rss_mb
 from bench.learning import Prepared
 from experiments.records import Record, num, pct
 
@@ -149,70 +149,52 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
 
     Returns the results and the largest synthetic prior group (for the ROS memory test).
     """
-    rss0 = rss_mb()
-    t0 = time.perf_counter()
+    rss0, t0 = rss_mb(), time.perf_counter()
     big = synthesise(p, max(sizes))
-    synth_s = time.perf_counter() - t0
-    rss_big = rss_mb()
-    truth = p.data.new.y_test
+    synth_s, rss_big = time.perf_counter() - t0, rss_mb()
     streams = _streams(p, task_draws, seed=1)
     X12 = p.Zn[streams[0]]
+
+    def accuracy(h: HybridLearner) -> float:
+        return float(np.mean(np.asarray(h.predict(p.Zn_test)) == p.data.new.y_test))
+
     rows: list[dict[str, Any]] = []
     exhaustive_ok = True
     for k in sizes:
         bank = _first(big, k)
         g = bank.groups[0]
-        row: dict[str, Any] = {
-            "priors": k,
-            "eligible": _eligible(bank),
-            "bank_mb": (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20,
-        }
-        floor = [0.0] * timing_repeats
-        times: list[float] = []
-        for r in range(timing_repeats):
+        floor, times = [], []
+        for _ in range(timing_repeats):
             t = time.perf_counter()
             bank.decision_function(X12)
-            floor[r] = time.perf_counter() - t
-            _, dt = _select(p, bank, streams[0], 50)
-            times.append(dt)
-        row["select_top50_s"] = quantiles(times)
-        row["evaluate_all_priors_floor_s"] = quantiles(floor)
-        row["select_over_floor"] = ratio(row["select_top50_s"]["median"],
-                                         row["evaluate_all_priors_floor_s"]["median"])
-        row["select_peak_alloc_mb"] = _peak_alloc_mb(p, bank, streams[0], 50)
+            floor.append(time.perf_counter() - t)
+            times.append(_select(p, bank, streams[0], 50)[1])
+        row: dict[str, Any] = {
+            "priors": k, "eligible": _eligible(bank),
+            "bank_mb": (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20,
+            "select_ms": 1e3 * float(np.median(times)), "floor_ms": 1e3 * float(np.median(floor)),
+            "peak_alloc_mb": _peak_alloc_mb(p, bank, streams[0], 50)}
         for name, base in CONFIGS.items():
-            tag = "" if name == "default" else f"{name}_"
-            acc_top: list[float] = []
-            acc_all: list[float] = []
-            ex_times: list[float] = []
+            top, every, ex_times = [], [], []
             for s in streams:
-                h, _ = _select(p, bank, s, 50, base)
-                acc_top.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
+                top.append(accuracy(_select(p, bank, s, 50, base)[0]))
                 if exhaustive_ok:
                     if s is streams[0] and name == "default":
                         row["exhaustive_peak_alloc_mb"] = _peak_alloc_mb(p, bank, s, None)
                     h, dt = _select(p, bank, s, None, base)
                     ex_times.append(dt)
-                    acc_all.append(float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)))
-            row[f"{tag}accuracy_t1_top50"] = float(np.mean(acc_top))
-            row[f"{tag}accuracy_t1_top50_per_draw"] = acc_top
-            if acc_all:
-                row[f"{tag}accuracy_t1_exhaustive"] = float(np.mean(acc_all))
-                row[f"{tag}accuracy_t1_exhaustive_per_draw"] = acc_all
-                row[f"{tag}select_exhaustive_s"] = quantiles(ex_times)
-                row[f"{tag}accuracy_top50_minus_exhaustive"] = (
-                    row[f"{tag}accuracy_t1_top50"] - row[f"{tag}accuracy_t1_exhaustive"])
-        if "select_exhaustive_s" in row:
-            exhaustive_ok = row["select_exhaustive_s"]["median"] < EXHAUSTIVE_BUDGET_S
+                    every.append(accuracy(h))
+            row[f"{name}_accuracy_top50"] = float(np.mean(top))
+            if every:
+                row[f"{name}_accuracy_exhaustive"] = float(np.mean(every))
+                row[f"{name}_exhaustive_ms"] = 1e3 * float(np.median(ex_times))
+        exhaustive_ok = exhaustive_ok and row["default_exhaustive_ms"] < 1e3 * EXHAUSTIVE_BUDGET_S
         rows.append(row)
     last = rows[-1]
-    gaps = [r["accuracy_top50_minus_exhaustive"] for r in rows
-            if "accuracy_top50_minus_exhaustive" in r]
-    met = (last["priors"] >= 100_000 and last["select_top50_s"]["median"] < GOAL_SECONDS_100K
-           and min(gaps, default=0.0) >= 0.0)
-    ms = {k: 1e3 * r[k]["median"] for r in [last]
-          for k in ("select_top50_s", "evaluate_all_priors_floor_s")}
-    out = {
+    gaps = [r["default_accuracy_top50"] - r["default_accuracy_exhaustive"] for r in rows
+            if "default_accuracy_exhaustive" in r]
+    over = ratio(last["select_ms"], last["floor_ms"])
+    return {
         "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "
                "priors + random label problems (1-3 prior objects vs rest, 0-30% labels "
                "flipped), one eigendecomposition for all",
@@ -220,24 +202,23 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
         "task_draws": task_draws, "timing_repeats": timing_repeats, "rows": rows,
         "largest_bank_mb": last["bank_mb"],
         "table": [{"priors": f"{r['priors']:,}", "eligible": f"{r['eligible']:,}",
-                   "bank MB": r["bank_mb"],
-                   "select ms (top-50)": 1e3 * r["select_top50_s"]["median"],
-                   "floor: evaluate all ms": 1e3 * r["evaluate_all_priors_floor_s"]["median"],
-                   "over floor": f"{num(r['select_over_floor'])}×",
-                   "peak alloc MB": r["select_peak_alloc_mb"],
-                   "exhaustive ms": 1e3 * r["select_exhaustive_s"]["median"]
-                   if "select_exhaustive_s" in r else "not run",
-                   "accuracy top-50": pct(r["accuracy_t1_top50"]),
-                   "accuracy exhaustive": pct(r.get("accuracy_t1_exhaustive")),
-                   "paper's: top-50": pct(r.get("paper_accuracy_t1_top50")),
-                   "paper's: exhaustive": pct(r.get("paper_accuracy_t1_exhaustive"))}
-                  for r in rows],
+                   "bank MB": r["bank_mb"], "select ms (top-50)": r["select_ms"],
+                   "floor: evaluate all ms": r["floor_ms"],
+                   "over floor": f"{num(ratio(r['select_ms'], r['floor_ms']))}×",
+                   "peak alloc MB": r["peak_alloc_mb"],
+                   "exhaustive ms": r.get("default_exhaustive_ms", "not run"),
+                   **{head: pct(r.get(key)) for head, key in (
+                       ("accuracy top-50", "default_accuracy_top50"),
+                       ("accuracy exhaustive", "default_accuracy_exhaustive"),
+                       ("paper's: top-50", "paper_accuracy_top50"),
+                       ("paper's: exhaustive", "paper_accuracy_exhaustive"))}} for r in rows],
         "records": [Record(
             f"Prior selection, {last['priors']:,} priors",
             f"< {num(GOAL_SECONDS_100K)} s, no accuracy loss",
-            f"{num(ms['select_top50_s'])} ms; accuracy − exhaustive ≥ "
+            f"{num(last['select_ms'])} ms; accuracy − exhaustive ≥ "
             f"{pct(min(gaps, default=None))} at every size",
-            f"evaluating all priors once: {num(ms['evaluate_all_priors_floor_s'])} ms",
-            f"{num(last['select_over_floor'])}× the floor", met).row()],
-    }
-    return out, big
+            f"evaluating all priors once: {num(last['floor_ms'])} ms",
+            f"{num(over)}× the floor", last["priors"] >= 100_000
+            and last["select_ms"] < 1e3 * GOAL_SECONDS_100K
+            and min(gaps, default=0.0) >= 0.0).row()],
+    }, big
