@@ -90,6 +90,15 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
     return results
 
 
+def merge(previous: dict[str, Any], fresh: dict[str, Any], env: dict[str, Any]
+          ) -> dict[str, Any]:
+    """The previous results with the sections just run replaced (each keeps its own run);
+    the whole-run keys of the earlier layout ("errors", "meta") are dropped."""
+    kept = {k: v for k, v in previous.items() if k not in ("errors", "meta")}
+    merged: dict[str, Any] = _json_safe({**kept, **fresh, "environment": env})
+    return merged
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run, merge into results/bench.json (other sections kept), write docs/performance.md."""
     from bench import report
@@ -106,9 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = " ".join(["python -m bench.run_all",
                         *(argv if argv is not None else sys.argv[1:])])
     env = environment()
-    merged: dict[str, Any] = json.loads(RESULTS.read_text()) if RESULTS.is_file() else {}
-    merged.update(_json_safe(run(sections, args.quick, args.reuse_data, command)))
-    merged["environment"] = _json_safe(env)
+    merged = merge(json.loads(RESULTS.read_text()) if RESULTS.is_file() else {},
+                   run(sections, args.quick, args.reuse_data, command), env)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
     REPORT.write_text(report.render(merged, SECTIONS))
