@@ -48,21 +48,33 @@ def test_bringup_starts_three_nodes_and_stops_them_on_sigterm(ros_env, rclpy_con
     assert alive == []
 
 
-def test_no_node_of_the_graph_is_put_on_sim_time():
+@pytest.mark.parametrize(("time_scale", "sim_time"), [(None, "false"), (1.0, "false"),
+                                                    (4.0, "true"), (0.5, "true")])
+def test_only_the_recorder_follows_clock_and_only_when_the_simulator_publishes_it(
+        time_scale, sim_time):
     """/clock costs every use_sim_time node a Python callback per message; the simulator is
-    the clock, the feature node windows by header stamps, the learner reads no clock. Only
-    the demo's bag recorder records on sim time."""
+    the clock, the feature node windows by header stamps, the learner reads no clock. The
+    bag recorder files by sim time exactly when the simulator publishes /clock (the one rule
+    of tactile_common.sim_time, which the launch file's expression follows too)."""
     from pathlib import Path
 
     from tactile_bringup.bringup import graph_specs
     from tactile_bringup.demo import DemoConfig
     from tactile_bringup.demo import graph_specs as demo_specs
 
-    specs = graph_specs(None, [], time_scale=4.0)
-    assert not any("use_sim_time" in arg for s in specs for arg in s.argv)
-    assert [s.name for s in specs if "time_scale:=4.0" in s.argv] == ["biotac_sim_node"]
-    demo = demo_specs(DemoConfig(), Path("bag"), {})
+    specs = graph_specs("p.yaml", [], time_scale=time_scale, record="run.bag",
+                        model_dir="models", objects_file="o.yaml")
+    by_name = {s.name: s.argv for s in specs}
+    assert list(by_name) == ["biotac_sim_node", "texture_features_node",
+                             "transfer_learner_node", "bag_recorder"]
+    assert [n for n, argv in by_name.items() if any("use_sim_time" in a for a in argv)] == [
+        "bag_recorder"]
+    assert f"use_sim_time:={sim_time}" in by_name["bag_recorder"]
+    assert all(argv[1:3] == ("--ros-args", "--params-file") for argv in by_name.values())
+    assert "path:=run.bag" in by_name["bag_recorder"]
+    assert "objects_file:=o.yaml" in by_name["biotac_sim_node"]
+    assert "model_dir:=models" in by_name["transfer_learner_node"]
+    assert [s.name for s in graph_specs(None, [])] == list(by_name)[:3]  # no record: no bag
+    demo = demo_specs(DemoConfig(time_scale=time_scale or 1.0), Path("bag"), {})
     on_sim_time = [s.name for s in demo if "use_sim_time:=true" in s.argv]
-    assert on_sim_time == ["bag_recorder"]
-    launch = Path(__file__).resolve().parents[1] / "src" / "tactile_bringup" / "launch"
-    assert '"use_sim_time"' not in (launch / "tactile_graph.launch.py").read_text()
+    assert on_sim_time == (["bag_recorder"] if sim_time == "true" else [])

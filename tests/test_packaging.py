@@ -17,7 +17,7 @@ EXECUTABLES = {
     "biotac_driver_sim": ["biotac_sim_node"],
     "texture_features": ["texture_features_node", "extract_descriptors"],
     "transfer_learner": ["transfer_learner_node"],
-    "tactile_bags": ["bag_recorder", "bag_replay", "bag_reindex"],
+    "tactile_bags": ["bag_recorder", "bag_replay", "bag_reindex", "recording_to_bag"],
     "tactile_bringup": ["bringup", "demo"],
 }
 PACKAGES = ["tactile_interfaces", "tactile_common", *EXECUTABLES]
@@ -75,6 +75,11 @@ def test_launch_files_installed(package, launch_file):
     launch = INSTALL / package / "share" / package / "launch" / launch_file
     assert launch.is_file()
     compile(launch.read_text(), str(launch), "exec")
+
+
+def test_example_parameters_file_installed_beside_the_launch_file():
+    config = INSTALL / "tactile_bringup" / "share" / "tactile_bringup" / "config"
+    assert (config / "tactile_graph.yaml").is_file(), "run `make build`"
 
 
 def test_every_python_dependency_is_pinned():

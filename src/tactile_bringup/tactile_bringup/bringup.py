@@ -1,10 +1,12 @@
 """Start the whole tactile graph (simulator, feature node, learner) as separate processes.
 
 The command-line twin of ``ros2 launch tactile_bringup tactile_graph.launch.py`` for machines
-without the ros2 CLI. Ctrl-C or SIGTERM stops every node cleanly. ``--time-scale`` runs the
-simulator faster than real time; no node is put on sim time for it (the simulator is the
-clock, the feature node windows trials by header stamps, the learner reads no clock), so
-/clock costs only the nodes a user starts with ``use_sim_time``.
+without the ros2 CLI, with the same arguments (``--params-file``, ``--objects-file``,
+``--time-scale``, ``--model-dir``, ``--record``, ``--storage``). Ctrl-C or SIGTERM stops every
+node cleanly. ``--time-scale`` runs the simulator faster than real time; the one rule of
+``tactile_common.sim_time`` decides /clock and the recorder's ``use_sim_time`` (no other
+node goes on sim time: the simulator is the clock, the feature node windows trials by
+header stamps, the learner reads no clock).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
+
+from tactile_common.sim_time import publishes_clock
 
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
 
@@ -43,18 +47,32 @@ def executable(package: str, name: str) -> str:
 
 
 def graph_specs(params_file: str | None, extra: Sequence[str],
-                time_scale: float | None = None) -> list[ProcessSpec]:
-    """The three node processes, each given the same parameters file and --ros-args; the
-    simulator also ``time_scale`` when given."""
+                time_scale: float | None = None, *, objects_file: str | None = None,
+                model_dir: str | None = None, record: str | None = None,
+                storage: str = "sqlite3") -> list[ProcessSpec]:
+    """The node processes, each given the same parameters file and --ros-args, then the
+    launch file's arguments as parameters (an argument overrides the file); with
+    ``record``, a bag recorder on sim time exactly when the simulator publishes /clock."""
     ros_args: list[str] = []
     if params_file:
         ros_args += ["--params-file", params_file]
     ros_args += list(extra)
+    own: dict[str, list[tuple[str, object]]] = {
+        "biotac_driver_sim": [("time_scale", time_scale), ("objects_file", objects_file)],
+        "transfer_learner": [("model_dir", model_dir)],
+    }
+    nodes = list(NODES)
+    if record:
+        nodes.append(("tactile_bags", "bag_recorder"))
+        own["tactile_bags"] = [
+            ("path", record), ("storage", storage),
+            ("use_sim_time", str(publishes_clock(time_scale or 1.0)).lower())]
     specs = []
-    for package, exe in NODES:
+    for package, exe in nodes:
         node_args = list(ros_args)
-        if time_scale is not None and package == "biotac_driver_sim":
-            node_args += ["-p", f"time_scale:={time_scale}"]
+        for name, value in own.get(package, []):
+            if value is not None:
+                node_args += ["-p", f"{name}:={value}"]
         argv = [executable(package, exe)]
         if node_args:
             argv += ["--ros-args", *node_args]
@@ -65,8 +83,14 @@ def graph_specs(params_file: str | None, extra: Sequence[str],
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--params-file", help="ROS 2 parameters YAML given to every node")
+    parser.add_argument("--objects-file", help="the simulator's object library YAML")
     parser.add_argument("--time-scale", type=float,
                         help="simulated seconds per wall second (the simulator's time_scale)")
+    parser.add_argument("--model-dir", help="directory the learner persists its state in")
+    parser.add_argument("--record", help="bag directory to record the graph's topics into "
+                        "(must not exist)")
+    parser.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3",
+                        help="the bag's storage plugin")
     parser.add_argument(
         "ros_args", nargs=argparse.REMAINDER, help="further --ros-args for every node"
     )
@@ -82,7 +106,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, _stop)
     signal.signal(signal.SIGINT, _stop)
-    with Supervisor(graph_specs(args.params_file, extra, args.time_scale)) as graph:
+    specs = graph_specs(args.params_file, extra, args.time_scale,
+                        objects_file=args.objects_file, model_dir=args.model_dir,
+                        record=args.record, storage=args.storage)
+    with Supervisor(specs) as graph:
         print(f"bringup: started {graph.pids()}; Ctrl-C stops the graph", flush=True)
         while not stopping:
             ended = graph.wait_any(timeout_s=0.2)

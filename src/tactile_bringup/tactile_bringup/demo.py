@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from biotac_driver_sim.objects import new_objects, prior_objects
 from tactile_common.client import SyncClient
+from tactile_common.sim_time import publishes_clock
 
 from tactile_bringup.bringup import executable
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
@@ -186,9 +187,10 @@ class GraphClient(SyncClient):
 
 
 def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[ProcessSpec]:
-    """The demo's processes. Only the bag recorder runs on sim time, so the bag holds the
-    simulated timeline; the feature node windows trials by header stamps and the learner
-    reads no clock, so use_sim_time would only cost them the /clock traffic."""
+    """The demo's processes. Only the bag recorder follows /clock (tactile_common.sim_time's
+    rule), so the bag holds the simulated timeline; the feature node windows trials by
+    header stamps and the learner reads no clock, so use_sim_time would only cost them the
+    /clock traffic."""
     return [
         ProcessSpec("biotac_sim_node", (
             executable("biotac_driver_sim", "biotac_sim_node"), "--ros-args",
@@ -201,7 +203,8 @@ def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[Proc
             executable("transfer_learner", "transfer_learner_node"),), env),
         ProcessSpec("bag_recorder", (
             executable("tactile_bags", "bag_recorder"), "--ros-args",
-            "-p", "use_sim_time:=true", "-p", f"path:={bag}",
+            "-p", f"use_sim_time:={str(publishes_clock(config.time_scale)).lower()}",
+            "-p", f"path:={bag}",
             "-p", f"storage:={config.storage}"), env),
     ]
 

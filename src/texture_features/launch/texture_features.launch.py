@@ -9,7 +9,7 @@ node table).
 from launch import LaunchDescription
 from tactile_common.launch import node_with_arguments
 
-ARGUMENTS = {"grace_s": ("0.05", float)}
+ARGUMENTS = {"grace_s": ("0.01", float)}
 
 
 def generate_launch_description() -> LaunchDescription:
