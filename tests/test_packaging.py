@@ -17,7 +17,7 @@ EXECUTABLES = {
     "biotac_driver_sim": ["biotac_sim_node"],
     "texture_features": ["texture_features_node", "extract_descriptors"],
     "transfer_learner": ["transfer_learner_node"],
-    "tactile_bags": ["bag_recorder", "bag_replay", "bag_reindex"],
+    "tactile_bags": ["bag_recorder", "bag_replay", "bag_reindex", "recording_to_bag"],
     "tactile_bringup": ["bringup", "demo"],
 }
 PACKAGES = ["tactile_interfaces", "tactile_common", *EXECUTABLES]

@@ -213,8 +213,8 @@ def _fields(line: str) -> list[str]:
     return parts
 
 
-def _stamp_ns(text: str) -> int:
-    """POSIX seconds as integer nanoseconds, exact for plain decimals."""
+def parse_stamp_ns(text: str) -> int:
+    """POSIX seconds (text) as integer nanoseconds, exact for plain decimals."""
     m = _DECIMAL.match(text)
     if m:
         frac = (m.group(2) or "")[:9].ljust(9, "0")
@@ -268,7 +268,7 @@ def read_csv_recording(path: str | Path) -> CsvRecording:
                 f"columns), got {len(fields)}"
             )
         try:
-            stamps.append(_stamp_ns(fields[0]))
+            stamps.append(parse_stamp_ns(fields[0]))
         except ValueError:
             raise RecordingError(
                 f"{path}:{lineno}: column timestamp: not a number: {fields[0]!r}"
