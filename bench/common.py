@@ -94,22 +94,8 @@ def loadavg() -> list[float]:
 
 
 # -- environment ------------------------------------------------------------------------
-def _cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or "unknown"
-
-
-def _version(dist: str) -> str:
-    try:
-        return importlib.metadata.version(dist)
-    except importlib.metadata.PackageNotFoundError:
-        return "not installed"
-
-
 def git_commit() -> str:
-    """Short commit of the checkout, "+changes" when src/ or bench/ differ from it."""
+    """Short commit of the checkout, and whether src/ or bench/ differ from it."""
     def git(*args: str) -> str:
         try:
             return subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True,
@@ -117,7 +103,8 @@ def git_commit() -> str:
         except (OSError, subprocess.TimeoutExpired):
             return "unknown"
     dirty = git("status", "--porcelain", "--", "src", "bench")
-    return git("rev-parse", "--short", "HEAD") + (" with uncommitted changes" if dirty else "")
+    head = git("rev-parse", "--short", "HEAD") or "unknown (not a git checkout)"
+    return head + (" with uncommitted changes" if dirty else "")
 
 
 def environment() -> dict[str, Any]:
@@ -129,14 +116,22 @@ def environment() -> dict[str, Any]:
     blas = "; ".join(f"{b.get('internal_api')} {b.get('version')} ({b.get('prefix')}, "
                      f"{b.get('num_threads')} thread(s), {b.get('architecture')})"
                      for b in threadpool_info())
+    def version(dist: str) -> str:
+        try:
+            return importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            return "not installed"
+
+    cpuinfo = Path("/proc/cpuinfo").read_text().splitlines()
     return {
-        "cpu_model": _cpu_model(),
+        "cpu_model": next((line.split(":", 1)[1].strip() for line in cpuinfo
+                           if line.startswith("model name")), platform.processor()),
         "logical_cpus": os.cpu_count(),
         "cpus_usable": len(os.sched_getaffinity(0)),
         "memory_gb": round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1),
         "kernel": platform.release(),
         "python": platform.python_version(),
-        "versions": {d.replace("-", "_"): _version(d) for d in
+        "versions": {d.replace("-", "_"): version(d) for d in
                      ("numpy", "scipy", "scikit-learn", "threadpoolctl", "rclpy")},
         "rmw_implementation": os.environ.get("RMW_IMPLEMENTATION", "default"),
         "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS", "unset"),

@@ -1,13 +1,10 @@
 """Core descriptor time per trial per finger for an 8 s trial.
 
-Times compute_descriptor on random
-800-frame windows in ADC counts, for the default block set and for all blocks, with 1
-and 2 sliding fingers, and divides the time per call by the number of fingers. The
-floor beside it is a textbook numpy Hjorth of PAC and the 19 electrodes (``np.var`` of
-the signal and its first and second differences), the least any Hjorth descriptor of
-the same window must compute. Reported per configuration: best wall-clock batch (the
-cost without interference), median batch, and mean CPU time; the goal is checked on
-the CPU time (the cost of the computation, whatever else runs on the machine).
+compute_descriptor on random 800-frame windows in ADC counts, default and all blocks, 1
+and 2 sliding fingers, per finger; beside it a textbook numpy Hjorth of PAC and the 19
+electrodes (``np.var`` of the signal and its differences), the least any Hjorth
+descriptor of the window must compute. The goal is checked on CPU time (the cost of the
+computation, whatever else runs on the machine); wall-clock batches are reported too.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
@@ -54,12 +51,7 @@ def textbook_hjorth(window: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def time_per_call(fn: Callable[[], object], reps: int) -> tuple[float, float, float]:
-    """(best wall, median wall, mean CPU) seconds per call, batches of 10 after a warm-up.
-
-    The best wall-clock batch is the cost without interference from other
-    processes; the median shows what the machine gave meanwhile; the CPU time
-    (process_time) excludes time spent descheduled on a loaded machine.
-    """
+    """(best wall, median wall, mean CPU) seconds per call, batches of 10 after a warm-up."""
     fn()
     times = []
     cpu0 = time.process_time()

@@ -97,6 +97,7 @@ class Graph:
                     proc.wait()
 
     def open_client(self) -> None:
+        """rclpy on a private context and domain, and the client node."""
         import rclpy
         from rclpy.context import Context
 
@@ -106,6 +107,7 @@ class Graph:
         self.client = SyncClient("bench_client", self.context, step_s=0.02)
 
     def close(self) -> None:
+        """Stop every process, then the client."""
         self.stop(*self.procs)
         if self.client is not None:
             self.client.close()
