@@ -37,7 +37,6 @@ conversion leaves nothing, and an existing path is never overwritten.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import heapq
 import os
 import shutil
@@ -265,7 +264,7 @@ def _check_output(path: Path) -> None:
     if os.path.lexists(path):
         raise BagError(f"{path} already exists; choose a new bag path (nothing is overwritten)")
     if not path.parent.is_dir():
-        raise BagError(f"{path}: directory {path.parent} does not exist")
+        raise BagError(f"{path}: {path.parent} is not an existing directory")
 
 
 def write_recording_bag(
@@ -293,7 +292,11 @@ def write_recording_bag(
     if options.clock:
         topics[CLOCK_TOPIC] = TopicSpec(CLOCK, sensor=False)
         streams.append(_clock(store, first_ns, last_ns))
-    staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
+    try:
+        staging = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial",
+                                        dir=path.parent))
+    except OSError as exc:
+        raise BagError(f"cannot write a bag in {path.parent}: {exc.strerror}") from None
     try:
         with BagRecorder(staging / path.name, topics, options.storage, typestore=store,
                          flush_period_s=60.0) as recorder:
@@ -304,9 +307,11 @@ def write_recording_bag(
         os.rename(staging / path.name, path)
         staging.rmdir()
         fsync_dir(path.parent)
+    except OSError as exc:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise BagError(f"cannot write bag {path}: {exc}") from None
     except BaseException:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(staging)
+        shutil.rmtree(staging, ignore_errors=True)
         raise
     return ConversionSummary(path, len(trials), sum(len(s) for s in stamps),
                              first_ns, last_ns, counts)

@@ -164,6 +164,19 @@ def test_bad_inputs_are_refused_naming_the_problem(capsys, tmp_path):
     refused(capsys, [str(good), str(tmp_path / "d.npz"), *base], "give one .npz dataset", out)
     refused(capsys, [str(good), "--materials", "1", *base], "select trials of an npz", out)
     refused(capsys, [str(good), *base, "--gap", "0"], "gap between trials must be", out)
+    assert rtb.main([str(good), "-o", str(good / "b"), "--finger", "ff"]) == 1
+    assert f"{good} is not an existing directory" in capsys.readouterr().err
+
+
+def test_an_unwritable_directory_is_one_line(capsys, monkeypatch, tmp_path):
+    good = write_csv(tmp_path / "good.csv", ["1.0", "1.01"])
+
+    def denied(**_kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(rtb.tempfile, "mkdtemp", denied)
+    assert rtb.main([str(good), "-o", str(tmp_path / "b"), "--finger", "ff"]) == 1
+    assert f"cannot write a bag in {tmp_path}: Permission denied" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("kind", ["dir", "file", "symlink"])
