@@ -85,18 +85,19 @@ _NS: Final[int] = 1_000_000_000
 _MAX_STAMP_NS: Final[int] = (2**31 - 1) * _NS
 """A header stamp's seconds are an int32."""
 _PHASE_START, _PHASE_END = 0, 1
+_MAX_SELECTED: Final[int] = 100_000
+"""Largest material index or trial number a selection may name."""
 
 
 @dataclass(frozen=True, eq=False)
 class RecordedTrial:
     """One trial to convert: its id and label, (n, 44) int16 frames and recorded stamps
-    (strictly rising), and where it came from (for messages)."""
+    (strictly rising)."""
 
     trial_id: int
     label: str
     frames: npt.NDArray[np.int16]
     stamps_ns: npt.NDArray[np.int64]
-    source: str
 
 
 def _parse_numbers(text: str, what: str) -> list[int]:
@@ -110,8 +111,9 @@ def _parse_numbers(text: str, what: str) -> list[int]:
         except ValueError:
             raise RecordingError(
                 f"{what}: {part!r} is not a number or a range like 3-5") from None
-        if first < 1 or last < first:
-            raise RecordingError(f"{what}: {part!r} must be numbers >= 1, a range rising")
+        if not 1 <= first <= last <= _MAX_SELECTED:
+            raise RecordingError(
+                f"{what}: {part!r} must be numbers in 1..{_MAX_SELECTED}, a range rising")
         numbers.extend(range(first, last + 1))
     return numbers
 
@@ -146,13 +148,12 @@ def npz_trials(
     labels = recording.labels
     for i in np.flatnonzero(chosen).tolist():
         frames, stamps = recording.trial_frames(i)
-        where = f"{recording.path}: {recording.describe(i)}"
         bad = first_non_increasing(stamps)
         if bad is not None:
             raise RecordingError(
-                f"{where}: frame {bad}'s timestamp is not after frame {bad - 1}'s "
-                f"(timestamps must rise within a trial)")
-        out.append(RecordedTrial(i, labels[i], frames, stamps, where))
+                f"{recording.path}: {recording.describe(i)}: frame {bad}'s timestamp is not "
+                f"after frame {bad - 1}'s (timestamps must rise within a trial)")
+        out.append(RecordedTrial(i, labels[i], frames, stamps))
     return out
 
 
@@ -169,7 +170,7 @@ def csv_trials(paths: Sequence[str | Path]) -> list[RecordedTrial]:
                 f"{recording.path}:{line}: timestamp is not after line {previous}'s "
                 f"(timestamps must rise within a trial)")
         out.append(RecordedTrial(trial_id, recording.label, recording.int16_frames(),
-                                 recording.stamps_ns, str(recording.path)))
+                                 recording.stamps_ns))
     return out
 
 

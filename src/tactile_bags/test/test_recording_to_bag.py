@@ -219,6 +219,7 @@ def test_npz_selection_refusals(capsys, tmp_path):
     refused(capsys, [*base, "--trials", "4"], "no trial number 4 in the chosen", out)
     refused(capsys, [*base, "--trials", "x"], "--trials: 'x' is not a number", out)
     refused(capsys, [*base, "--materials", "5-3"], "--materials: '5-3' must be", out)
+    refused(capsys, [*base, "--trials", "1-999999999"], "--trials: '1-999999999' must be", out)
     stamps = 5.0 + 0.01 * np.arange(24)
     stamps[13] = stamps[12]
     base[0] = str(fake_npz(tmp_path / "e.npz", stamps))
