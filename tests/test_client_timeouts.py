@@ -3,7 +3,8 @@
 A stand-in /biotac_sim/explore server in this process answers late or never; the demo's,
 the tests' and the benchmarks' clients must give up within their timeout, and an explore
 retried after a lost reply must be queued once (same request_id, the simulator library's
-deduplication).
+deduplication). A stand-in explore_object action server that never accepts, or never
+finishes, a goal: the demo's goal gives up within its timeouts and is sent once.
 """
 
 from __future__ import annotations
@@ -114,7 +115,9 @@ def test_a_reply_that_never_comes_ends_each_client_call_within_its_timeout(
         exc, took = _timed(lambda: tests_client.call(Explore, "/biotac_sim/explore", 1.0,
                                                      object_name="apple", n_trials=1))
         assert isinstance(exc, TimeoutError) and took < 5.0, (exc, took)
-        exc, took = _timed(lambda: demo.call("explore", object_name="apple", n_trials=1))
+        # The stand-in under the name of a read the demo may repeat (get_status).
+        demo.clients["get_status"] = demo.client(Explore, "/biotac_sim/explore")
+        exc, took = _timed(lambda: demo.call("get_status", object_name="apple", n_trials=1))
         assert isinstance(exc, RuntimeError) and "did not answer" in str(exc), exc
         assert took < 3 * 1.0 + 3.0 and demo.retries == 2
         exc, took = _timed(lambda: bench.explore("apple", 1, timeout_s=1.0, attempts=2))
@@ -128,13 +131,15 @@ def test_a_reply_that_never_comes_ends_each_client_call_within_its_timeout(
 def test_a_non_idempotent_demo_call_is_not_sent_twice(stand_in, rclpy_context):
     from tactile_bringup.demo import GraphClient
 
+    from tactile_interfaces.srv import Explore
+
     server = stand_in(lose=10**6, forever=True)
     demo = GraphClient(rclpy_context, call_timeout_s=1.0)
     # The stand-in explore server under the name of a call that is not safe to repeat:
     # the demo sends it once and reports the lost reply.
-    demo.clients["add_sample"] = demo.clients["explore"]
+    demo.clients["add_sample"] = demo.client(Explore, "/biotac_sim/explore")
     try:
-        assert demo.clients["explore"].wait_for_service(timeout_sec=10.0)
+        assert demo.clients["add_sample"].wait_for_service(timeout_sec=10.0)
         with pytest.raises(RuntimeError, match="1 attempt"):
             demo.call("add_sample", object_name="apple", n_trials=1)
         assert len(server.requests) == 1 and demo.retries == 0
@@ -142,21 +147,78 @@ def test_a_non_idempotent_demo_call_is_not_sent_twice(stand_in, rclpy_context):
         demo.close()
 
 
-def test_a_lost_explore_reply_is_retried_and_the_trials_are_queued_once(
-        stand_in, rclpy_context):
+class StandInExploreAction:
+    """An explore_object action server that holds each goal's acceptance (``accept`` False)
+    or accepts and never finishes it, counting the goals and cancels it sees."""
+
+    def __init__(self, context: Any, accept: bool) -> None:
+        import rclpy
+        from rclpy.action import ActionServer, CancelResponse, GoalResponse
+        from rclpy.callback_groups import ReentrantCallbackGroup
+        from rclpy.executors import MultiThreadedExecutor
+
+        from tactile_interfaces.action import ExploreObject
+
+        self.goals = 0
+        self.cancels = 0
+        self._accept = accept
+        self._release = threading.Event()
+        self._goal_response = GoalResponse
+        self._cancel_response = CancelResponse
+        self._result = ExploreObject.Result
+        self.node = rclpy.create_node("biotac_sim", context=context)
+        self.server = ActionServer(
+            self.node, ExploreObject, "/biotac_sim/explore_object", self._execute,
+            goal_callback=self._on_goal, cancel_callback=self._on_cancel,
+            callback_group=ReentrantCallbackGroup())
+        self.executor = MultiThreadedExecutor(num_threads=4, context=context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._thread.start()
+
+    def _on_goal(self, _goal: Any) -> Any:
+        self.goals += 1
+        if not self._accept:
+            self._release.wait(10.0)
+        return self._goal_response.ACCEPT
+
+    def _on_cancel(self, _handle: Any) -> Any:
+        self.cancels += 1
+        return self._cancel_response.ACCEPT
+
+    def _execute(self, handle: Any) -> Any:
+        self._release.wait(10.0)
+        handle.abort()
+        return self._result()
+
+    def close(self) -> None:
+        self._release.set()
+        time.sleep(0.2)
+        self.executor.shutdown(timeout_sec=5.0)
+        self._thread.join(timeout=5.0)
+        self.node.destroy_node()
+
+
+@pytest.mark.parametrize(("accept", "reason"), [(False, "to accept the goal"),
+                                                (True, "no result within 1 s")])
+def test_a_demo_goal_gives_up_within_its_timeouts_and_is_sent_once(
+        rclpy_context, accept, reason):
     from tactile_bringup.demo import GraphClient
 
-    server = stand_in(lose=1)
+    server = StandInExploreAction(rclpy_context, accept)
     demo = GraphClient(rclpy_context, call_timeout_s=1.0)
     try:
-        assert demo.clients["explore"].wait_for_service(timeout_sec=10.0)
-        assert demo.request_explore("apple", 3, True) == [0, 1, 2]
+        demo.wait_for_action_server(demo.actions["explore_object"], 10.0)
+        demo.spin_for(0.5, 0.02)
+        exc, took = _timed(lambda: demo.run_goal("explore_object", 1.0, object_name="apple"))
+        assert isinstance(exc, RuntimeError) and reason in str(exc), exc
+        assert took < 1.0 + 1.0 + 3.0, took
+        assert server.goals == 1  # never sent again: a late acceptance may still run it
+        if accept:
+            demo.spin_until(lambda: server.cancels == 1, 5.0, "the cancel of the dead goal")
     finally:
         demo.close()
-    assert demo.retries >= 1
-    ids = {rid for _, rid in server.requests}
-    assert len(server.requests) >= 2 and len(ids) == 1 and "" not in ids
-    assert server.scheduler.pending_trials == 3
+        server.close()
 
 
 def test_the_bench_client_retries_a_lost_explore_reply_with_the_same_request_id(

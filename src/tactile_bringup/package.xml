@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <!-- the demo reads its goals' status (GoalStatus) -->
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>tactile_interfaces</exec_depend>
   <exec_depend>tactile_common</exec_depend>
   <exec_depend>biotac_driver_sim</exec_depend>

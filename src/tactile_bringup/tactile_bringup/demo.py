@@ -1,12 +1,15 @@
 """The paper's scenario end to end through the real graph, on the simulator.
 
 Starts the simulator (faster than real time), the feature node, the learner and a bag
-recorder as separate processes, then acts as the robot's application would:
-explores the prior objects (labelled) so the learner collects prior samples, trains the
-priors over the service, explores the new objects, and for the hybrid and the no-transfer
-learner streams the new objects' training descriptors one at a time through ``add_sample``,
-classifying the test descriptors after each step. Prints the accuracy table and where the
-bag, the models and the plot went.
+recorder as separate processes, then acts as the robot's application would, through the
+graph's actions for long work: explores the prior objects (labelled, ``explore_object``) so
+the learner collects prior samples, fits the priors (``fit_priors``, with grid feedback),
+explores the new objects' training trials (``explore_object``), and for the hybrid and the
+no-transfer learner streams the training descriptors one at a time through ``add_sample``.
+The test trials are recognised with ``recognize_object`` (the learner has the hand explore
+each new object and answers from the goal's own descriptors) once every new object has a
+sample; those descriptors are classified again after each later step. Every call has a
+timeout. Prints the accuracy table and where the bag, the models and the plot went.
 """
 
 from __future__ import annotations
@@ -16,8 +19,7 @@ import json
 import os
 import sys
 import time
-import uuid
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -57,16 +59,17 @@ def _log(text: str) -> None:
     print(f"[demo {time.strftime('%H:%M:%S')}] {text}", flush=True)
 
 
-IDEMPOTENT = frozenset({"get_status", "classify", "explore"})
-"""Calls the client may repeat after a lost reply: reads, and explore, whose request_id
-makes a repeat answer the first trial ids instead of queuing the trials again. A lost
-add_sample, train_priors, reset_task or save_models reply is an error, not a retry."""
+IDEMPOTENT = frozenset({"get_status", "classify"})
+"""Calls the client may repeat after a lost reply: reads. A lost add_sample, reset_task or
+save_models reply is an error, not a retry; an action goal is sent once (a lost acceptance
+may still run it)."""
 CALL_TIMEOUT_S = 30.0
-"""How long one attempt waits for a reply before it counts as lost."""
+"""How long one attempt waits for a reply, or a goal for its acceptance, before it counts
+as lost."""
 
 
 class GraphClient(SyncClient):
-    """The application side: service clients and a descriptor subscription.
+    """The application side: action and service clients and a descriptor subscription.
 
     Every call is bounded in time: a reply that never comes (the request or the reply lost
     on a starved machine) times out; idempotent calls are sent again, the others fail.
@@ -75,15 +78,14 @@ class GraphClient(SyncClient):
     def __init__(self, context: Any = None, call_timeout_s: float = CALL_TIMEOUT_S) -> None:
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+        from tactile_interfaces.action import ExploreObject, FitPriors, RecognizeObject
         from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
         from tactile_interfaces.srv import (
             AddSample,
             Classify,
-            Explore,
             GetStatus,
             ResetTask,
             SaveModels,
-            TrainPriors,
         )
 
         super().__init__("tactile_demo", context)
@@ -97,9 +99,14 @@ class GraphClient(SyncClient):
         self.node.create_subscription(
             TextureRecognition, "/transfer_learner/recognition", self._on_recognition, events)
         lt = "/transfer_learner/"
+        self.goal_types = {"explore_object": ExploreObject, "fit_priors": FitPriors,
+                           "recognize_object": RecognizeObject}
+        self.actions = {
+            "explore_object": self.action_client(ExploreObject, "/biotac_sim/explore_object"),
+            "fit_priors": self.action_client(FitPriors, lt + "fit_priors"),
+            "recognize_object": self.action_client(RecognizeObject, lt + "recognize_object"),
+        }
         self.clients = {
-            "explore": self.client(Explore, "/biotac_sim/explore"),
-            "train_priors": self.client(TrainPriors, lt + "train_priors"),
             "reset_task": self.client(ResetTask, lt + "reset_task"),
             "add_sample": self.client(AddSample, lt + "add_sample"),
             "classify": self.client(Classify, lt + "classify"),
@@ -120,6 +127,11 @@ class GraphClient(SyncClient):
                 self.wait_for_service(client, max(0.0, deadline - time.monotonic()))
             except TimeoutError:
                 raise RuntimeError(f"service {client.srv_name} ({name}) did not appear") from None
+        for name, action in self.actions.items():
+            try:
+                self.wait_for_action_server(action, max(0.0, deadline - time.monotonic()))
+            except TimeoutError:
+                raise RuntimeError(f"action server {name} did not appear") from None
         # Explore only once every node listens: a trial event sent before is lost to it.
         for topic, count in (("/rh/tactile", 2), ("/exploration/trial", 2),
                              ("/texture_features/descriptors", 3)):
@@ -158,19 +170,38 @@ class GraphClient(SyncClient):
             raise RuntimeError(f"{client.srv_name} refused: {response.message}")
         return response
 
-    def request_explore(self, obj: str, n: int, label: bool) -> list[int]:
-        """Queue ``n`` explorations once, however many attempts the reply takes: every
-        attempt carries the same request_id, so the simulator answers a repeat with the
-        trial ids it queued the first time."""
-        res = self.call("explore", object_name=obj, n_trials=n, publish_label=label,
-                        request_id=uuid.uuid4().hex)
-        return list(res.trial_ids)
+    def run_goal(self, name: str, result_timeout_s: float,
+                 feedback: Callable[[Any], None] | None = None, **fields: Any) -> Any:
+        """Send one goal of action ``name`` and wait for its result, each step bounded: the
+        acceptance within call_timeout_s, the result within ``result_timeout_s`` (then the
+        goal is cancelled). A rejected, aborted or cancelled goal raises RuntimeError with
+        the server's reason."""
+        from action_msgs.msg import GoalStatus
+
+        action = self.actions[name]
+        goal = self.goal_types[name].Goal(**fields)
+        try:
+            handle = self.send_goal(action, goal, self.call_timeout_s, feedback)
+        except TimeoutError as exc:
+            raise RuntimeError(f"{name}: {exc}") from None
+        if not handle.accepted:
+            raise RuntimeError(f"{name} rejected the goal (another one is running)")
+        try:
+            status, result = self.wait_result(handle, result_timeout_s)
+        except TimeoutError:
+            self.cancel_goal(handle, self.call_timeout_s)
+            raise RuntimeError(f"{name}: no result within {result_timeout_s:g} s; the goal "
+                               "was cancelled") from None
+        if status != GoalStatus.STATUS_SUCCEEDED:
+            raise RuntimeError(f"{name} failed: {result.message}")
+        return result
 
     def warm_up(self, obj: str, trial_s: float) -> None:
         """Explore one unlabelled trial until its descriptor arrives: the graph has then
         matched end to end (a trial event published before that would be lost)."""
         for _ in range(5):
-            trial = self.request_explore(obj, 1, False)[0]
+            trial = self.run_goal("explore_object", 30.0 + 3 * trial_s, object_name=obj,
+                                  n_trials=1, publish_label=False).trial_ids[0]
             try:
                 self.spin_until(partial(self.descriptors.__contains__, trial), 15.0 + trial_s,
                                 "warm-up")
@@ -180,10 +211,22 @@ class GraphClient(SyncClient):
         raise RuntimeError("no descriptor arrived for five warm-up trials")
 
     def explore(self, obj: str, n: int, label: bool, trial_s: float) -> list[int]:
-        ids = self.request_explore(obj, n, label)
-        self.spin_until(lambda: all(i in self.descriptors for i in ids), 60.0 + n * trial_s,
+        """explore_object for ``n`` trials, then their descriptors from the topic."""
+        result = self.run_goal("explore_object", 60.0 + 3 * n * trial_s, object_name=obj,
+                               n_trials=n, publish_label=label)
+        ids = list(result.trial_ids)
+        self.spin_until(lambda: all(i in self.descriptors for i in ids), 30.0,
                         f"{n} descriptors of {obj}")
         return ids
+
+    def recognize(self, obj: str, n: int, trial_s: float) -> tuple[Any, list[Any]]:
+        """recognize_object for ``n`` trials of the object in the hand: (result, feedback)."""
+        feedback: list[Any] = []
+        result = self.run_goal("recognize_object", 60.0 + 3 * n * trial_s, feedback.append,
+                               object_name=obj, n_trials=n)
+        self.spin_until(lambda: all(i in self.descriptors for i in result.trial_ids), 30.0,
+                        f"the descriptors of {obj}'s test trials")
+        return result, feedback
 
 
 def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[ProcessSpec]:
@@ -240,17 +283,18 @@ def run(config: DemoConfig) -> dict[str, Any]:
             client.spin_until(
                 lambda: client.call("get_status").n_prior_samples
                 >= len(PRIOR_OBJECTS) * config.prior_trials, 30.0, "prior samples")
-            res = client.call("train_priors", timeout_s=600.0)
-            _log(f"train_priors: {res.message}")
+            grid: list[Any] = []
+            res = client.run_goal("fit_priors", 600.0, grid.append)
+            _log(f"fit_priors: {res.message}"
+                 + (f" ({grid[-1].candidates_total} grid candidates)" if grid else ""))
             client.call("reset_task", method="hybrid")
             _log("exploring the 12 new objects (unlabelled: the application holds the labels)")
             train: dict[str, list[int]] = {}
-            test: dict[str, list[int]] = {}
             for obj in NEW_OBJECTS:
-                ids = client.explore(obj, config.new_train + config.new_test, False, trial_s)
-                train[obj], test[obj] = ids[: config.new_train], ids[config.new_train :]
-                _log(f"  explored {obj}")
-            table = _learn_and_evaluate(client, train, test, config, rng)
+                train[obj] = client.explore(obj, config.new_train, False, trial_s)
+                _log(f"  explored {obj}: {config.new_train} training trials")
+            test: dict[str, list[int]] = {}
+            table = _learn_and_evaluate(client, train, test, config, rng, trial_s)
             client.call("save_models", directory=str(models))
             _log(f"models saved to {models}")
             n_rec = sum(1 for i in client.recognitions if any(i in v for v in test.values()))
@@ -270,13 +314,27 @@ def run(config: DemoConfig) -> dict[str, Any]:
     return result
 
 
+def _recognize_tests(client: GraphClient, test: dict[str, list[int]], config: DemoConfig,
+                     trial_s: float) -> float:
+    """The test trials: one recognize_object goal per new object (the hand explores it, the
+    learner answers). Fills ``test`` with their trial ids; returns the trial accuracy."""
+    correct = objects = 0
+    for obj in NEW_OBJECTS:
+        result, feedback = client.recognize(obj, config.new_test, trial_s)
+        test[obj] = list(result.trial_ids)
+        correct += sum(f.trial_label == obj for f in feedback)
+        objects += result.label == obj
+    _log(f"  recognize_object: {objects} of {len(NEW_OBJECTS)} objects right from the scores "
+         f"combined over their {config.new_test} test trials")
+    return correct / (len(NEW_OBJECTS) * config.new_test)
+
+
 def _learn_and_evaluate(
     client: GraphClient, train: dict[str, list[int]], test: dict[str, list[int]],
-    config: DemoConfig, rng: np.random.Generator,
+    config: DemoConfig, rng: np.random.Generator, trial_s: float,
 ) -> dict[str, list[float]]:
     table: dict[str, list[float]] = {"t": [], **{m: [] for m in METHODS}}
     orders = [rng.permutation(len(NEW_OBJECTS)) for _ in range(config.new_train)]
-    tests = [(obj, client.descriptors[i]) for obj, ids in test.items() for i in ids]
     for method in METHODS:
         client.call("reset_task", method=method)
         _log(f"{method}: learning the new objects one sample at a time")
@@ -285,14 +343,18 @@ def _learn_and_evaluate(
                 obj = NEW_OBJECTS[int(k)]
                 d = client.descriptors[train[obj][t]]
                 client.call("add_sample", values=list(d.values), names=list(d.names), label=obj)
-            correct = sum(
-                client.call("classify", values=list(d.values), names=list(d.names)).label == obj
-                for obj, d in tests)
-            acc = correct / len(tests)
+            if not test:  # every new object has a sample now: recognise the test trials
+                acc = _recognize_tests(client, test, config, trial_s)
+            else:
+                tests = [(obj, client.descriptors[i]) for obj, ids in test.items() for i in ids]
+                acc = sum(client.call("classify", values=list(d.values),
+                                      names=list(d.names)).label == obj
+                          for obj, d in tests) / len(tests)
             table[method].append(acc)
             if method == METHODS[0]:
                 table["t"].append(float(t + 1))
-            _log(f"  {method} t={t + 1}: accuracy {acc:.3f} on {len(tests)} test trials")
+            _log(f"  {method} t={t + 1}: accuracy {acc:.3f} on "
+                 f"{len(NEW_OBJECTS) * config.new_test} test trials")
     return table
 
 

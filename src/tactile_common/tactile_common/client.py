@@ -149,8 +149,9 @@ class SyncClient:
             self.executor.spin_once(timeout_sec=self.step_s if step_s is None else step_s)
 
     def close(self) -> None:
-        """Shut the executor down and destroy the node."""
+        """Shut the executor down, then destroy the action clients and the node (nothing
+        spins on them any more)."""
+        self.executor.shutdown()
         for action in self._actions.values():
             action.destroy()
-        self.executor.shutdown()
         self.node.destroy_node()
