@@ -1,5 +1,6 @@
-"""Online learning benchmarks: one update against SGDClassifier.partial_fit, and
-add_sample's cost as a task grows.
+"""Online learning benchmarks: one update against SGDClassifier.partial_fit and against
+refitting (scikit-learn's SVC, the earlier batch Multi-KT), add_sample's cost as the task
+grows, the exact learner's drift from a fresh solve, and classify's cost.
 
 Same data and stream as the other learner benchmarks (bench.learning.Prepared);
 contenders interleaved repetition by repetition.
@@ -12,19 +13,25 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from transfer_learner.learner import LearnerConfig
-from transfer_learner.online import HybridLearner, KernelPA
+from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridLearner
+from transfer_learner.multikt import SharedSystem, fit_multikt
+from transfer_learner.online import KernelPA
 
 from bench.common import interleaved, quantiles, ratio
 from bench.learning import Prepared, make_sgd
+from experiments.paper_hybrid import BatchMultiKT
 from experiments.records import Record, num, pct
 
 GOAL_UPDATE_SPEEDUP = 50.0
+GOAL_VS_SVC_REFIT = 10.0
+"""add_sample at the paper's task size against refitting scikit-learn's SVC on all samples."""
+GOAL_WORST_MS_AT_1000 = 15.0
+"""Worst add_sample (predict, then learn) of 100 once the task holds 1000 samples."""
+DRIFT_UPDATES = 1000
 
 
 # -- online updates ---------------------------------------------------------------------
@@ -62,6 +69,7 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
 
     def hybrid_step(h: HybridLearner, i: int) -> None:
         h.learn_one(p.Zn[i], labels[i])
+        h.ensure_fit()  # the exact model of all samples so far, not only the system
 
     def pa_step(pa: KernelPA, i: int) -> None:
         pa.learn_one(p.Zn[i], labels[i])
@@ -98,7 +106,9 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
         out[name]["speedup_vs_sgd"] = ratio(sgd, out[name]["median_of_repeat_medians_us"])
         out[name]["goal_met"] = out[name]["speedup_vs_sgd"] >= GOAL_UPDATE_SPEEDUP
     out["accuracy_after_t10"] = _final_accuracy(p)
-    out["records"] = [Record(
+    out["vs_refit"] = _vs_refit(p, max(3, repeats // 3))
+    out["records"] = out["vs_refit"].pop("records")
+    out["records"] += [Record(
         label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
         f"{num(out[key]['median_of_repeat_medians_us'])} µs", f"partial_fit {num(sgd)} µs",
         f"{num(out[key]['speedup_vs_sgd'])}× faster", out[key]["goal_met"]).row()
@@ -110,11 +120,84 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
          "p99": x["pooled_us"]["p99"],
          "speed vs partial_fit": f"{num(x.get('speedup_vs_sgd', 1.0))}×",
          "test accuracy after t = 10": pct(out["accuracy_after_t10"][key])}
-        for key, label in (("hybrid", "HybridLearner.learn_one (PA step on x′ = (φ, σ))"),
+        for key, label in (("hybrid", "HybridLearner.learn_one + ensure_fit (exact Multi-KT)"),
                            ("no_transfer_pa", "KernelPA.learn_one (RBF)"),
                            ("sklearn_sgd_partial_fit", "SGDClassifier(hinge, pa1).partial_fit"))
         for x in [out[key]]]
     return out
+
+
+def _svc_step(state: dict[str, Any], x: NDArray[np.float64], label: str) -> None:
+    """Predict with the SVC of the samples so far, then refit it on all of them."""
+    from sklearn.svm import SVC
+
+    X, y = state.setdefault("X", []), state.setdefault("y", [])
+    if state.get("clf") is not None:
+        state["clf"].predict(x[None, :])
+    X.append(x)
+    y.append(label)
+    state["clf"] = SVC(kernel="rbf").fit(np.asarray(X), y) if len(set(y)) > 1 else None
+
+
+def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
+    """Predict-then-learn (what add_sample does) over the paper-sized stream, per call.
+
+    The exact learner (its refit of the previous sample's λ search included, since the
+    prediction reads the model), the earlier default (Multi-KT re-solved from scratch on all
+    samples, no class weights: the batch solve it equals) and scikit-learn's SVC refit on
+    all samples so far, interleaved; medians over all calls of all repetitions.
+    """
+    labels = [str(v) for v in p.data.new.y_train]
+    times: dict[str, list[float]] = {}
+    exact_cfg = HybridLearner(p.bank).config
+
+    def run(name: str, make: Callable[[], Any], step: Callable[[Any, int], None]
+            ) -> Callable[[], float]:
+        def once() -> float:
+            learner = make()
+            own = times.setdefault(name, [])
+            for i in p.stream:
+                t0 = time.perf_counter()
+                step(learner, int(i))
+                own.append(time.perf_counter() - t0)
+            return float(np.median(own))
+        return once
+
+    def learn(h: Any, i: int) -> None:
+        h.learn_one(p.Zn[i], labels[i], return_prediction=True)
+
+    runs = {
+        "exact": run("exact", lambda: HybridLearner(p.bank), learn),
+        "batch_refit": run("batch_refit",
+                           lambda: BatchMultiKT(p.bank, exact_cfg.multikt, exact_cfg.C), learn),
+        "svc_refit": run("svc_refit", dict, lambda st, i: _svc_step(st, p.Zn[i], labels[i])),
+    }
+    for r in runs.values():
+        r()  # warm-up
+    times.clear()
+    interleaved(runs, repeats)
+    med = {k: 1e3 * float(np.median(v)) for k, v in times.items()}
+    q = {k: {kk: 1e3 * vv for kk, vv in quantiles(v).items() if kk != "n"}
+         for k, v in times.items()}
+    speedup = ratio(med["svc_refit"], med["exact"])
+    n = int(p.stream.shape[0])
+    return {
+        "samples": n, "repeats": repeats, "median_ms": med,
+        "speedup_vs_svc_refit": speedup, "speedup_vs_batch_refit": ratio(med["batch_refit"],
+                                                                         med["exact"]),
+        "table": [{"add_sample (predict, then learn)": label, "median": q[k]["median"],
+                   "p90": q[k]["p90"], "p99": q[k]["p99"]}
+                  for k, label in (("exact", "exact online Multi-KT (HybridLearner, shipped)"),
+                                   ("batch_refit", "Multi-KT re-solved on all samples "
+                                    "(the earlier default)"),
+                                   ("svc_refit", "scikit-learn SVC refit on all samples"))],
+        "records": [Record(
+            f"add_sample at the paper's task size (n = 1..{n}, {len(p.classes)} classes)",
+            f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",
+            f"{num(med['exact'])} ms median", f"SVC refit {num(med['svc_refit'])} ms, batch "
+            f"Multi-KT {num(med['batch_refit'])} ms", f"{num(speedup)}× faster",
+            speedup >= GOAL_VS_SVC_REFIT).row()],
+    }
 
 
 def _final_accuracy(p: Prepared) -> dict[str, float]:
@@ -137,7 +220,7 @@ def _final_accuracy(p: Prepared) -> dict[str, float]:
     }
 
 
-# -- long tasks: the refit default's cost as the task grows -----------------------------
+# -- long tasks: add_sample, drift and classify as the task grows ------------------------
 def _grown_stream(p: Prepared, n: int, rng: np.random.Generator) -> tuple[NDArray[np.float64],
                                                                          list[str]]:
     """n task samples: the new training samples cycled with small jitter (timing only)."""
@@ -146,53 +229,116 @@ def _grown_stream(p: Prepared, n: int, rng: np.random.Generator) -> tuple[NDArra
     return p.Zn[idx] + 0.05 * rng.standard_normal((n, p.Zn.shape[1])), labels
 
 
-def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[str, Any]:
-    """Per-sample cost of predict-then-learn (what add_sample does) once the task holds n.
+def _drift(h: HybridLearner) -> dict[str, float]:
+    """Largest relative difference of the learner's system and model to a fresh solve."""
+    n, M = h.n_samples, h.n_classes
+    X = h.samples
+    Minv = np.asarray(np.linalg.inv(h.kernel(X) + np.eye(n) / h.C), dtype=np.float64)
+    Y = -np.ones((n, M))
+    Y[np.arange(n), h._y[:n]] = 1.0
+    P = h._P[:n]
+    fresh = SharedSystem.from_inverse(Minv, Y, P)
+    mine = h.system()
+    rel = {k: float(np.max(np.abs(getattr(mine, k) - getattr(fresh, k))))
+           / max(float(np.max(np.abs(getattr(fresh, k)))), 1e-300)
+           for k in ("v", "MinvY", "MinvP", "diag")}
+    mk = h.config.multikt
+    sol = fit_multikt(h.kernel(X), Y, P, h.C, mk, h.priors.eligible(mk.min_prior_auc,
+                                                                   mk.min_prior_z))
+    h.ensure_fit()
+    rel["alpha"] = float(np.max(np.abs(h._A[:n, :M] - sol.alpha))) / float(
+        np.max(np.abs(sol.alpha)))
+    rel["lambda"] = float(np.max(np.abs(h._lam[:M] - sol.lambda_dense(h.priors.n_priors))))
+    return rel
 
-    Contenders: the façade's hybrid (refit mode, refit_max_samples 300), the same without
-    the cap (a refit at every sample), and the paper's PA-step hybrid. Each learner first
-    holds n samples and learns one more (untimed), then learns the next ``window``
-    samples, each timed: the mean is the amortised cost, the max the worst request.
+
+def _classify_ms(h: HybridLearner, x: NDArray[np.float64], repeats: int = 50) -> float:
+    ts = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        h.decision_function(x[None, :])
+        ts.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(ts))
+
+
+def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner:
+    """The learner with its sample store padded to n rows of random coefficients: classify
+    reads only the samples and coefficients, so its cost at n is measured without learning
+    n samples (O(n³) in all)."""
+    big = HybridLearner(h.priors, h.config)
+    big.partial_fit(h.samples[:1], list(h.sample_labels[:1]))
+    for lab in h.classes[1:]:
+        big._open_class(lab)
+    big._grow_rows(n)
+    k = h.n_samples
+    reps = -(-n // k)
+    big._X[:n] = np.tile(h.samples, (reps, 1))[:n]
+    big._xsq[:n] = np.einsum("ij,ij->i", big._X[:n], big._X[:n])
+    big._A[:n, : h.n_classes] = rng.standard_normal((n, h.n_classes)) * 1e-3
+    big._n = n
+    big._stale = False
+    return big
+
+
+def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[str, Any]:
+    """Per-sample cost of predict-then-learn (what add_sample does) once the task holds n,
+    the drift after DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
+
+    The exact learner first holds n samples and learns one more (untimed), then the next
+    100, each timed (mean, median, worst); the batch re-solve it replaces is timed on a few.
     """
     rng = np.random.default_rng(0)
-    capped = LearnerConfig().hybrid
-    configs = {"refit_capped": capped, "refit_every_sample": replace(capped,
-                                                                     refit_max_samples=None),
-               "pa_steps": replace(capped, refit_each_sample=False)}
-    out: dict[str, Any] = {"sizes": list(sizes), "cap": capped.refit_max_samples,
-                           "growth": capped.refit_growth, "results": {}}
+    window = 100
+    out: dict[str, Any] = {"sizes": list(sizes), "window": window, "results": {}}
+    big = max(sizes)
+    X, labels = _grown_stream(p, max(big, DRIFT_UPDATES) + 1 + window, rng)
+    rows = []
     for n in sizes:
-        window = max(10, int(np.ceil(n * capped.refit_growth)) + 1)
-        X, labels = _grown_stream(p, n + 1 + window, rng)
-        row: dict[str, Any] = {}
-        for name, cfg in configs.items():
-            h = HybridLearner(p.bank, cfg)
-            h.partial_fit(X[:n], labels[:n])
-            # One untimed step first: a refit is lazy, so sample i's refit runs in call i + 1.
-            h.learn_one(X[n], labels[n], return_prediction=True)
-            w = window if name != "refit_every_sample" or n <= 300 else 3
-            times = []
-            for i in range(n + 1, n + 1 + w):
-                t0 = time.perf_counter()
-                h.learn_one(X[i], labels[i], return_prediction=True)
-                times.append(time.perf_counter() - t0)
-            row[name] = {"samples_timed": w, "mean_ms": 1e3 * float(np.mean(times)),
-                         "median_ms": 1e3 * float(np.median(times)),
-                         "max_ms": 1e3 * float(np.max(times))}
-        out["results"][str(n)] = row
-    names = {"refit_capped": f"refit, capped at {out['cap']} (default)",
-             "refit_every_sample": "refit at every sample (no cap)",
-             "pa_steps": "the paper's PA-I steps"}
-    out["table"] = [{"n": str(n), "learner": label, "mean": x["mean_ms"], "median": x["median_ms"],
-                     "max": x["max_ms"], "samples timed": str(x["samples_timed"])}
-                    for n in sizes for key, label in names.items()
-                    for x in [out["results"][str(n)][key]]]
-    big = out["results"][str(max(sizes))]
-    cap, every = big["refit_capped"], big["refit_every_sample"]
-    out["records"] = [Record(
-        f"add_sample at n = {max(sizes)} task samples (refit default)", "–",
-        f"{num(cap['mean_ms'])} ms mean, {num(cap['max_ms'])} ms worst "
-        f"(refit_max_samples {out['cap']})",
-        f"refit at every sample: {num(every['median_ms'])} ms",
-        f"{num(every['median_ms'] / cap['mean_ms'])}× less on average").row()]
+        h = HybridLearner(p.bank)
+        h.partial_fit(X[:n], labels[:n])
+        h.learn_one(X[n], labels[n], return_prediction=True)
+        times, learn_only = [], []
+        for i in range(n + 1, n + 1 + window):
+            t0 = time.perf_counter()
+            h.learn_one(X[i], labels[i], return_prediction=True)
+            times.append(time.perf_counter() - t0)
+        for i in range(n + 1 + window, n + 1 + window + 20):
+            t0 = time.perf_counter()
+            h.learn_one(X[i % X.shape[0]], labels[i % X.shape[0]])
+            learn_only.append(time.perf_counter() - t0)
+        batch = BatchMultiKT(p.bank, h.config.multikt, h.config.C)
+        batch.partial_fit(X[:n], labels[:n])
+        b_times = []
+        for i in range(n, n + 3):
+            t0 = time.perf_counter()
+            batch.learn_one(X[i], labels[i], return_prediction=True)
+            b_times.append(time.perf_counter() - t0)
+        res = {"mean_ms": 1e3 * float(np.mean(times)), "median_ms": 1e3 * float(np.median(times)),
+               "max_ms": 1e3 * float(np.max(times)),
+               "learn_only_median_ms": 1e3 * float(np.median(learn_only)),
+               "batch_refit_median_ms": 1e3 * float(np.median(b_times)),
+               "factor_mb": FACTOR_BYTES_PER_N2 * n * n / 1e6, "refactors": h.refactors}
+        out["results"][str(n)] = res
+        rows.append({"n": str(n), "median": res["median_ms"], "mean": res["mean_ms"],
+                     "worst of 100": res["max_ms"],
+                     "system update only (median)": res["learn_only_median_ms"],
+                     "batch re-solve (earlier default)": res["batch_refit_median_ms"],
+                     "factor (MB)": res["factor_mb"]})
+    out["table"] = rows
+    h = HybridLearner(p.bank)
+    h.partial_fit(X[:DRIFT_UPDATES], labels[:DRIFT_UPDATES])
+    out["drift"] = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
+    out["classify"] = [{"n": str(n), "classify (ms)": _classify_ms(_padded(h, n, rng), X[0])}
+                       for n in (100, 1000, 10_000)]
+    worst = out["results"][str(big)]["max_ms"] if str(big) in out["results"] else float("nan")
+    drift = max(v for k, v in out["drift"].items() if k not in ("updates", "refactors"))
+    out["records"] = [
+        Record(f"add_sample at n = {big} task samples, worst of {window}",
+               f"≤ {num(GOAL_WORST_MS_AT_1000)} ms", f"{num(worst)} ms",
+               f"batch re-solve {num(out['results'][str(big)]['batch_refit_median_ms'])} ms",
+               "", worst <= GOAL_WORST_MS_AT_1000).row(),
+        Record(f"Drift from a fresh solve after {DRIFT_UPDATES} updates", "≤ 1e-8 relative",
+               f"{drift:.1e}", f"re-factors: {out['drift']['refactors']}", "",
+               drift <= 1e-8).row(),
+    ]
     return out

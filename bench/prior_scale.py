@@ -103,8 +103,11 @@ def _eligible(bank: PriorBank) -> int:
     return bank.n_priors if ok is None else int(np.count_nonzero(ok))
 
 
-CONFIGS: dict[str, HybridConfig] = {"default": LearnerConfig().hybrid, "paper": HybridConfig()}
-"""The shipped hybrid (λ radius 0.25, refit) and the paper's (radius 1, PA steps)."""
+CONFIGS: dict[str, HybridConfig] = {
+    "default": LearnerConfig().hybrid,
+    "paper": HybridConfig(multikt=MultiKTConfig(class_balance=False))}
+"""The shipped learner (λ radius 0.25) and the paper's λ ball (radius 1), both without class
+weights (the exact learner shares one system between the classes)."""
 
 
 def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int | None,

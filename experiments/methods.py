@@ -1,10 +1,11 @@
 """The learners the experiments compare: the library defaults and named variants of them.
 
-Every method is a configuration of the library's learners (``HybridConfig`` for the
-hybrid; the no-transfer PA has fixed options), built from trained priors exactly as
-:meth:`TransferLearner.reset_task` builds the task learner. ``hybrid`` and
-``no_transfer`` are whatever :class:`LearnerConfig` holds by default; the variants are
-fixed configurations, so their curves do not move when a default changes.
+``hybrid`` and ``no_transfer`` are what :class:`LearnerConfig` holds by default (the exact
+online Multi-KT learner and the no-transfer PA), built from trained priors exactly as
+:meth:`TransferLearner.reset_task` builds them. The variants are fixed configurations (so
+their curves do not move when a default changes) of the library's learner, of the paper's
+hybrid (:class:`~experiments.paper_hybrid.PaperHybrid`: Multi-KT once, then PA-I steps) or
+of the class-weighted batch Multi-KT (:class:`~experiments.paper_hybrid.BatchMultiKT`).
 """
 
 from __future__ import annotations
@@ -12,44 +13,65 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
+from transfer_learner.hybrid import HybridConfig, HybridLearner
 from transfer_learner.learner import LearnerConfig
 from transfer_learner.multikt import MultiKTConfig
-from transfer_learner.online import PA_OPTIONS, HybridConfig, HybridLearner, KernelPA
+from transfer_learner.online_base import OnlineLearner
+from transfer_learner.pa import PA_OPTIONS, KernelPA
 
 from experiments.errors import ExperimentError
+from experiments.paper_hybrid import BatchMultiKT, PaperConfig, PaperHybrid
 from experiments.protocol import TrainedPriors
 
 
 @dataclass(frozen=True)
+class BatchConfig:
+    """A batch Multi-KT re-solved on all samples at every sample (class weights allowed)."""
+
+    multikt: MultiKTConfig
+    C: float | None = None
+
+
+LearnerOptions = HybridConfig | PaperConfig | BatchConfig | None
+"""Which learner a method builds: the library's (HybridConfig), the paper's hybrid
+(PaperConfig), the batch Multi-KT (BatchConfig) or the no-transfer PA (None)."""
+
+
+@dataclass(frozen=True)
 class MethodSpec:
-    """A named learner configuration and why it is in the comparison (None: the no-transfer PA)."""
+    """A named learner configuration and why it is in the comparison."""
 
     name: str
     description: str
-    config: HybridConfig | None
+    config: LearnerOptions
 
-    def build(self, priors: TrainedPriors) -> HybridLearner | KernelPA:
+    def build(self, priors: TrainedPriors) -> OnlineLearner:
         """A fresh task learner on these priors (the priors' kernel, as reset_task does)."""
-        if self.config is None:
+        cfg = self.config
+        if cfg is None:
             return KernelPA(priors.model.kernel, priors.model.n_features)
-        return HybridLearner(priors.bank, self.config)
+        if isinstance(cfg, HybridConfig):
+            return HybridLearner(priors.bank, cfg)
+        if isinstance(cfg, PaperConfig):
+            return PaperHybrid(priors.bank, cfg)
+        return BatchMultiKT(priors.bank, cfg.multikt, cfg.C)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly description (kind, options)."""
-        if self.config is None:
+        cfg = self.config
+        if cfg is None:
             return {"kind": "no_transfer_pa", "description": self.description,
                     "options": dict(PA_OPTIONS)}
-        return {"kind": "hybrid", "description": self.description,
-                "options": asdict(self.config)}
+        kind = {HybridConfig: "hybrid", PaperConfig: "paper_hybrid",
+                BatchConfig: "batch_multikt"}[type(cfg)]
+        return {"kind": kind, "description": self.description, "options": asdict(cfg)}
 
 
-PAPER_HYBRID = HybridConfig(
+PAPER_HYBRID = PaperConfig(
     eta=1.0,
     multiclass="ova",
     sigma_init="ones",
     sigma_scale=1.0,
-    init_in_margin=True,
-    refit_each_sample=False,
     C=None,
     multikt=MultiKTConfig(radius=1.0, class_balance=True),
 )
@@ -87,19 +109,17 @@ def _variants() -> dict[str, MethodSpec]:
         MethodSpec("paper_no_guard", "paper without the negative-transfer guard",
                    replace(p, multikt=no_guard)),
         MethodSpec("refit_each_sample",
-                   "paper, Multi-KT re-run on all samples so far before each use (no PA steps)",
-                   replace(p, refit_each_sample=True)),
+                   "paper's Multi-KT (class-balanced, radius 1) re-solved on all samples so "
+                   "far at every sample (no PA steps)", BatchConfig(p.multikt)),
         MethodSpec("refit_radius0.5", "refit_each_sample with the lambda ball radius 0.5",
-                   replace(p, refit_each_sample=True,
-                           multikt=replace(p.multikt, radius=0.5))),
+                   BatchConfig(replace(p.multikt, radius=0.5))),
         MethodSpec("default_no_guard", "the library default hybrid without the guard",
                    replace(dflt, multikt=replace(dflt.multikt, min_prior_auc=None,
                                                  min_prior_z=None))),
         MethodSpec("batch_lssvm",
                    "batch reference without prior models: the default's LS-SVM (lambda = 0, "
                    "same class weighting) on all samples so far, the priors' kernel and C",
-                   replace(dflt, sigma_init="zeros",
-                           multikt=replace(dflt.multikt, optimize_lambda=False))),
+                   replace(dflt, multikt=replace(dflt.multikt, optimize_lambda=False))),
     ]
     return {s.name: s for s in specs}
 

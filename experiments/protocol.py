@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.lssvm import LSSVMModel
-from transfer_learner.online import HybridLearner, KernelPA
+from transfer_learner.online_base import OnlineLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
@@ -175,7 +175,7 @@ def train_priors(
 
 
 def learning_curve(
-    learner: HybridLearner | KernelPA,
+    learner: OnlineLearner,
     data: DescriptorSet,
     split: Split,
     standardizer: Standardizer,

@@ -20,19 +20,20 @@ from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
+from transfer_learner.hybrid import HybridConfig
 from transfer_learner.learner import LearnerConfig
-from transfer_learner.online import HybridConfig
 from transfer_learner.standardize import METRICS
 
-from experiments.methods import PAPER_HYBRID, MethodSpec
+from experiments.methods import PAPER_HYBRID, BatchConfig, LearnerOptions, MethodSpec
 from experiments.protocol import Protocol
 from experiments.suite import CURVE_SPECS, RunContext, run_named
 
 
-def _refit(radius: float, C: float | None, balance: bool) -> HybridConfig:
-    p = PAPER_HYBRID
-    return replace(p, refit_each_sample=True, C=C,
-                   multikt=replace(p.multikt, radius=radius, class_balance=balance))
+def _refit(radius: float, C: float | None, balance: bool) -> LearnerOptions:
+    """Multi-KT on all samples so far: the library's exact learner without class weights,
+    the batch re-solve with them."""
+    mk = replace(PAPER_HYBRID.multikt, radius=radius, class_balance=balance)
+    return BatchConfig(mk, C) if balance else HybridConfig(C=C, multikt=mk)
 
 
 def candidates() -> tuple[MethodSpec, ...]:
@@ -47,7 +48,6 @@ def candidates() -> tuple[MethodSpec, ...]:
         "pa:zeros_s_auto": replace(p, sigma_init="zeros", sigma_scale=None),
         "pa:eta0.5": replace(p, eta=0.5),
         "pa:eta0.1": replace(p, eta=0.1),
-        "pa:margin_without_init": replace(p, init_in_margin=False),
         "pa:crammer": replace(p, multiclass="crammer"),
         "pa:radius0.5": replace(p, multikt=replace(p.multikt, radius=0.5)),
     }
@@ -58,11 +58,8 @@ def candidates() -> tuple[MethodSpec, ...]:
                 tag = f"refit:r{radius}_C{'prior' if C is None else int(C)}" + (
                     "" if balance else "_nobal")
                 specs.append(MethodSpec(tag, "tuning candidate", _refit(radius, C, balance)))
-    specs.append(MethodSpec("refit:sigma_lambda", "tuning candidate",
-                            replace(_refit(1.0, None, True), sigma_init="lambda")))
     specs.append(MethodSpec("refit:lambda0", "tuning candidate",
-                            replace(_refit(1.0, None, True), sigma_init="zeros",
-                                    multikt=replace(p.multikt, optimize_lambda=False))))
+                            BatchConfig(replace(p.multikt, optimize_lambda=False))))
     return tuple(specs)
 
 

@@ -146,10 +146,3 @@ def test_restart_after_sigkill_resumes_exactly(start_node, client, data, tmp_pat
         assert q.label == p.label
         assert np.allclose(q.scores, p.scores, rtol=0, atol=1e-12)
     assert Path(model_dir, "manifest.json").is_file()
-
-
-def test_pa_update_variant_is_selectable_by_parameter(start_node, client, data):
-    start_node("transfer_learner", "transfer_learner_node", "-p", "refit_each_sample:=false")
-    _train_task(client, data)
-    res = call(client, "Classify", values=list(data["X_new"][1]), names=data["names"])
-    assert res.success and res.label in NEW

@@ -1,4 +1,4 @@
-# ruff: noqa: RUF002, RUF003 -- maths notation of docs/method.md (X, Y, C, Greek)
+
 
 import copy
 import warnings
@@ -10,8 +10,8 @@ from sklearn.linear_model import SGDClassifier
 from transfer_learner.codec import decode_hybrid, decode_pa, task_arrays
 from transfer_learner.errors import ConfigError, LabelError, NonFiniteError, ShapeError
 from transfer_learner.kernels import Kernel
-from transfer_learner.multikt import MultiKTClassifier, MultiKTConfig, fit_multikt
-from transfer_learner.online import TUNED_HYBRID, HybridConfig, HybridLearner, KernelPA
+from transfer_learner.multikt import MultiKTConfig
+from transfer_learner.online import HybridConfig, HybridLearner, KernelPA
 
 # -- acceptance 3: the no-transfer PA equals scikit-learn's PA-I ------------------------
 
@@ -87,225 +87,6 @@ def test_crammer_step_updates_true_and_best_wrong_class():
     assert not step(np.array([0.4]), 0, 1.0, "crammer").any()  # one class: nothing to beat
 
 
-# -- acceptance 4: the hybrid's scores equal a recomputation from its definition ---------
-
-
-def naive_hybrid(bank, cfg, stream, X_eval):
-    """The hybrid written out term by term from the definition (slow on purpose)."""
-    k = bank.groups[0].kernel
-    C = cfg.C or bank.groups[0].C
-    K = bank.n_priors
-    s = cfg.sigma_scale if cfg.sigma_scale is not None else 1.0 / np.sqrt(K)
-
-    def g(x):
-        return bank.decision_function(x[None, :])[0]
-
-    classes, xs, labs = [], [], []
-    init = {}
-    pa_terms = []  # (x_t, σ_t, {class: θ y})
-
-    def phi(c, x):
-        start = init[c]
-        out = start["L"] @ g(x) + start["b"]
-        for i, a in enumerate(start["alpha"]):
-            out += a * k(xs[i][None, :], x[None, :])[0, 0]
-        return out
-
-    def f(c, x):
-        sx = np.clip(g(x), -1, 1)
-        out = phi(c, x) + init[c]["v"] @ sx
-        for xt, st, coef in pa_terms:
-            if c in coef:
-                out += coef[c] * (k(xt[None, :], x[None, :])[0, 0] + s * s * st @ sx)
-        return out
-
-    def multikt(cls):
-        X = np.array(xs)
-        Y = np.array([[1.0 if lab == c else -1.0 for c in cls] for lab in labs])
-        sol = fit_multikt(k(X), Y, bank.decision_function(X), C, cfg.multikt)
-        lam = sol.lambda_dense(K)
-        for j, c in enumerate(cls):
-            init[c] = {
-                "L": lam[j],
-                "alpha": sol.alpha[:, j],
-                "b": sol.bias[j],
-                "v": {"ones": np.ones(K), "lambda": lam[j], "zeros": np.zeros(K)}[cfg.sigma_init],
-            }
-
-    init_phase = True
-    for x, lab in stream:
-        new = lab not in classes
-        if init_phase and new:
-            classes.append(lab)
-            xs.append(x)
-            labs.append(lab)
-            continue
-        if init_phase:
-            multikt(list(classes))
-            init_phase = False
-        skip = None
-        xs.append(x)
-        labs.append(lab)
-        if new:
-            classes.append(lab)
-            multikt([lab])
-            skip = lab
-        sx = np.clip(g(x), -1, 1)
-        norm2 = 1.0 + s * s * sx @ sx
-        m = {c: f(c, x) - (0.0 if cfg.init_in_margin else phi(c, x)) for c in classes}
-        coef = {}
-        if cfg.multiclass == "ova":
-            for c in classes:
-                if c == skip:
-                    continue
-                yc = 1.0 if c == lab else -1.0
-                coef[c] = yc * min(cfg.eta, max(0.0, 1.0 - yc * m[c]) / norm2)
-        else:
-            r = max((c for c in classes if c != lab), key=lambda c: m[c])
-            theta = min(cfg.eta, max(0.0, 1.0 - (m[lab] - m[r])) / (2.0 * norm2))
-            coef = {lab: theta, r: -theta}
-        pa_terms.append((x, sx, coef))
-    return classes, np.array([[f(c, x) for c in classes] for x in X_eval])
-
-
-HYBRID_CONFIGS = [
-    HybridConfig(),
-    HybridConfig(sigma_init="lambda", sigma_scale=None),
-    HybridConfig(sigma_init="zeros", init_in_margin=False, eta=0.5, sigma_scale=0.3),
-    HybridConfig(multiclass="crammer", sigma_init="lambda"),
-]
-
-
-@pytest.mark.parametrize(
-    "cfg", HYBRID_CONFIGS, ids=["paper", "lambda", "margin-pa", "crammer"]
-)
-def test_hybrid_scores_equal_recomputation_from_definition(prior_world, blobs, cfg):
-    rng = np.random.default_rng(11)
-    centres = prior_world["new_centres"]
-    stream = []
-    for c in rng.permutation(4):  # the first sample of four classes: Multi-KT
-        stream.append((centres[c] + rng.normal(size=6), f"n{c}"))
-    for t in range(16):  # then PA steps, and class n4 opens mid-stream
-        c = int(rng.integers(0, 5 if t >= 5 else 4))
-        stream.append((centres[c] + rng.normal(size=6), f"n{c}"))
-    assert any(lab == "n4" for _, lab in stream[9:])
-    assert all(lab != "n4" for _, lab in stream[:9])
-    X_eval = rng.normal(size=(6, 6)) * 2.0
-    learner = HybridLearner(prior_world["bank"], cfg)
-    for x, lab in stream:
-        learner.learn_one(x, lab)
-    assert learner.active_priors == prior_world["bank"].names
-    classes, expected = naive_hybrid(prior_world["bank"], cfg, stream, X_eval)
-    assert list(learner.classes) == classes
-    assert np.max(np.abs(learner.decision_function(X_eval) - expected)) < 1e-9
-
-
-def test_initial_hybrid_equals_multikt(prior_world, blobs):
-    bank = prior_world["bank"]
-    rng = np.random.default_rng(5)
-    X1, y1 = blobs(prior_world["new_centres"], 1, rng, prefix="n")
-    probe = rng.normal(size=(20, 6)) * 2.0
-    exact = HybridLearner(bank, HybridConfig(sigma_init="zeros"))
-    exact.partial_fit(X1, list(y1))
-    mkt = MultiKTClassifier(bank).fit(X1, y1)
-    assert np.allclose(exact.decision_function(probe), mkt.decision_function(probe), atol=1e-10)
-    _, lam = exact.lambdas()
-    assert np.allclose(lam, mkt.lambda_)
-
-
-def test_refit_variant_is_multikt_on_all_samples_so_far(prior_world, blobs):
-    bank = prior_world["bank"]
-    rng = np.random.default_rng(6)
-    X, y = blobs(prior_world["new_centres"], 3, rng, prefix="n")
-    order = rng.permutation(len(y))
-    learner = HybridLearner(bank, HybridConfig(refit_each_sample=True, sigma_init="zeros"))
-    probe = rng.normal(size=(10, 6)) * 2.0
-    for t, i in enumerate(order):
-        learner.learn_one(X[i], str(y[i]))
-        seen = order[: t + 1]
-        if len(set(y[seen])) >= 2 and t % 4 == 0:
-            mkt = MultiKTClassifier(bank).fit(X[seen], y[seen])
-            cols = [list(mkt.classes_).index(c) for c in learner.classes]
-            assert np.allclose(learner.decision_function(probe),
-                               mkt.decision_function(probe)[:, cols], atol=1e-9)
-
-
-def test_refit_beyond_the_cap_follows_a_geometric_schedule(prior_world, blobs, monkeypatch):
-    import transfer_learner.hybrid as online
-
-    cfg = HybridConfig(refit_each_sample=True, refit_max_samples=8, refit_growth=0.5,
-                       sigma_init="zeros")
-    assert [n for n in range(1, 31) if cfg.refit_due(n)] == [*range(1, 9), 12, 18, 27]
-    assert all(HybridConfig(refit_each_sample=True, refit_max_samples=None).refit_due(n)
-               for n in range(1, 500))
-    bank = prior_world["bank"]
-    rng = np.random.default_rng(12)
-    centres = prior_world["new_centres"]
-    X, y = blobs(centres, 5, rng, prefix="n")
-    by_class = [np.flatnonzero(y == c) for c in sorted(set(y))]
-    order = np.concatenate([rng.permutation([ix[t] for ix in by_class]) for t in range(5)])
-    calls = []
-    real_fit = online.fit_multikt
-    monkeypatch.setattr(online, "fit_multikt", lambda *a, **k: calls.append(1) or real_fit(*a, **k))
-    learner = HybridLearner(bank, cfg)
-    probe = rng.normal(size=(10, 6)) * 2.0
-    differs = 0
-    for t, i in enumerate(order):
-        learner.learn_one(X[i], str(y[i]))
-        seen = order[: t + 1]
-        scores = learner.decision_function(probe)
-        if len(set(y[seen])) >= 2:
-            mkt = MultiKTClassifier(bank, config=cfg.multikt).fit(X[seen], y[seen])
-            cols = [list(mkt.classes_).index(c) for c in learner.classes]
-            same = np.allclose(scores, mkt.decision_function(probe)[:, cols], atol=1e-9)
-            assert same or not cfg.refit_due(t + 1), f"no refit at n = {t + 1}"
-            differs += not same
-        if t == 13:
-            saved = copy.deepcopy(task_arrays(learner))
-    assert len(calls) == 8 + 3 and differs >= 10  # samples between refits wait
-    Xt, yt = blobs(centres, 20, rng, prefix="n")
-    every = HybridLearner(bank, replace(cfg, refit_max_samples=None)).partial_fit(
-        X[order], [str(v) for v in y[order]])
-    acc = [np.mean(np.array(m.predict(Xt)) == yt) for m in (learner, every)]
-    assert acc[0] >= acc[1] - 0.05
-    resumed = decode_hybrid(saved, bank)
-    for i in order[14:]:
-        resumed.learn_one(X[i], str(y[i]))
-    assert np.array_equal(resumed.decision_function(probe), learner.decision_function(probe))
-    with pytest.raises(ConfigError, match="refit_max_samples"):
-        HybridConfig(refit_max_samples=0)
-    with pytest.raises(ConfigError, match="refit_growth"):
-        HybridConfig(refit_growth=1e308)
-
-
-def test_sigma_weights_start_equal_for_every_class_under_preselection(prior_world, blobs):
-    """With many priors each class pre-selects its own candidates; the σ term must not
-    shift one class's score against another's (it did: ones on own candidates only)."""
-    from transfer_learner.lssvm import LSSVMModel
-    from transfer_learner.priors import PriorBank
-
-    real = prior_world["bank"].groups[0]
-    rng = np.random.default_rng(13)
-    n_noise = 500
-    noise = LSSVMModel(
-        real.kernel, real.C, real.support, rng.normal(size=(real.support.shape[0], n_noise)),
-        rng.normal(size=n_noise) * 0.5, tuple(f"noise{i}" for i in range(n_noise)),
-    )
-    big = PriorBank([noise, real])
-    Xn, yn = blobs(prior_world["centres"][[1, 3, 5, 11]], 1, rng, prefix="n")
-    probe = rng.normal(size=(20, 6)) * 2.0
-    scores = {}
-    for init in ("ones", "zeros"):
-        cfg = HybridConfig(sigma_init=init, multikt=MultiKTConfig(top_k=5, min_prior_auc=None,
-                                                                  min_prior_z=None))
-        h = HybridLearner(big, cfg).partial_fit(Xn, [str(v) for v in yn])
-        scores[init] = h.decision_function(probe)
-        assert len(h.active_priors) > 5  # the classes did pick different candidates
-    sigma_term = scores["ones"] - scores["zeros"]
-    assert np.allclose(sigma_term, sigma_term[:, :1], atol=1e-12)
-    assert np.abs(sigma_term).max() > 0.1  # the term is there, just class-independent
-
-
 def test_open_ended_classes_and_learning(prior_world, blobs):
     bank = prior_world["bank"]
     rng = np.random.default_rng(8)
@@ -318,11 +99,10 @@ def test_open_ended_classes_and_learning(prior_world, blobs):
         assert set(learner.classes) == {f"n{c}" for c in range(6)}
         assert learner.samples_per_class == (6,) * 6
         assert np.mean(np.array(learner.predict(Xt)) == yt) > 0.8
-    late = HybridLearner(bank, HybridConfig(sigma_init="zeros"))
+    late = HybridLearner(bank)
     for c in (0, 1, 0):
         late.learn_one(centres[c] + rng.normal(size=6), f"n{c}")
-    assert not late.in_init_phase
-    late.learn_one(centres[2], "n2")  # a new label opens a class from Multi-KT
+    late.learn_one(centres[2], "n2")  # a new label opens a class
     assert late.classes == ("n0", "n1", "n2")
     assert late.predict(centres[2][None, :]) == ["n2"]
 
@@ -347,7 +127,7 @@ def test_state_round_trip_continues_identically(prior_world, blobs):
     rng = np.random.default_rng(10)
     X, y = blobs(prior_world["new_centres"], 3, rng, prefix="n")
     order = rng.permutation(len(y))
-    for make in (lambda: HybridLearner(prior_world["bank"], HybridConfig(sigma_scale=None)),
+    for make in (lambda: HybridLearner(prior_world["bank"]),
                  lambda: KernelPA(prior_world["bank"].groups[0].kernel, 6)):
         a = make()
         for i in order[:10]:
@@ -373,7 +153,7 @@ def test_degenerate_streams_stay_finite(prior_world):
         [(np.zeros(6), "a"), (np.zeros(6), "b"), (np.zeros(6), "c")],  # constant features
     ]
     configs = [
-        HybridConfig(), HybridConfig(multiclass="crammer"), HybridConfig(refit_each_sample=True)
+        HybridConfig(), HybridConfig(multikt=replace(HybridConfig().multikt, optimize_lambda=False))
     ]
     for stream in streams:
         for make in [lambda c=c: HybridLearner(bank, c) for c in configs] + [
@@ -399,10 +179,10 @@ def test_batch_input_errors(prior_world):
     with pytest.raises(ShapeError):
         learner.partial_fit(good, ["a"])
     assert learner.n_samples == 0
-    with pytest.raises(ConfigError, match="sigma_init"):
-        HybridConfig(sigma_init="random")  # type: ignore[arg-type]
-    with pytest.raises(ConfigError, match="eta"):
-        HybridConfig(eta=0.0)
+    with pytest.raises(ConfigError, match="class_balance must be False"):
+        HybridConfig(multikt=MultiKTConfig())
+    with pytest.raises(ConfigError, match="C"):
+        HybridConfig(C=0.0)
 
 
 def test_prediction_before_an_update_is_the_full_prediction(prior_world, blobs):
@@ -413,9 +193,7 @@ def test_prediction_before_an_update_is_the_full_prediction(prior_world, blobs):
     centres = prior_world["new_centres"]
     stream = [(centres[c] + rng.normal(size=6), f"n{c}")
               for c in [0, 1, 0, 2, 1, 3, 0, 4, 2, 5, 3, 1, 4, 0, 5, 2]]
-    for make in (lambda: HybridLearner(bank), lambda: HybridLearner(bank, TUNED_HYBRID),
-                 lambda: HybridLearner(bank, HybridConfig(init_in_margin=False)),
-                 lambda: KernelPA(bank.groups[0].kernel, 6)):
+    for make in (lambda: HybridLearner(bank), lambda: KernelPA(bank.groups[0].kernel, 6)):
         learner = make()
         for x, lab in stream:
             expected = (learner.predict(x[None, :])[0] if learner.classes else None)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from transfer_learner.errors import ModelFileError
 from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online import HybridConfig
 from transfer_learner.store import (
     FORMAT_VERSION,
@@ -55,9 +56,9 @@ def _state_file(directory):
 
 
 @pytest.mark.parametrize(
-    "hybrid", [HybridConfig(), HybridConfig(sigma_scale=None, sigma_init="lambda"),
-               HybridConfig(multiclass="crammer", refit_each_sample=True)],
-    ids=["paper", "lambda", "crammer-refit"],
+    "hybrid", [HybridConfig(), HybridConfig(C=30.0, multikt=MultiKTConfig(
+        radius=1.0, class_balance=False, top_k=2, min_prior_auc=None, min_prior_z=None))],
+    ids=["default", "top2-noguard"],
 )
 @pytest.mark.parametrize("metric", ["standard", "within_class"])
 def test_round_trip_gives_identical_predictions_and_continues_identically(tmp_path, hybrid,
@@ -259,37 +260,47 @@ def test_unwritable_directory_is_a_clear_error(tmp_path):
 
 
 
-@pytest.mark.parametrize("name", ["shipped-hybrid", "paper-hybrid", "no-transfer"])
+@pytest.mark.parametrize("name", ["shipped-hybrid", "no-transfer"])
 def test_a_format_2_store_of_the_earlier_layout_loads_and_continues_identically(tmp_path, name):
-    """Stores saved before the settings were trimmed (with every retired option at the value
-    now fixed) load, answer the same, learn the same next sample and save again."""
+    """Stores saved before the exact learner (with every retired option at the value now
+    fixed) load, answer the same, learn the same next sample and save again (format 3).
+    The refit-mode hybrid is rebuilt from its samples: the same model but for the sigma term
+    the old learner added to every class alike, so its scores match up to one common shift."""
     expected = json.loads((FORMAT2 / "expected.json").read_text())
     want = expected["stores"][name]
     shutil.copytree(FORMAT2 / name, tmp_path / name)
     learner = load_learner(tmp_path / name)
     ignored = {"model_version": None, "n_task_samples": None, "samples_per_class": None}
     assert learner.status() | ignored == want["status"]
+
+    def same_scores(got, saved, tol):
+        got, saved = np.asarray(got), np.asarray(saved)
+        if name == "shipped-hybrid":
+            got, saved = got - got.mean(), saved - saved.mean()
+        return np.allclose(got, saved, rtol=tol, atol=tol)
+
     for x, scores, label, weights in zip(expected["probe"], want["scores"], want["labels"],
                                          want["weights"], strict=True):
         answer = learner.classify(np.asarray(x))
         assert answer.label == label
-        assert np.allclose(answer.scores, scores, rtol=1e-12, atol=1e-12)
-        assert np.allclose(answer.prior_weights, weights, rtol=1e-12, atol=1e-12)
+        assert same_scores(answer.scores, scores, 1e-9)
+        assert np.allclose(answer.prior_weights, weights, rtol=1e-9, atol=1e-9)
     out = learner.add_sample(np.asarray(expected["next_x"]), expected["next_label"])
     assert out.predicted_label == want["next_prediction"]
     for x, scores in zip(expected["probe"], want["scores_after_next"], strict=True):
-        assert np.allclose(learner.classify(np.asarray(x)).scores, scores, rtol=1e-9, atol=1e-9)
+        assert same_scores(learner.classify(np.asarray(x)).scores, scores, 1e-9)
     learner.save(tmp_path / name)
+    assert json.loads((tmp_path / name / MANIFEST).read_text())["format_version"] == 3
     assert load_learner(tmp_path / name).status() == learner.status()
 
 
-def test_a_saved_option_this_library_no_longer_offers_is_refused(tmp_path):
-    shutil.copytree(FORMAT2 / "paper-hybrid", tmp_path / "m")
-    f, m = _state_file(tmp_path / "m")
+def _rewrite_task_config(directory, change):
+    """Edit the task config JSON inside a store's npz, keeping the manifest consistent."""
+    f, m = _state_file(directory)
     with np.load(f, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     task = json.loads(str(arrays["task.config"]))
-    task["init_phi"] = "kernel"
+    change(task)
     arrays["task.config"] = np.asarray(json.dumps(task))
     buf = io.BytesIO()
     np.savez(buf, **arrays)
@@ -298,8 +309,25 @@ def test_a_saved_option_this_library_no_longer_offers_is_refused(tmp_path):
     m.update(sha256=hashlib.sha256(data).hexdigest(), state_bytes=len(data),
              members={k: {"shape": list(v.shape), "dtype": v.dtype.str}
                       for k, v in arrays.items()})
-    (tmp_path / "m" / MANIFEST).write_text(json.dumps(m))
-    with pytest.raises(ModelFileError, match=r"init_phi='kernel'.*no longer offers"):
+    (directory / MANIFEST).write_text(json.dumps(m))
+
+
+def test_a_format_2_task_this_library_cannot_reproduce_is_refused(tmp_path):
+    """The paper's PA-step hybrid, or a refit task whose refits were spaced out, cannot be
+    rebuilt exactly: refused with what to do, nothing installed."""
+    shutil.copytree(FORMAT2 / "paper-hybrid", tmp_path / "paper")
+    with pytest.raises(ModelFileError, match="train the priors again"):
+        load_learner(tmp_path / "paper")
+    shutil.copytree(FORMAT2 / "shipped-hybrid", tmp_path / "spaced")
+    _rewrite_task_config(tmp_path / "spaced", lambda t: t.update(refit_max_samples=3))
+    with pytest.raises(ModelFileError, match="can no longer reproduce"):
+        load_learner(tmp_path / "spaced")
+
+
+def test_a_saved_option_this_library_no_longer_offers_is_refused(tmp_path):
+    shutil.copytree(FORMAT2 / "shipped-hybrid", tmp_path / "m")
+    _rewrite_task_config(tmp_path / "m", lambda t: t["multikt"].update(solver="slsqp"))
+    with pytest.raises(ModelFileError, match=r"solver='slsqp'.*no longer offers"):
         load_learner(tmp_path / "m")
 
 

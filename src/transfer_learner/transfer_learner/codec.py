@@ -14,6 +14,7 @@ import dataclasses
 import json
 import typing
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any, TypeVar
 
 import numpy as np
@@ -30,7 +31,7 @@ from transfer_learner.priors import PriorBank
 from transfer_learner.settings import METHODS, LearnerConfig
 from transfer_learner.standardize import Standardizer
 from transfer_learner.state import LearnerState, Priors, PriorTrainingResult, TaskLearner
-from transfer_learner.validation import FloatArray, check_label
+from transfer_learner.validation import FloatArray, check_label, positive_float
 
 T = TypeVar("T")
 Arrays = dict[str, NDArray[Any]]
@@ -41,13 +42,19 @@ RETIRED: dict[type, dict[str, object]] = {
     LearnerConfig: {name: _IGNORED for name in (
         "gammas", "cs", "n_folds", "seed", "pa", "confidence_temperature", "max_prior_samples",
         "max_task_samples", "max_classes", "max_grid", "max_label_length")},
-    HybridConfig: {"init_phi": "multikt"},
+    # The PA-step and refit-schedule options of format 2 (the LearnerConfig copy is only
+    # checked; a format-2 hybrid task's own config is checked by _format2_task_config).
+    HybridConfig: {name: _IGNORED for name in (
+        "init_phi", "eta", "multiclass", "sigma_init", "sigma_scale", "init_in_margin",
+        "refit_each_sample", "refit_max_samples", "refit_growth")},
     # A task's C is saved with the task; the λ search's constants are fixed now.
     MultiKTConfig: {"C": _IGNORED, "solver": "subgradient", "patience": PATIENCE, "tol": TOL,
                     "step0": STEP0, "min_relevance": None, "clip_prior_outputs": False},
 }
 """Options a format-2 file may hold that the settings no longer have, with the only value
 this library can honour."""
+FORMAT_VERSION = 3
+"""The layout :func:`encode` writes (the store's manifest carries the same number)."""
 
 
 def settings_to_dict(obj: Any) -> dict[str, Any]:
@@ -109,6 +116,7 @@ def encode(state: LearnerState) -> tuple[Arrays, dict[str, Any]]:
         "dim": state.dim,
         "has_priors": state.priors is not None,
         "task": None,
+        "format_version": FORMAT_VERSION,
     }
     if state.priors is not None:
         std, m = state.priors.standardizer, state.priors.model
@@ -136,7 +144,7 @@ def encode(state: LearnerState) -> tuple[Arrays, dict[str, Any]]:
 def task_arrays(task: TaskLearner) -> Arrays:
     """The ``task.*`` members of a task learner (without the prefix)."""
     if isinstance(task, HybridLearner):
-        task._ensure_init()  # a pending Multi-KT is run first: the state is the model in use
+        task.ensure_fit()  # a due refit runs first: the state is the model in use
     n, M = task._n, len(task._classes)
     out: Arrays = {
         "X": task._X[:n].copy(),
@@ -150,17 +158,19 @@ def task_arrays(task: TaskLearner) -> Arrays:
         out["config"] = np.asarray(_dumps(PA_OPTIONS))
         out["n_features"] = np.asarray(task.n_features)
         return out
+    r = 1 + task._K + M
     out.update({
         "config": np.asarray(_dumps(settings_to_dict(task.config))),
         "C": np.asarray(task.C),
-        "active": task._active.copy(),
-        "G": task._G[:n].copy(),
-        "Ainit": task._Ainit[:n, :M].copy(),
+        "P": task._P[:n].copy(),
+        "W": task._W[:n, :r].copy(),
+        "Z": task._Z[:n, :r].copy(),
+        "diag": task._diag[:n].copy(),
+        "chol": task._chol[: n * (n + 1) // 2].copy(),
         "b": task._b[:M].copy(),
-        "L": task._L[:M].copy(),
         "lam": task._lam[:M].copy(),
-        "U": task._U[:M].copy(),
-        "init_phase": np.asarray(task._init_phase),
+        "active": task._active.copy(),
+        "refactors": np.asarray(task.refactors),
     })
     return out
 
@@ -187,7 +197,15 @@ def _finite(arr: NDArray[Any], name: str) -> FloatArray:
 
 
 def _decode(arrays: Mapping[str, NDArray[Any]], meta: Mapping[str, Any]) -> LearnerState:
-    config = _json_settings(LearnerConfig, meta["config"])
+    version = meta.get("format_version", 2)
+    if version not in (2, FORMAT_VERSION):
+        raise ModelFileError(f"state metadata names an unknown layout {version!r}")
+    raw_config = json.loads(meta["config"])
+    if version == 2 and isinstance(raw_config, dict):
+        # Format 2's task-learner options describe learners this library no longer has;
+        # the saved LearnerConfig is only checked (the live one decides), so they are dropped.
+        raw_config.pop("hybrid", None)
+    config = settings_from_dict(LearnerConfig, raw_config)
     if meta["method"] not in METHODS:
         raise ModelFileError(f"unknown method {meta['method']!r}")
     dim = None if meta["dim"] is None else int(meta["dim"])
@@ -214,7 +232,9 @@ def _decode(arrays: Mapping[str, NDArray[Any]], meta: Mapping[str, Any]) -> Lear
         if priors is None:
             raise ModelFileError("a task is stored without prior models")
         state = {k[5:]: v for k, v in arrays.items() if k.startswith("task.")}
-        if meta["task"] == "hybrid":
+        if meta["task"] == "hybrid" and version == 2:
+            task = decode_format2_hybrid(state, PriorBank([priors.model]))
+        elif meta["task"] == "hybrid":
             task = decode_hybrid(state, PriorBank([priors.model]))
         elif meta["task"] == "no_transfer":
             task = decode_pa(state)
@@ -318,39 +338,92 @@ def decode_pa(state: Mapping[str, NDArray[Any]]) -> KernelPA:
     return pa
 
 
+def _array(state: Mapping[str, NDArray[Any]], key: str, shape: tuple[int, ...]) -> FloatArray:
+    arr = np.asarray(state[key], dtype=np.float64)
+    if arr.shape != shape:
+        raise ModelFileError(f"task array {key} has shape {arr.shape}, expected {shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ModelFileError(f"task array {key} contains non-finite values")
+    return arr
+
+
 def decode_hybrid(state: Mapping[str, NDArray[Any]], priors: PriorBank) -> HybridLearner:
-    """A hybrid task from its :func:`task_arrays` and the priors it was trained with."""
+    """A hybrid task from its :func:`task_arrays` and the priors it was trained with.
+
+    The factor and the products are installed as saved (bit for bit), so the loaded learner
+    answers and continues exactly as the saved one would have.
+    """
     h = HybridLearner(priors, _json_settings(HybridConfig, str(state["config"])),
                       _kernel(state))
     n, M = _load_samples(h, state)
-    h.C = float(state["C"])
+    h.C = positive_float(float(state["C"]), "C")
+    K = priors.n_priors
+    r = 1 + K + M
     active = np.asarray(state["active"], dtype=np.int64)
     k = active.shape[0]
-    if active.ndim != 1 or (k and (active.min() < 0 or active.max() >= priors.n_priors)):
+    if active.ndim != 1 or (k and (active.min() < 0 or active.max() >= K)):
         raise ModelFileError("active prior indices out of range")
     if k and np.any(np.diff(active) <= 0):
         raise ModelFileError("active prior indices must be strictly increasing")
-    shapes = {"G": (n, k), "Ainit": (n, M), "b": (M,), "L": (M, k), "lam": (M, k), "U": (M, k)}
-    arrays = {}
-    for key, shape in shapes.items():
-        arr = np.asarray(state[key], dtype=np.float64)
-        if arr.shape != shape:
-            raise ModelFileError(f"task array {key} has shape {arr.shape}, expected {shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ModelFileError(f"task array {key} contains non-finite values")
-        arrays[key] = arr
-    h._active = active
-    h._sub = priors.subset(active) if k else None
-    h._G = np.zeros((h._cap, k))
-    h._G[:n] = arrays["G"]
-    h._Ainit[:n, :M] = arrays["Ainit"]
-    h._b[:M] = arrays["b"]
-    for key in ("L", "lam", "U"):
-        full = np.zeros((h._mcap, k))
-        full[:M] = arrays[key]
-        setattr(h, "_" + key, full)
-    h._init_phase = bool(state["init_phase"])
-    h._dirty = False
+    chol = _array(state, "chol", (n * (n + 1) // 2,))
+    pivots = chol[np.arange(n) * (np.arange(n) + 3) // 2] if n else chol[:0]
+    if np.any(pivots <= 0.0):
+        raise ModelFileError("task array chol is not a Cholesky factor (non-positive pivot)")
+    h._P[:n] = _array(state, "P", (n, K))
+    h._W[:n, :r] = _array(state, "W", (n, r))
+    h._Z[:n, :r] = _array(state, "Z", (n, r))
+    h._diag[:n] = _array(state, "diag", (n,))
+    h._chol[: chol.shape[0]] = chol
+    h._b[:M] = _array(state, "b", (M,))
+    h._lam[:M] = _array(state, "lam", (M, K))
+    h._set_active(active)
+    h.refactors = int(state["refactors"])
+    return h
+
+
+FORMAT2_REFUSED = (
+    "the task was saved (model format 2) by the paper's PA-step hybrid or with spaced-out "
+    "refits, whose model this library can no longer reproduce; load refused, nothing "
+    "changed: train the priors again (their samples are in prior.X) and start a new task")
+
+
+def _format2_task_config(raw: object, n: int) -> HybridConfig:
+    """The exact learner's config for a format-2 hybrid task saved in refit mode, or refused."""
+    if not isinstance(raw, dict):
+        raise ModelFileError(f"HybridConfig options are not a JSON object: {raw!r}")
+    opts = dict(raw)
+    cap = opts.get("refit_max_samples")
+    refit = (opts.get("refit_each_sample") is True
+             and opts.get("sigma_init", "ones") in ("ones", "zeros")
+             and (cap is None or (isinstance(cap, int) and n <= cap))
+             and isinstance(opts.get("multikt"), dict)
+             and opts["multikt"].get("class_balance") is False)
+    if not refit:
+        raise ModelFileError(FORMAT2_REFUSED)
+    return settings_from_dict(HybridConfig, opts)
+
+
+def decode_format2_hybrid(state: Mapping[str, NDArray[Any]], priors: PriorBank) -> HybridLearner:
+    """A format-2 hybrid task saved in refit mode, rebuilt by learning its samples in order.
+
+    Its model was Multi-KT on all its samples plus a sigma-feature term the same for every
+    class, which this learner no longer adds: labels, confidences and prior weights are the
+    saved ones, each score differs by that common term. Anything else is refused.
+    """
+    X = _finite(state["X"], "task.X")
+    y = np.asarray(state["y"], dtype=np.int64)
+    classes = [str(c) for c in np.asarray(state["classes"]).ravel()]
+    if X.ndim != 2 or y.shape != (X.shape[0],) or (y.size and (y.min() < 0
+                                                                or y.max() >= len(classes))):
+        raise ModelFileError("task samples, labels and classes disagree")
+    config = _format2_task_config(json.loads(str(state["config"])), X.shape[0])
+    h = HybridLearner(priors, replace(config, C=float(state["C"])), _kernel(state))
+    if X.shape[1] != h.n_features:
+        raise ModelFileError(f"task samples have {X.shape[1]} values, expected {h.n_features}")
+    for row, c in zip(X, y, strict=True):
+        h.learn_one(row, check_label(classes[int(c)]))
+    if list(h.classes) != classes:
+        raise ModelFileError("task classes are not in the order their samples opened them")
     return h
 
 

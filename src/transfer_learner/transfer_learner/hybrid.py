@@ -1,120 +1,95 @@
-"""The paper's hybrid online transfer learner: Multi-KT start, then PA-I steps on (φ, σ).
+"""The shipped task learner: Multi-KT on all task samples so far, updated exactly per sample.
 
-Model of class c (one-vs-all by default), with σ(x) = clip(ĝ(x), -1, 1) over the
-active priors and s the σ-feature scale::
+Model of class c at every moment (docs/method.md section 2, without class weights)::
 
-    f_c(x) = Σ_j Λ_cj ĝ_j(x) + Σ_i A_ic k(x_i, x) + b_c + U_c·σ(x)
+    f_c(x) = Σ_j λ_cj ĝ_j(x) + Σ_i α_ic k(x_i, x) + b_c
 
-At initialisation (Multi-KT) ``Λ_c = λ_c`` (the paper's ``w_1 = Σλŵ + Σαφ``),
-``A_:c = α_c`` and ``U_c = 1`` on every active prior, the same for all classes
-(``sigma_init="ones"``, the paper), ``λ_c`` (``"lambda"``) or 0 (``"zeros"``). A PA-I
-step on sample (x, y_c) with augmented kernel ``k'(x, z) = k(x, z) + s² σ(x)·σ(z)``
-then adds ``θ_c y_c`` to ``A_tc`` and ``θ_c y_c s² σ(x)`` to ``U_c``, where
-``θ_c = min(η, l_c / (k(x, x) + s²‖σ(x)‖²))`` and ``l_c = max(0, 1 - y_c m_c(x))``;
-the margin score ``m_c`` is ``f_c`` or, with ``init_in_margin=False``, ``f_c``
-without its Multi-KT φ-part (``Λ_c·ĝ + α_c·k + b_c``). With ``refit_each_sample`` the
-model is instead Multi-KT re-run on all samples so far (the batch variant).
+equal to :func:`~transfer_learner.multikt.fit_multikt` on all samples so far. Every class
+shares the system ``M = Ω + I/C``. The learner keeps its Cholesky factor ``M = L Lᵀ``,
+grown by one row per sample: ``l = L⁻¹k``, ``δ = sqrt(k(x, x) + 1/C − lᵀl)``, which is
+the row a batch Cholesky computes, so the factor drifts no more than a batch one. From it:
+
+- ``W = L⁻¹B`` with ``B = [1 | P | Y]`` (prior outputs P, ±1 labels Y): one new row
+  ``w = (b − lᵀW)/δ`` per sample, the forward substitution of a batch solve;
+- ``Z = M⁻¹B = L⁻ᵀW``: ``Z += t wᵀ`` and a new row ``w/δ``, with ``t = −M⁻¹k/δ`` (two
+  triangular solves with L), the bordered-inverse formula;
+- ``diag(M⁻¹)``: ``+= t²``, new entry ``1/δ²``.
+
+A class that opens late adds a column to B that is −1 on the earlier samples, so its
+columns of W and Z start as minus those of the ones column. Then Multi-KT runs from the
+products (:func:`~transfer_learner.multikt.fit_multikt_shared`: closed-form LOO
+residuals, the λ search from λ = 0 exactly as the batch solve does): O(M·n·k) per step.
+
+Cost per sample: two packed triangular solves (O(n²)), O(n·(1 + K + M)) for W, Z and the
+diagonal, the λ search. Memory: the packed factor, 4·n² bytes (``FACTOR_BYTES_PER_N2``).
+Numerical guard: ``δ² ≥ 1/C`` holds in exact arithmetic (Ω is positive semi-definite); a
+computed ``δ²`` below ``(1 − SCHUR_TOL)/C`` means the factor has lost accuracy, and the
+whole system is then re-factored from the samples (:meth:`HybridLearner.refactor`).
 """
 
-# ruff: noqa: RUF002, RUF003 -- maths notation of docs/method.md (X, Y, Omega, Greek)
+# ruff: noqa: RUF002 -- maths notation of docs/method.md (X, Y, Omega, Greek)
 
-import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
+from scipy.linalg import blas, solve_triangular
 
 from transfer_learner.errors import ConfigError
 from transfer_learner.kernels import Kernel
-from transfer_learner.multikt import MultiKTConfig, fit_multikt, task_regularisation
-from transfer_learner.online_base import (
-    MULTICLASS_MODES,
-    MulticlassMode,
-    OnlineLearner,
-    check_choice,
-    resize,
+from transfer_learner.multikt import (
+    MultiKTConfig,
+    SharedSystem,
+    fit_multikt_shared,
+    task_regularisation,
 )
+from transfer_learner.online_base import OnlineLearner, resize
 from transfer_learner.priors import PriorBank
 from transfer_learner.validation import FloatArray, IntArray, positive_float
 
-SigmaInit = Literal["ones", "lambda", "zeros"]
-SIGMA_INITS: tuple[SigmaInit, ...] = ("ones", "lambda", "zeros")
+FACTOR_BYTES_PER_N2 = 4
+"""Bytes of the packed Cholesky factor per n² task samples (n(n+1)/2 float64 values)."""
+MAX_TASK_SAMPLES = 20_000
+"""Samples of one task at most: the factor then takes 1.6 GB (4 bytes per n²), its save
+about as much again, on a machine of 23 GB (docs/performance.md, README "Limits")."""
+SCHUR_TOL = 1e-6
+"""Relative shortfall of a new Schur complement δ² below 1/C that triggers a re-factor."""
+
+
+def _tuned_multikt() -> MultiKTConfig:
+    return MultiKTConfig(radius=0.25, class_balance=False)
 
 
 @dataclass(frozen=True)
 class HybridConfig:
-    """Options of the hybrid learner (see the module docstring for the model).
+    """Options of the task learner; the defaults are the ones chosen by the experiments.
 
-    Its own defaults are the paper's hybrid; the façade uses :data:`TUNED_HYBRID`.
-    ``sigma_scale`` None means ``1/sqrt(number of σ features)``.
-    ``refit_each_sample`` keeps the model equal to Multi-KT on all samples so far
-    (the batch variant; no PA steps). A refit costs O(M·n³), so beyond
-    ``refit_max_samples`` samples (None: never) Multi-KT is re-run only when the task
-    has grown by the fraction ``refit_growth`` since the schedule's last refit, or a
-    new label arrives; samples in between wait for the next refit (PA-I steps there
-    cost accuracy, measured). The amortised cost per sample stays O(M·n²/growth).
     ``C`` None means the priors' C (:func:`~transfer_learner.multikt.task_regularisation`).
+    ``multikt`` is the prior selection: λ in the ball of radius 0.25 (docs/results.md), the
+    negative-transfer guard on; ``class_balance`` must be False (one system for all classes).
     """
 
-    eta: float = 1.0
-    multiclass: MulticlassMode = "ova"
-    sigma_init: SigmaInit = "ones"
-    sigma_scale: float | None = 1.0
-    init_in_margin: bool = True
-    refit_each_sample: bool = False
-    refit_max_samples: int | None = 300
-    refit_growth: float = 0.1
     C: float | None = None
-    multikt: MultiKTConfig = field(default_factory=MultiKTConfig)
+    multikt: MultiKTConfig = field(default_factory=_tuned_multikt)
 
     def __post_init__(self) -> None:
-        positive_float(self.eta, "eta")
-        check_choice(self.multiclass, MULTICLASS_MODES, "multiclass")
-        check_choice(self.sigma_init, SIGMA_INITS, "sigma_init")
-        if self.sigma_scale is not None:
-            positive_float(self.sigma_scale, "sigma_scale")
         if self.C is not None:
             positive_float(self.C, "C")
-        cap = self.refit_max_samples
-        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
-            raise ConfigError(f"refit_max_samples must be None or an integer >= 1, got {cap!r}")
-        positive_float(self.refit_growth, "refit_growth")
-        if self.refit_growth > 10.0:
-            raise ConfigError(f"refit_growth must be at most 10, got {self.refit_growth!r}")
-
-    def refit_due(self, n: int) -> bool:
-        """Whether refit mode re-runs Multi-KT once the task holds n samples.
-
-        Always up to ``refit_max_samples``; beyond, at the schedule's sample counts
-        ``t_0 = refit_max_samples``, ``t_(k+1) = max(t_k + 1, ceil(t_k·(1 + growth)))``.
-        Stateless, so a reloaded learner keeps the same schedule.
-        """
-        cap = self.refit_max_samples
-        if cap is None or n <= cap:
-            return True
-        t = cap
-        while t < n:
-            t = max(t + 1, math.ceil(t * (1.0 + self.refit_growth)))
-        return t == n
-
-
-TUNED_HYBRID = HybridConfig(
-    refit_each_sample=True, multikt=MultiKTConfig(radius=0.25, class_balance=False)
-)
-"""The hybrid the façade uses, chosen by the experiments (docs/results.md): Multi-KT re-run
-on all samples before each use, λ in the ball of radius 0.25, no class balancing (equal
-accuracy, one shared inverse instead of one per class)."""
+        if self.multikt.class_balance:
+            raise ConfigError(
+                "the task learner shares one LS-SVM system between all classes, so "
+                "multikt.class_balance must be False (class weights need one system per class)")
 
 
 class HybridLearner(OnlineLearner):
-    """The paper's online transfer learner: Multi-KT start, then PA-I on x' = (φ(x), sσ(x)).
+    """Transfer task learner: the exact Multi-KT model of all samples so far (module docstring).
 
-    Multi-KT runs (lazily, when the model is next needed) on the first samples of
-    the task while every sample so far opened its own class; the first repeated
-    label ends that phase, after which each sample is a PA step and a new label opens
-    a class whose model is Multi-KT on all samples so far.
+    ``learn_one`` keeps the system current in O(n²); the λ search runs when the model is
+    next read (scores, λ, a prediction, a save), so a stream of samples without reads pays
+    it once. Whenever it is read, the model equals (to rounding) a from-scratch
+    :func:`~transfer_learner.multikt.fit_multikt` on every sample learned.
     """
+
+    max_rows = MAX_TASK_SAMPLES
 
     def __init__(
         self,
@@ -124,236 +99,184 @@ class HybridLearner(OnlineLearner):
     ) -> None:
         self.config = config or HybridConfig()
         self.priors = priors
-        base = priors.groups[0]
-        super().__init__(kernel or base.kernel, priors.n_features, self.config.eta)
+        super().__init__(kernel or priors.groups[0].kernel, priors.n_features)
         self.C = task_regularisation(self.config.C, priors)
+        mk = self.config.multikt
+        self._eligible = priors.eligible(mk.min_prior_auc, mk.min_prior_z)
+        K = priors.n_priors
+        self._K = K
+        self._P = np.zeros((self._cap, K))
+        self._W = np.zeros((self._cap, 1 + K + self._mcap))
+        self._Z = np.zeros_like(self._W)
+        self._diag = np.zeros(self._cap)
+        self._chol = np.zeros(self._cap * (self._cap + 1) // 2)
+        self._b = np.zeros(self._mcap)
+        self._lam = np.zeros((self._mcap, K))
         self._active: IntArray = np.zeros(0, dtype=np.int64)
         self._sub: PriorBank | None = None
-        self._G = np.zeros((self._cap, 0))
-        self._Ainit = np.zeros((self._cap, self._mcap))
-        self._b = np.zeros(self._mcap)
-        self._L = np.zeros((self._mcap, 0))
-        self._lam = np.zeros((self._mcap, 0))
-        self._U = np.zeros((self._mcap, 0))
-        self._init_phase = True
-        self._dirty = False
+        self._stale = False
+        self.refactors = 0
+        """How often the numerical guard re-factored the system (0 in every measurement)."""
 
     # -- storage hooks ------------------------------------------------------------
     def _grow_rows_extra(self, cap: int) -> None:
-        self._G = resize(self._G, (cap, self._G.shape[1]))
-        self._Ainit = resize(self._Ainit, (cap, self._Ainit.shape[1]))
+        self._P = resize(self._P, (cap, self._K))
+        self._W = resize(self._W, (cap, self._W.shape[1]))
+        self._Z = resize(self._Z, (cap, self._Z.shape[1]))
+        self._diag = resize(self._diag, (cap,))
+        self._chol = resize(self._chol, (cap * (cap + 1) // 2,))
 
     def _grow_cols_extra(self, mcap: int) -> None:
-        self._Ainit = resize(self._Ainit, (self._Ainit.shape[0], mcap))
+        cols = 1 + self._K + mcap
+        self._W = resize(self._W, (self._W.shape[0], cols))
+        self._Z = resize(self._Z, (self._Z.shape[0], cols))
         self._b = resize(self._b, (mcap,))
-        k = self._active.shape[0]
-        self._L = resize(self._L, (mcap, k))
-        self._lam = resize(self._lam, (mcap, k))
-        self._U = resize(self._U, (mcap, k))
+        self._lam = resize(self._lam, (mcap, self._K))
 
-    def _store(self, x: FloatArray, xsq: float, c: int) -> int:
-        i = super()._store(x, xsq, c)
-        self._Ainit[i, :] = 0.0
-        self._G[i, :] = 0.0
-        return i
+    def _open_class(self, label: str) -> int:
+        """A new class: its label column of B is −1 on every earlier sample."""
+        c = super()._open_class(label)
+        n, col = self._n, 1 + self._K + c
+        self._W[:n, col] = -self._W[:n, 0]
+        self._Z[:n, col] = -self._Z[:n, 0]
+        return c
 
     # -- inspection -----------------------------------------------------------------
     @property
     def active_priors(self) -> tuple[str, ...]:
-        """Priors whose outputs the model uses (candidates of any class), in bank order."""
+        """Priors the model may weigh (a usable candidate of some class), in bank order."""
         return tuple(self.priors.names[int(j)] for j in self._active)
-
-    @property
-    def in_init_phase(self) -> bool:
-        """True while every sample so far was the first of its class (Multi-KT phase)."""
-        return self._init_phase
 
     def lambdas(self) -> tuple[tuple[str, ...], FloatArray]:
         """The Multi-KT λ of every class over :attr:`active_priors`, shape (M, n_active)."""
-        self._ensure_init()
-        return self.active_priors, self._lam[: len(self._classes)].copy()
+        self.ensure_fit()
+        return self.active_priors, self._lam[: len(self._classes)][:, self._active].copy()
 
-    def sigma_scale(self) -> float:
-        """The σ-feature scale s in use."""
-        if self.config.sigma_scale is not None:
-            return float(self.config.sigma_scale)
-        return 1.0 / float(np.sqrt(max(1, self._active.shape[0])))
+    def system(self) -> SharedSystem:
+        """``M⁻¹`` applied to the ones, the prior outputs and the labels, and its diagonal."""
+        n, K, M = self._n, self._K, len(self._classes)
+        return SharedSystem(self._Z[:n, 0].copy(), self._Z[:n, 1 + K:1 + K + M].copy(),
+                            self._Z[:n, 1:1 + K].copy(), self._diag[:n].copy())
 
-    # -- Multi-KT -------------------------------------------------------------------
-    def _set_active(self, active: IntArray, P: FloatArray) -> None:
-        """Switch to a new active prior set, remapping per-class columns, with P (n, K_all)."""
-        old = self._active
-        if active.shape == old.shape and np.array_equal(active, old):
-            return
-        pos = np.searchsorted(active, old)
-        k = active.shape[0]
-        for name in ("_L", "_lam", "_U"):
-            cur = getattr(self, name)
-            # σ weights start at one on every active prior, for every class ("ones"), so
-            # a prior that joins later does not favour the class it was selected for.
-            fill = 1.0 if name == "_U" and self.config.sigma_init == "ones" else 0.0
-            new = np.full((self._mcap, k), fill)
-            if old.shape[0]:
-                new[:, pos] = cur
-            setattr(self, name, new)
-        self._active = active
-        self._sub = self.priors.subset(active) if k else None
+    def factor(self) -> FloatArray:
+        """The Cholesky factor L of ``Ω + I/C`` (n, n), unpacked (a copy)."""
         n = self._n
-        self._G = np.zeros((self._cap, k))
-        self._G[:n] = P[:, active]
+        L = np.zeros((n, n))
+        for i in range(n):
+            off = i * (i + 1) // 2
+            L[i, : i + 1] = self._chol[off : off + i + 1]
+        return L
 
-    def _run_multikt(self, cls_idx: Sequence[int], reset: bool) -> None:
-        """Multi-KT for the given classes on all stored samples; install their models."""
-        n = self._n
-        Xs = self._X[:n]
-        P = self.priors.decision_function(Xs)
-        Y = -np.ones((n, len(cls_idx)))
-        for j, c in enumerate(cls_idx):
-            Y[self._y[:n] == c, j] = 1.0
-        mk = self.config.multikt
-        eligible = self.priors.eligible(mk.min_prior_auc, mk.min_prior_z)
-        sol = fit_multikt(self.kernel(Xs), Y, P, self.C, mk, eligible)
-        union = np.unique(sol.candidates[sol.usable])
-        active = union if reset else np.union1d(self._active, union)
-        if reset:
-            self._active = np.zeros(0, dtype=np.int64)
-            self._L = np.zeros((self._mcap, 0))
-            self._lam = np.zeros((self._mcap, 0))
-            self._U = np.zeros((self._mcap, 0))
-        self._set_active(active.astype(np.int64), P)
-        self._G[:n] = P[:, self._active]
-        cfg = self.config
-        for j, c in enumerate(cls_idx):
-            own = sol.candidates[j][sol.usable[j]]
-            pos = np.searchsorted(self._active, own)
-            lam = np.zeros(self._active.shape[0])
-            lam[pos] = sol.lam[j][sol.usable[j]]
-            self._lam[c] = lam
-            self._L[c] = lam
-            self._Ainit[:n, c] = sol.alpha[:, j]
-            self._A[:n, c] = self._Ainit[:n, c]
-            self._b[c] = sol.bias[j]
-            # "ones": the paper's w_σ = 1 over the whole σ vector, the same for every class
-            # (ones on each class's own candidates only would add a different sum of prior
-            # outputs to each class's score whenever pre-selection picks different priors).
-            if cfg.sigma_init == "ones":
-                u = np.ones(self._active.shape[0])
-            elif cfg.sigma_init == "lambda":
-                u = lam.copy()
-            else:
-                u = np.zeros(self._active.shape[0])
-            self._U[c] = u
-
-    def _ensure_init(self) -> None:
-        if self._dirty:
-            self._dirty = False
-            if self._n and self._classes:
-                self._run_multikt(list(range(len(self._classes))), reset=True)
-
-    def refit(self) -> None:
-        """Re-run Multi-KT for every class on all samples so far (drops the PA steps)."""
-        if self._n and self._classes:
-            self._run_multikt(list(range(len(self._classes))), reset=True)
-        self._dirty = False
-
-    # -- scores -----------------------------------------------------------------------
-    def _prior_row(self, x: FloatArray, xsq: float) -> FloatArray:
-        if self._sub is None:
-            return np.zeros(0)
-        return self._sub.decision_row(x, xsq)
-
-    def _scores_one(
-        self, krow: FloatArray, g: FloatArray, sig: FloatArray, n_rows: int
-    ) -> tuple[FloatArray, FloatArray]:
-        """(full scores f, margin scores m) of one sample, over the first n_rows samples."""
-        M = len(self._classes)
-        kern = krow @ self._A[:n_rows, :M]
-        prior = self._L[:M] @ g
-        f = kern + self._b[:M] + prior + self._U[:M] @ sig
-        if self.config.init_in_margin:
-            return f, f
-        init = krow @ self._Ainit[:n_rows, :M] + self._b[:M] + prior
-        return f, f - init
-
-    def _predict_one(self, x: FloatArray, xsq: float) -> str:
-        """Label of the highest full score of one sample (the model brought up to date)."""
-        self._ensure_init()
-        g = self._prior_row(x, xsq)
-        f, _ = self._scores_one(self._krow(x, xsq), g, np.clip(g, -1.0, 1.0), self._n)
-        return self._classes[int(np.argmax(f))]
-
+    # -- scores ---------------------------------------------------------------------
     def decision_function(self, X: FloatArray) -> FloatArray:
         """``f_c(x)`` for every row and class, shape (m, n_classes)."""
-        self._ensure_init()
+        self.ensure_fit()
         n, M = self._n, len(self._classes)
         out = np.zeros((X.shape[0], M))
         if M == 0:
             return out
-        if n:
-            out += self.kernel(X, self._X[:n]) @ self._A[:n, :M]
+        out += self.kernel(X, self._X[:n]) @ self._A[:n, :M]
         out += self._b[:M]
         if self._sub is not None:
-            G = self._sub.decision_function(X)
-            out += G @ self._L[:M].T + np.clip(G, -1.0, 1.0) @ self._U[:M].T
+            out += self._sub.decision_function(X) @ self._lam[:M][:, self._active].T
         return out
 
     # -- learning ---------------------------------------------------------------------
     def learn_one(self, x: FloatArray, label: str, return_prediction: bool = False) -> str | None:
-        """One sample: Multi-KT phase, class opening, or PA-I step (see the class docstring).
+        """Add one sample to the factor and the products (O(n²)); the refit is due.
 
-        The prediction before the update (``return_prediction``) is, for a PA step, the
-        argmax of the full scores the step computes anyway; otherwise one score row.
+        The prediction before the update (``return_prediction``) reuses the kernel row and
+        prior outputs the update computes anyway.
         """
         xsq = float(x @ x)
-        c = self._index.get(label)
-        cfg = self.config
-        pa_step = c is not None and not cfg.refit_each_sample
+        n, M = self._n, len(self._classes)
+        krow = self._krow(x, xsq)
+        g = self.priors.decision_row(x, xsq)
         pred: str | None = None
-        if return_prediction and self._classes and not pa_step:
-            pred = self._predict_one(x, xsq)
-        if cfg.refit_each_sample:
-            self._init_phase = False
-            due = c is None or cfg.refit_due(self._n + 1)
-            if not due:
-                # A pending refit covers exactly the samples up to its due point, so the
-                # model never depends on when it was queried.
-                self._ensure_init()
-            if c is None:
-                c = self._open_class(label)
-            self._store(x, xsq, c)  # zero coefficients: it waits for the next refit
-            self._dirty = self._dirty or due
-            return pred
-        if self._init_phase:
-            if c is None:
-                c = self._open_class(label)
-                self._store(x, xsq, c)
-                self._dirty = True
-                return pred
-            self._ensure_init()
-            self._init_phase = False
-        skip = -1
+        if return_prediction and M:
+            self.ensure_fit()
+            f = krow @ self._A[:n, :M] + self._b[:M] + self._lam[:M] @ g
+            pred = self._classes[int(np.argmax(f))]
+        c = self._index.get(label)
         if c is None:
             c = self._open_class(label)
-            i = self._store(x, xsq, c)
-            self._run_multikt([c], reset=False)
-            g = self._G[i].copy()
-            skip = c
-        else:
-            g = self._prior_row(x, xsq)
-            i = self._store(x, xsq, c)
-            self._G[i] = g
-        krow = self._krow(x, xsq)
-        sig = np.minimum(np.maximum(g, -1.0), 1.0)
-        f, fm = self._scores_one(krow, g, sig, self._n)
-        if return_prediction and pa_step:
-            pred = self._classes[int(np.argmax(f))]  # the new row's coefficients are still 0
-        s = self.sigma_scale()
-        norm2 = self.kernel.self_value(xsq) + s * s * float(sig @ sig)
-        if cfg.multiclass != "ova":
-            skip = -1
-        coef = self._pa_coefficients(fm, c, norm2, cfg.multiclass, skip)
-        M = len(self._classes)
-        self._A[i, :M] += coef
-        if sig.shape[0]:
-            self._U[:M] += (s * s) * coef[:, None] * sig[None, :]
+        i = self._store(x, xsq, c)
+        self._P[i] = g
+        brow = np.full(1 + self._K + len(self._classes), -1.0)
+        brow[0] = 1.0
+        brow[1 : 1 + self._K] = g
+        brow[1 + self._K + c] = 1.0
+        if not self._extend(krow, self.kernel.self_value(xsq) + 1.0 / self.C, brow):
+            self.refactors += 1
+            self.refactor()
+        self._stale = True
         return pred
+
+    def _extend(self, k: FloatArray, kappa: float, brow: FloatArray) -> bool:
+        """Border the factor, W, Z and diag(M⁻¹) with sample n; False if the guard trips."""
+        n = self._n - 1
+        r = brow.shape[0]
+        if n:
+            # The rows of L stored one after the other are Lᵀ in BLAS's packed upper layout.
+            lk = blas.dtpsv(n, self._chol, k, lower=0, trans=1)  # L lk = k
+            u = blas.dtpsv(n, self._chol, lk, lower=0, trans=0)  # Lᵀ u = lk, so u = M⁻¹k
+        else:
+            lk = u = np.zeros(0)
+        d2 = kappa - float(lk @ lk)
+        if not d2 >= (1.0 - SCHUR_TOL) / self.C:
+            return False
+        delta = float(np.sqrt(d2))
+        off = n * (n + 1) // 2
+        self._chol[off : off + n] = lk
+        self._chol[off + n] = delta
+        w = (brow - lk @ self._W[:n, :r]) / delta
+        t = u * (-1.0 / delta)
+        self._Z[:n, :r] += np.outer(t, w)
+        self._Z[n, :r] = w / delta
+        self._W[n, :r] = w
+        self._diag[:n] += t * t
+        self._diag[n] = 1.0 / d2
+        return True
+
+    def refactor(self) -> None:
+        """Rebuild the factor, W, Z and diag(M⁻¹) from the samples by batch operations, O(n³)."""
+        n, K, M = self._n, self._K, len(self._classes)
+        if n == 0:
+            return
+        Xs = self._X[:n]
+        L = np.linalg.cholesky(self.kernel(Xs) + np.eye(n) / self.C)
+        B = -np.ones((n, 1 + K + M))
+        B[:, 0] = 1.0
+        B[:, 1 : 1 + K] = self._P[:n]
+        B[np.arange(n), 1 + K + self._y[:n]] = 1.0
+        W = solve_triangular(L, B, lower=True, check_finite=False)
+        Linv = solve_triangular(L, np.eye(n), lower=True, check_finite=False)
+        r = 1 + K + M
+        self._W[:n, :r] = W
+        self._Z[:n, :r] = Linv.T @ W
+        self._diag[:n] = np.einsum("ji,ji->i", Linv, Linv)
+        for i in range(n):
+            off = i * (i + 1) // 2
+            self._chol[off : off + i + 1] = L[i, : i + 1]
+
+    def ensure_fit(self) -> None:
+        """Run Multi-KT on all samples from the shared system if a sample came since (no
+        n × n work: O(M·n·k) per step of the λ search)."""
+        if not self._stale:
+            return
+        self._stale = False
+        n, K, M = self._n, self._K, len(self._classes)
+        Y = -np.ones((n, M))
+        Y[np.arange(n), self._y[:n]] = 1.0
+        sol = fit_multikt_shared(self.system(), Y, self._P[:n], self.config.multikt,
+                                 self._eligible)
+        self._A[:n, :M] = sol.alpha
+        self._b[:M] = sol.bias
+        self._lam[:M] = sol.lambda_dense(K)
+        self._set_active(np.unique(sol.candidates[sol.usable]).astype(np.int64))
+
+    def _set_active(self, active: IntArray) -> None:
+        if active.shape == self._active.shape and np.array_equal(active, self._active):
+            return
+        self._active = active
+        self._sub = self.priors.subset(active) if active.shape[0] else None

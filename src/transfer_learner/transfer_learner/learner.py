@@ -418,7 +418,12 @@ class TransferLearner:
         assert task is not None
         new_class = lab not in task.classes
         if task.n_samples >= MAX_TASK_SAMPLES:
-            raise SizeLimitError(f"the task already holds {task.n_samples} samples (the limit)")
+            raise SizeLimitError(
+                f"the task already holds {task.n_samples} samples, the most one task may hold "
+                f"(MAX_TASK_SAMPLES; the exact learner's factor takes 4 bytes per n², "
+                f"{4 * MAX_TASK_SAMPLES**2 / 1e9:.1f} GB at the limit); this sample was not "
+                f"learned: save the model if you want to keep it, then start a new task "
+                f"(reset_task) on the same priors")
         if new_class and task.n_classes >= MAX_CLASSES:
             raise SizeLimitError(f"the task already has {task.n_classes} classes (the limit)")
         pred = task.learn_one(z, lab, return_prediction=predict) or ""

@@ -199,19 +199,26 @@ def _solve_subgradient(
     """
     M, _, k = R.shape
     wR = w[:, None, :] * np.transpose(R, (0, 2, 1))  # (M, k, n): gradient weights
-    lam = np.zeros((M, k))
+    return _descend(r, w, (M, k), lambda lam: r - np.matmul(R, lam[:, :, None])[:, :, 0],
+                    lambda viol: np.matmul(wR, viol[:, :, None])[:, :, 0], radius, max_iter)
+
+
+def _descend(r: FloatArray, w: FloatArray, shape: tuple[int, int],
+             margins_of: Callable[[FloatArray], FloatArray],
+             gradient_of: Callable[[NDArray[np.bool_]], FloatArray],
+             radius: float, max_iter: int) -> FloatArray:
+    """The λ search of :func:`_solve_subgradient` given how to form the margins ``r − Rλ``
+    (M, n) and the subgradient ``Σ_i w_i viol_i R_i`` (M, k) of the layout in use."""
+    lam = np.zeros(shape)
     best = lam.copy()
     best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
     stall = 0
-    patience = PATIENCE
-    tol = TOL
-    rad = radius
     for t in range(1, max_iter + 1):
-        margins = r - np.matmul(R, lam[:, :, None])[:, :, 0]
+        margins = margins_of(lam)
         viol = margins > 0.0
         loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
         better = loss < best_loss * (1.0 - 1e-12)
-        significant = bool(np.any(loss < best_loss * (1.0 - tol)))
+        significant = bool(np.any(loss < best_loss * (1.0 - TOL)))
         if better.any():
             np.copyto(best, lam, where=better[:, None])
             np.copyto(best_loss, loss, where=better)
@@ -221,17 +228,37 @@ def _solve_subgradient(
             stall = 0
         else:
             stall += 1
-            if stall >= patience:
+            if stall >= PATIENCE:
                 break
-        g = np.matmul(wR, viol[:, :, None])[:, :, 0]
+        g = gradient_of(viol)
         gn = np.sqrt(np.einsum("mk,mk->m", g, g))
         lam += ((STEP0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
         norm = np.sqrt(np.einsum("mk,mk->m", lam, lam))
-        lam /= np.maximum(1.0, norm / rad)[:, None]
-    final = _hinge(r, R, w, lam)
+        lam /= np.maximum(1.0, norm / radius)[:, None]
+    final = np.einsum("mn,mn->m", w, np.maximum(margins_of(lam), 0.0))
     better = final < best_loss
     best[better] = lam[better]
     return best
+
+
+@dataclass(frozen=True)
+class SharedSystem:
+    """``(Ω + I/C)⁻¹`` applied to what Multi-KT needs, shared by every class (no class weights).
+
+    ``v = M⁻¹1`` (n,), ``MinvY = M⁻¹Y`` (n, M), ``MinvP = M⁻¹P`` (n, K) and ``diag`` the
+    diagonal of ``M⁻¹`` (n,), with ``M = Ω + I/C``. A batch solve builds it from the inverse;
+    the online learner keeps it up to date sample by sample (:mod:`transfer_learner.hybrid`).
+    """
+
+    v: FloatArray
+    MinvY: FloatArray
+    MinvP: FloatArray
+    diag: FloatArray
+
+    @classmethod
+    def from_inverse(cls, Minv: FloatArray, Y: FloatArray, P: FloatArray) -> "SharedSystem":
+        """The system of an explicit inverse ``M⁻¹`` (n, n)."""
+        return cls(Minv.sum(axis=1), Minv @ Y, Minv @ P, np.diagonal(Minv).copy())
 
 
 def fit_multikt(
@@ -258,43 +285,154 @@ def fit_multikt(
     n, M = Y.shape
     if omega.shape != (n, n):
         raise ShapeError(f"kernel matrix shape {omega.shape} does not match {n} samples")
+    _check_problem(Y, P, eligible, fixed_lambda)
+    C = positive_float(C, "C")
+    if not cfg.class_balance:
+        inv = np.asarray(np.linalg.inv(omega + np.eye(n) / C), dtype=np.float64)
+        return fit_multikt_shared(SharedSystem.from_inverse(inv, Y, P), Y, P, cfg, eligible,
+                                  fixed_lambda, solver)
+    zeta = balance_weights(Y, cfg.class_balance)
+    cand, usable = _candidates(P, Y, zeta, cfg, fixed_lambda, eligible)
+    # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
+    Pc = np.transpose(P[:, cand], (1, 0, 2)) * usable[:, None, :]  # (M, n, k)
+    Mmat = np.broadcast_to(omega, (M, n, n)).copy()
+    diag = np.arange(n)
+    Mmat[:, diag, diag] += 1.0 / (C * zeta)
+    Minv = np.linalg.inv(Mmat)
+    v = Minv.sum(axis=2)
+    Yt = Y.T
+    rhs = np.concatenate([Yt[:, :, None], Pc], axis=2)  # (M, n, 1 + k)
+    MinvR = np.matmul(Minv, rhs)
+    return _solve(Yt, zeta, cand, usable, v, np.diagonal(Minv, axis1=1, axis2=2),
+                  MinvR[:, :, 0], MinvR[:, :, 1:], rhs, cfg, fixed_lambda, solver)
+
+
+def fit_multikt_shared(
+    system: SharedSystem,
+    Y: FloatArray,
+    P: FloatArray,
+    config: MultiKTConfig | None = None,
+    eligible: NDArray[np.bool_] | None = None,
+    fixed_lambda: FloatArray | None = None,
+    solver: LambdaSolver | None = None,
+) -> MultiKTSolution:
+    """:func:`fit_multikt` without class weights, from the shared system's products.
+
+    No n × n work: without class weights the LOO denominators and the prior part
+    ``A = M⁻¹P − v bᵀ`` are the same for every class, so the λ search needs two (n, K)
+    matrix products per step (:func:`_subgradient_shared`) instead of per-class tensors.
+    An online learner that keeps the system current thus refits exactly at every sample.
+    """
+    cfg = config or MultiKTConfig()
+    if cfg.class_balance:
+        raise ConfigError("a shared system has no class weights: class_balance must be False")
+    n, M = Y.shape
+    _check_problem(Y, P, eligible, fixed_lambda)
+    zeta = np.ones((M, n))
+    cand, usable = _candidates(P, Y, zeta, cfg, fixed_lambda, eligible)
+    if solver is not None:  # a caller's solver takes the per-class layout
+        keep = usable[:, None, :]
+        Pc = np.transpose(P[:, cand], (1, 0, 2)) * keep
+        MinvPc = np.transpose(system.MinvP[:, cand], (1, 0, 2)) * keep
+        rhs = np.concatenate([Y.T[:, :, None], Pc], axis=2)
+        v = np.broadcast_to(system.v, (M, n))
+        diag = np.broadcast_to(system.diag, (M, n))
+        return _solve(Y.T, zeta, cand, usable, v, diag, system.MinvY.T, MinvPc, rhs, cfg,
+                      fixed_lambda, solver)
+    K = P.shape[1]
+    v = system.v
+    d = float(v.sum())
+    h = system.diag - v * v / d
+    b_a = (v @ Y) / d  # (M,)
+    b_P = (v @ P) / d  # (K,)
+    a = system.MinvY - np.outer(v, b_a)  # (n, M)
+    A = system.MinvP - np.outer(v, b_P)  # (n, K), the same for every class
+    valid = h > 1e-14 * max(float(np.max(h)), 1e-300)
+    hs = np.where(valid, h, 1.0)
+    S = np.ascontiguousarray((Y / hs[:, None]).T)  # (M, n): y_i / h_i
+    r = np.ascontiguousarray((Y * a / hs[:, None]).T)  # (M, n)
+    w = np.broadcast_to(valid.astype(np.float64), (M, n))
+    mask = np.zeros((M, K))
+    np.put_along_axis(mask, cand, usable.astype(np.float64), axis=1)
+    if fixed_lambda is not None:
+        lam = np.asarray(fixed_lambda, dtype=np.float64) * mask
+    elif cfg.optimize_lambda:
+        lam = _subgradient_shared(r, S, A, mask, w, cfg.radius, cfg.max_iter)
+    else:
+        lam = np.zeros((M, K))
+    alpha = a - A @ lam.T  # (n, M)
+    bias = b_a - lam @ b_P
+    Yt = Y.T
+    loo = np.where(valid, Yt - alpha.T / hs, 0.0)
+    return MultiKTSolution(
+        candidates=cand,
+        usable=usable,
+        lam=np.take_along_axis(lam, cand, axis=1),
+        alpha=np.ascontiguousarray(alpha),
+        bias=bias,
+        loo_loss=_hinge_shared(r, S, A, w, lam),
+        loo_loss_zero=_hinge_shared(r, S, A, w, np.zeros_like(lam)),
+        loo=np.ascontiguousarray(loo.T),
+    )
+
+
+def _hinge_shared(r: FloatArray, S: FloatArray, A: FloatArray, w: FloatArray,
+                  lam: FloatArray) -> FloatArray:
+    out: FloatArray = np.sum(w * np.maximum(r - S * (lam @ A.T), 0.0), axis=1)
+    return out
+
+
+def _subgradient_shared(r: FloatArray, S: FloatArray, A: FloatArray, mask: FloatArray,
+                        w: FloatArray, radius: float, max_iter: int) -> FloatArray:
+    """:func:`_solve_subgradient` for ``R[m, i, :] = S[m, i]·A[i, :]·mask[m, :]`` (dense λ).
+
+    The same steps, projections and stopping rule, with λ dense over all priors (zero off
+    each class's usable candidates): the margins ``r − S ∘ (λ Aᵀ)`` and the subgradients
+    ``(w ∘ viol ∘ S) A`` are one matrix product each.
+    """
+    wS = w * S
+    return _descend(r, w, mask.shape, lambda lam: r - S * (lam @ A.T),
+                    lambda viol: (np.where(viol, wS, 0.0) @ A) * mask, radius, max_iter)
+
+
+def _check_problem(Y: FloatArray, P: FloatArray, eligible: NDArray[np.bool_] | None,
+                   fixed_lambda: FloatArray | None) -> None:
+    n, M = Y.shape
     if P.ndim != 2 or P.shape[0] != n or P.shape[1] == 0:
         raise ShapeError(f"prior outputs must have shape ({n}, n_priors), got {P.shape}")
     if M == 0:
         raise ClassCountError("Multi-KT needs at least one class")
-    C = positive_float(C, "C")
-    zeta = balance_weights(Y, cfg.class_balance)
     if eligible is not None and eligible.shape != (P.shape[1],):
         raise ShapeError(f"eligible must have shape ({P.shape[1]},), got {eligible.shape}")
-    if fixed_lambda is not None:
-        if fixed_lambda.shape != (M, P.shape[1]):
-            raise ShapeError(f"fixed_lambda must have shape {(M, P.shape[1])}")
-        cand = np.broadcast_to(np.arange(P.shape[1], dtype=np.int64), fixed_lambda.shape).copy()
-        usable = np.ones(fixed_lambda.shape, dtype=bool)
-    else:
-        cand, usable = preselect(P, Y, zeta, cfg.top_k, eligible)
+    if fixed_lambda is not None and fixed_lambda.shape != (M, P.shape[1]):
+        raise ShapeError(f"fixed_lambda must have shape {(M, P.shape[1])}")
+
+
+def _candidates(P: FloatArray, Y: FloatArray, zeta: FloatArray, cfg: MultiKTConfig,
+                fixed_lambda: FloatArray | None, eligible: NDArray[np.bool_] | None,
+                ) -> tuple[IntArray, NDArray[np.bool_]]:
+    if fixed_lambda is None:
+        return preselect(P, Y, zeta, cfg.top_k, eligible)
+    cand = np.broadcast_to(np.arange(P.shape[1], dtype=np.int64), fixed_lambda.shape).copy()
+    return cand, np.ones(fixed_lambda.shape, dtype=bool)
+
+
+def _solve(
+    Yt: FloatArray, zeta: FloatArray, cand: IntArray, usable: NDArray[np.bool_],
+    v: FloatArray, diag: FloatArray, MinvY: FloatArray, MinvPc: FloatArray, rhs: FloatArray,
+    cfg: MultiKTConfig, fixed_lambda: FloatArray | None, solver: LambdaSolver | None,
+) -> MultiKTSolution:
+    """Biases, LOO terms and the λ search from ``M⁻¹`` applied to [1, y, P] (per class).
+
+    Shapes: Yt, zeta, v, diag, MinvY (M, n); MinvPc (M, n, k); rhs = [y, Pc] (M, n, 1 + k).
+    """
+    M = Yt.shape[0]
     k = cand.shape[1]
-    # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
-    Pc = np.transpose(P[:, cand], (1, 0, 2)) * usable[:, None, :]  # (M, n, k)
-
-    if cfg.class_balance:
-        Mmat = np.broadcast_to(omega, (M, n, n)).copy()
-        diag = np.arange(n)
-        Mmat[:, diag, diag] += 1.0 / (C * zeta)
-        Minv = np.linalg.inv(Mmat)
-    else:
-        single = omega + np.eye(n) / C
-        Minv = np.broadcast_to(np.linalg.inv(single), (M, n, n))
-    v = Minv.sum(axis=2)
     d = v.sum(axis=1)
-    h = np.diagonal(Minv, axis1=1, axis2=2) - v * v / d[:, None]
-
-    Yt = Y.T
-    rhs = np.concatenate([Yt[:, :, None], Pc], axis=2)  # (M, n, 1 + k)
-    MinvR = np.matmul(Minv, rhs)
+    h = diag - v * v / d[:, None]
     bR = np.matmul(v[:, None, :], rhs)[:, 0, :] / d[:, None]
-    alphaR = MinvR - v[:, :, None] * bR[:, None, :]
-    a, A = alphaR[:, :, 0], alphaR[:, :, 1:]
+    a = MinvY - v * bR[:, :1]
+    A = MinvPc - v[:, :, None] * bR[:, None, 1:]
     b_a, b_A = bR[:, 0], bR[:, 1:]
 
     hmax = np.max(h, axis=1, keepdims=True)

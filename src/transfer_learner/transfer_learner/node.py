@@ -15,7 +15,6 @@ calls (``recognition_refusal``, ``classify_values``, ``learn_values``, ``fit_pri
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 import time
 from collections import deque
@@ -77,17 +76,11 @@ class TransferLearnerNode(Node):
         self._lock = threading.Lock()
         self._declare_parameters()
         self._model_dir = str(self.get_parameter("model_dir").value)
-        defaults = LearnerConfig()
         config = LearnerConfig(
             method=str(self.get_parameter("method").value),  # type: ignore[arg-type]
             metric=str(self.get_parameter("feature_metric").value),  # type: ignore[arg-type]
             unknown_threshold=float(self.get_parameter("unknown_threshold").value),
             max_features=int(self.get_parameter("max_descriptor_dim").value),
-            hybrid=dataclasses.replace(
-                defaults.hybrid,
-                refit_each_sample=bool(self.get_parameter("refit_each_sample").value),
-                refit_max_samples=int(self.get_parameter("refit_max_samples").value) or None,
-                refit_growth=float(self.get_parameter("refit_growth").value)),
         )
         self._learner = TransferLearner(config)
         self._models = ModelDir(self._model_dir)
@@ -156,16 +149,6 @@ class TransferLearnerNode(Node):
                 read_only=False, choices=TOPIC_LEARNING)),
             ("unknown_threshold", 0.0, described(
                 "A winning score below this marks the texture unknown.")),
-            ("refit_each_sample", defaults.hybrid.refit_each_sample, described(
-                "Hybrid: re-run Multi-KT on all task samples at each step (most accurate; "
-                "O(n^3) per sample) instead of PA-I updates.")),
-            ("refit_max_samples", defaults.hybrid.refit_max_samples or 0, int_range(
-                0, 1_000_000, "Hybrid refit mode: task size up to which Multi-KT is re-run "
-                "at every sample; beyond, only when the task grew by refit_growth (0: "
-                "always).")),
-            ("refit_growth", defaults.hybrid.refit_growth, float_range(
-                0.01, 10.0, "Hybrid refit mode beyond refit_max_samples: relative task "
-                "growth between refits.")),
             ("max_descriptor_dim", 4096, int_range(1, 65536, "Largest descriptor accepted.")),
             ("diagnostics_period_s", 1.0, float_range(0.1, 60.0, "Period of /diagnostics.")),
         ])

@@ -1,9 +1,9 @@
-"""What both online learners share: the sample store, the class registry, the PA-I step.
+"""What the task learners share: the sample store, the class registry, the PA-I step.
 
-Both keep every task sample in preallocated arrays (grown by doubling) together
+Every task learner keeps its samples in preallocated arrays (grown by doubling) together
 with a coefficient matrix ``A`` (sample x class), so a class score is one kernel row
-times ``A``. One update costs one kernel row, a few small matrix-vector products
-and, for the hybrid, one batched evaluation of the active priors.
+times ``A`` (plus, for the transfer learner, its prior terms). The PA-I step serves the
+no-transfer baseline (and the experiments' paper hybrid).
 
 These learners are the engine under :class:`~transfer_learner.learner.TransferLearner`,
 which validates every array and label where it enters the library: ``learn_one``,
@@ -35,9 +35,12 @@ def check_choice(value: object, options: tuple[str, ...], name: str) -> None:
 
 
 class OnlineLearner:
-    """Sample store, class registry and kernel-expansion scores shared by both learners."""
+    """Sample store, class registry and kernel-expansion scores shared by the task learners."""
 
-    def __init__(self, kernel: Kernel, n_features: int, eta: float) -> None:
+    max_rows: int | None = None
+    """Most samples a learner of this class allocates room for (None: no bound)."""
+
+    def __init__(self, kernel: Kernel, n_features: int, eta: float = 1.0) -> None:
         self.kernel = kernel
         self.n_features = int(n_features)
         self.eta = float(eta)
@@ -87,6 +90,8 @@ class OnlineLearner:
         if need <= self._cap:
             return
         cap = max(need, 2 * self._cap)
+        if self.max_rows is not None:
+            cap = max(need, min(cap, self.max_rows))
         self._X = resize(self._X, (cap, self.n_features))
         self._xsq = resize(self._xsq, (cap,))
         self._y = resize(self._y, (cap,))

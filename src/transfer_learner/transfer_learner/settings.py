@@ -1,7 +1,8 @@
 """The façade's settings: only those a node parameter or a named experiment variant sets.
 
 Everything else the façade needs is a fixed, documented constant here (size limits, the
-k-fold split) rather than a setting nobody sets.
+k-fold split) rather than a setting nobody sets. ``MAX_TASK_SAMPLES`` is the task learner's
+(:data:`transfer_learner.hybrid.MAX_TASK_SAMPLES`: what its factor may take in memory).
 """
 
 from dataclasses import dataclass, field
@@ -10,7 +11,8 @@ from typing import Literal
 import numpy as np
 
 from transfer_learner.errors import ConfigError
-from transfer_learner.hybrid import TUNED_HYBRID, HybridConfig
+from transfer_learner.hybrid import MAX_TASK_SAMPLES as MAX_TASK_SAMPLES
+from transfer_learner.hybrid import HybridConfig
 from transfer_learner.lssvm import SELECTIONS, Selection
 from transfer_learner.standardize import METRICS, Metric
 
@@ -23,8 +25,6 @@ KFOLD_SEED = 0
 """Seed of the stratified k-fold split, so a retraining on the same data chooses the same."""
 MAX_PRIOR_SAMPLES = 200_000
 """Prior samples a learner holds at most (about 100 MB of descriptors at 60 values)."""
-MAX_TASK_SAMPLES = 100_000
-"""Samples of one task at most."""
 MAX_CLASSES = 10_000
 """Classes of one task at most."""
 MAX_GRID = 100
@@ -36,14 +36,14 @@ MAX_LABEL_LENGTH = 256
 @dataclass(frozen=True)
 class LearnerConfig:
     """What a user sets: node parameters (method, feature_metric, unknown_threshold,
-    max_descriptor_dim, the refit schedule) and the experiments' variants (selection,
-    metric, the hybrid's options)."""
+    max_descriptor_dim) and the experiments' variants (selection, metric, the task
+    learner's Multi-KT options)."""
 
     selection: Selection = "loo"
     method: Method = "hybrid"
     # Chosen by the experiments (docs/results.md): the prior classes' within-class metric.
     metric: Metric = "within_class"
-    hybrid: HybridConfig = field(default_factory=lambda: TUNED_HYBRID)
+    hybrid: HybridConfig = field(default_factory=HybridConfig)
     unknown_threshold: float = 0.0
     max_features: int = 4096
 

@@ -48,8 +48,10 @@ from transfer_learner.errors import ModelFileError
 from transfer_learner.state import LearnerState
 
 FORMAT_NAME = "transfer_learner.model"
-FORMAT_VERSION = 2
-READABLE_VERSIONS = (2,)
+FORMAT_VERSION = codec.FORMAT_VERSION
+READABLE_VERSIONS = (2, 3)
+"""Format 2 loads its priors and no-transfer tasks as saved and its refit-mode hybrid tasks
+by learning their samples again (:func:`~transfer_learner.codec.decode_format2_hybrid`)."""
 MANIFEST = "manifest.json"
 META_MEMBER = "meta.json"
 MAX_MANIFEST_BYTES = 4 * 1024 * 1024
