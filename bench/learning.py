@@ -92,6 +92,7 @@ def _transfer_once(p: Prepared, labels: list[str]) -> dict[str, float]:
     t2 = time.perf_counter()
     for i in p.stream[M:]:
         h.learn_one(p.Zn[i], labels[i])
+    h.lambdas()  # the refit of the whole task, which the last samples made due
     t3 = time.perf_counter()
     return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1, "updates": t3 - t2,
             "cpu": time.process_time() - c0}

@@ -176,7 +176,7 @@ def test_size_limits(data, monkeypatch):
         learner.add_sample(new[6], "c")
     learner.add_sample(new[1], "a")
     learner.add_sample(new[4], "b")
-    with pytest.raises(SizeLimitError, match="samples"):
+    with pytest.raises(SizeLimitError, match=r"holds 4 samples, the most.*not learned.*reset_task"):
         learner.add_sample(new[2], "a")
     assert learner.task_learner.n_samples == 4
 
