@@ -26,9 +26,16 @@ SHAPES: Final[tuple[str, ...]] = ("sphere", "cylinder", "flat", "edged")
 MAX_COMPONENTS: Final[int] = 8
 MAX_NAME_LENGTH: Final[int] = 64
 LIBRARY_FILENAME: Final[str] = "objects.yaml"
+MATERIALS_FILENAME: Final[str] = "materials_20.yaml"
+"""The real dataset's 20 flat materials (``protocol: flat_slide``)."""
+PROTOCOLS: Final[tuple[str, ...]] = ("in_hand", "flat_slide")
+"""Exploration protocols a library can ask for: ``in_hand`` (the paper's grasp, two fingers
+slide while three hold; the default) or ``flat_slide`` (one fingertip pressed lightly on a
+flat sample and slid across it, as in the real dataset)."""
 
 Shape = Literal["sphere", "cylinder", "flat", "edged"]
 Role = Literal["prior", "new"]
+Protocol = Literal["in_hand", "flat_slide"]
 
 
 @dataclass(frozen=True)
@@ -105,9 +112,19 @@ class ObjectSpec:
 
 
 class ObjectLibrary(Mapping[str, ObjectSpec]):
-    """An ordered, immutable collection of objects keyed by name."""
+    """An ordered, immutable collection of objects keyed by name.
 
-    def __init__(self, objects: Sequence[ObjectSpec], source: str = "<memory>") -> None:
+    ``protocol`` is how the hand explores this library's objects (one of PROTOCOLS).
+    """
+
+    def __init__(
+        self, objects: Sequence[ObjectSpec], source: str = "<memory>",
+        protocol: Protocol = "in_hand",
+    ) -> None:
+        if protocol not in PROTOCOLS:
+            raise ObjectLibraryError(
+                f"{source}: protocol {protocol!r} unknown; choose one of {', '.join(PROTOCOLS)}"
+            )
         by_name: dict[str, ObjectSpec] = {}
         for obj in objects:
             if obj.name in by_name:
@@ -115,6 +132,7 @@ class ObjectLibrary(Mapping[str, ObjectSpec]):
             by_name[obj.name] = obj
         self._objects = by_name
         self.source = source
+        self.protocol: Protocol = protocol
 
     def __getitem__(self, name: str) -> ObjectSpec:
         try:
@@ -139,15 +157,23 @@ class ObjectLibrary(Mapping[str, ObjectSpec]):
         return tuple(n for n, o in self._objects.items() if o.role == role)
 
     def merged(self, other: ObjectLibrary) -> ObjectLibrary:
-        """A library with this one's objects followed by the other's (names must not clash)."""
+        """A library with this one's objects followed by the other's (names must not clash,
+        protocols must agree)."""
+        if other.protocol != self.protocol:
+            raise ObjectLibraryError(
+                f"cannot merge {other.source} (protocol {other.protocol}) into {self.source} "
+                f"(protocol {self.protocol}): one library is explored one way; "
+                "set the same 'protocol' in both files"
+            )
         return ObjectLibrary(
             [*self._objects.values(), *other._objects.values()],
             source=f"{self.source}+{other.source}",
+            protocol=self.protocol,
         )
 
 
-def default_library_path() -> Path:
-    """Path of the shipped ``objects.yaml``.
+def default_library_path(filename: str = LIBRARY_FILENAME) -> Path:
+    """Path of a shipped library file (``objects.yaml`` unless ``filename`` names another).
 
     Candidates, first match wins: ``<source package>/config/objects.yaml`` (a checkout,
     next to this module's directory), ``<module dir>/objects.yaml`` (installed as package
@@ -156,8 +182,8 @@ def default_library_path() -> Path:
     every ``AMENT_PREFIX_PATH`` entry. No ROS import is needed for any of them.
     """
     here = Path(__file__).resolve().parent
-    share = Path("share") / "biotac_driver_sim" / "config" / LIBRARY_FILENAME
-    candidates = [here.parent / "config" / LIBRARY_FILENAME, here / LIBRARY_FILENAME]
+    share = Path("share") / "biotac_driver_sim" / "config" / filename
+    candidates = [here.parent / "config" / filename, here / filename]
     if len(here.parents) > 3:
         candidates.append(here.parents[3] / share)
     candidates += [
@@ -169,7 +195,7 @@ def default_library_path() -> Path:
         if candidate.is_file():
             return candidate
     raise ObjectLibraryError(
-        f"cannot find the shipped {LIBRARY_FILENAME}; looked in: "
+        f"cannot find the shipped {filename}; looked in: "
         + ", ".join(str(c) for c in candidates)
     )
 
@@ -197,11 +223,17 @@ def library_from_mapping(data: Any, source: str = "<mapping>") -> ObjectLibrary:
     """Validate already-parsed library data (a mapping with an ``objects`` list)."""
     if not isinstance(data, dict):
         raise ObjectLibraryError(f"{source}: top level must be a mapping with an 'objects' list")
-    unknown = set(data) - {"schema_version", "objects"}
+    unknown = set(data) - {"schema_version", "protocol", "objects"}
     if unknown:
         raise ObjectLibraryError(
             f"{source}: unknown top-level field(s) {sorted(map(str, unknown))}; "
-            "allowed: schema_version, objects"
+            "allowed: schema_version, protocol, objects"
+        )
+    protocol = data.get("protocol", "in_hand")
+    if not isinstance(protocol, str) or protocol not in PROTOCOLS:
+        raise ObjectLibraryError(
+            f"{source}: field 'protocol': must be one of {', '.join(PROTOCOLS)}, "
+            f"got {protocol!r}"
         )
     version = data.get("schema_version", SCHEMA_VERSION)
     if version != SCHEMA_VERSION or isinstance(version, bool):
@@ -212,10 +244,13 @@ def library_from_mapping(data: Any, source: str = "<mapping>") -> ObjectLibrary:
     if not isinstance(objects, list) or not objects:
         raise ObjectLibraryError(f"{source}: 'objects' must be a non-empty list")
     specs = [_parse_object(entry, index, source) for index, entry in enumerate(objects)]
-    return ObjectLibrary(specs, source=source)
+    return ObjectLibrary(
+        specs, source=source, protocol="flat_slide" if protocol == "flat_slide" else "in_hand"
+    )
 
 
 _shipped: ObjectLibrary | None = None
+_materials: ObjectLibrary | None = None
 
 
 def shipped_library() -> ObjectLibrary:
@@ -224,6 +259,14 @@ def shipped_library() -> ObjectLibrary:
     if _shipped is None:
         _shipped = load_library()
     return _shipped
+
+
+def materials_library() -> ObjectLibrary:
+    """The real dataset's 20 flat materials (``protocol: flat_slide``), loaded once."""
+    global _materials
+    if _materials is None:
+        _materials = load_library(default_library_path(MATERIALS_FILENAME))
+    return _materials
 
 
 def prior_objects(library: ObjectLibrary | None = None) -> tuple[str, ...]:

@@ -26,10 +26,11 @@ from tactile_common.layout import FRAME_RATE_HZ, N_PAC, PAC, PAC_RATE_HZ
 
 from biotac_driver_sim.config import SynthesisConfig
 from biotac_driver_sim.errors import ConfigError, SimulatorError
+from biotac_driver_sim.flat_slide import longest_window_s, trial_generator
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture
 from biotac_driver_sim.objects import ObjectLibrary
 from biotac_driver_sim.sensor import DriftProcess, HandSensors, add_noise, quantise
-from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial
+from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial
 
 MAX_TRIALS_PER_REQUEST: Final[int] = 10000
 MAX_PENDING_TRIALS: Final[int] = 100000
@@ -122,6 +123,7 @@ class ExplorationScheduler:
         self._approach_frames = max(1, round(approach_s * FRAME_RATE_HZ))
         self._release_frames = max(1, round(release_s * FRAME_RATE_HZ))
         self._hand = HandSensors.from_seed(config.hand_seed)
+        self._generate = trial_generator(library.protocol)
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, 0x57EA4]))
         self._drift = DriftProcess(self._rng, config.drift_scale)
         self._queue: deque[_Job] = deque()
@@ -224,10 +226,9 @@ class ExplorationScheduler:
 
     @property
     def trial_s(self) -> float:
-        """Simulated seconds one trial takes: rest, approach, slide and release."""
-        frames = (self._rest_frames + self._approach_frames + self._release_frames
-                  + self.config.n_frames)
-        return frames / FRAME_RATE_HZ
+        """Simulated seconds one trial takes at most: rest, approach, slide and release."""
+        frames = self._rest_frames + self._approach_frames + self._release_frames
+        return frames / FRAME_RATE_HZ + longest_window_s(self.library.protocol, self.config)
 
     # ---- streaming ---------------------------------------------------------------------
     @property
@@ -291,7 +292,7 @@ class ExplorationScheduler:
                     self._resting_frame(), self._joint_noise(self._rest_q), "rest", job.trial_id
                 )
             trial_rng = np.random.default_rng(np.random.SeedSequence([self.seed, job.trial_id]))
-            trial = generate_trial(
+            trial = self._generate(
                 self.library[job.object_name], trial_rng, self.config,
                 resting=self._resting_levels(),
             )

@@ -205,14 +205,7 @@ def _draw_parameters(
         rng.uniform(*SLIDING_CONTACT_LEAD_S, N_FINGERS),
         rng.uniform(*HOLDING_CONTACT_LEAD_S, N_FINGERS),
     )
-    drift = Drift.draw(rng, config.drift_scale)
-    if resting is not None:
-        start = np.asarray(resting, dtype=np.float64)
-        if start.shape != (N_FINGERS, N_COLUMNS) or not np.all(np.isfinite(start)):
-            raise ConfigError(
-                f"resting must be finite with shape (5, 44), got shape {start.shape}"
-            )
-        drift = Drift(offset=start - hand.resting, change=drift.change)
+    drift = start_drift(Drift.draw(rng, config.drift_scale), hand, resting)
     return sliding, TrialParameters(
         speed_m_s=speed,
         normal_force_n=force,
@@ -225,6 +218,19 @@ def _draw_parameters(
         contact_lead_s=lead,
         drift=drift,
     )
+
+
+def start_drift(
+    drift: Drift, hand: HandSensors, resting: NDArray[np.float64] | None
+) -> Drift:
+    """The trial's drift, its offset replaced so the window starts from ``resting`` (5, 44)
+    when given (the stream's current levels); the within-window change is kept."""
+    if resting is None:
+        return drift
+    start = np.asarray(resting, dtype=np.float64)
+    if start.shape != (N_FINGERS, N_COLUMNS) or not np.all(np.isfinite(start)):
+        raise ConfigError(f"resting must be finite with shape (5, 44), got shape {start.shape}")
+    return Drift(offset=start - hand.resting, change=drift.change)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,316 @@
+"""The real dataset's exploration protocol: one fingertip pressed on a flat sample and slid.
+
+The recordings of ``biotac_slide_20_50`` are one BioTac pressed lightly on a flat material
+and slid across it in one direction, 6 s or 8 s per trial. A library with
+``protocol: flat_slide`` is explored this way: the first finger (ff) touches down on the
+sample at the start of the window (the thermal transient starts there), is held at a
+fixed indentation while a stage slides it at a constant speed, and the contact force
+relaxes as the skin and fluid creep under that fixed indentation (the real PDC falls by
+about two thirds over a trial). The other four fingers are lifted and rest.
+
+The surface physics (texture heights, vibration, stick-slip, the contact patch, heat) are
+the in-hand protocol's modules; what differs is the motion, the force history and the
+sensor model's constants, which were calibrated against half of the real materials
+(:data:`FLAT_SLIDE_SENSOR`, see ``docs/simulator.md``). The in-hand protocol is unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import signal
+from tactile_common.layout import (
+    ELECTRODES,
+    FINGERS,
+    FRAME_RATE_HZ,
+    N_ELECTRODES,
+    N_FINGERS,
+    N_PAC,
+    PAC,
+    PAC_RATE_HZ,
+    PDC,
+    TAC,
+    TDC,
+)
+
+from biotac_driver_sim.config import SynthesisConfig
+from biotac_driver_sim.contact import (
+    contact_radii_mm,
+    contact_stiffness_n_per_mm,
+    electrode_deltas,
+    pdc_delta,
+)
+from biotac_driver_sim.errors import ConfigError
+from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture, smooth_noise
+from biotac_driver_sim.objects import ObjectSpec, Protocol
+from biotac_driver_sim.sensor import NOISE_STD, Drift, HandSensors, quantise
+from biotac_driver_sim.synthesis import (
+    DEFAULT_CONFIG,
+    PRE_ROLL_S,
+    TEMPERATURE_DIFFERENCE_K,
+    Trial,
+    TrialParameters,
+    generate_trial,
+    start_drift,
+)
+from biotac_driver_sim.texture import sample_texture
+from biotac_driver_sim.thermal import contact_factor, thermal_deltas
+from biotac_driver_sim.vibration import (
+    PRESSURE_COUNTS_PER_N,
+    ring,
+    slip_impulses,
+    texture_vibration,
+)
+
+SLIDING_FINGER: Final[str] = "ff"
+"""The one finger that touches the sample (the dataset has one BioTac)."""
+CONTACT_FORCE_N: Final[float] = 0.15
+"""Nominal normal force at touch-down: a light press (the dataset's README gives none;
+its PDC offsets of a few tens of counts mean well under the in-hand 0.4-0.7 N)."""
+CONTACT_FORCE_SPREAD: Final[float] = 0.2
+"""Relative standard deviation of the touch-down force from trial to trial."""
+SLIDE_SPEED_M_S: Final[float] = 0.015
+"""Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
+SPEED_SPREAD: Final[float] = 0.05
+SPEED_JITTER: Final[float] = 0.03
+"""Relative slow fluctuation of the stage speed (content below 5 Hz)."""
+ACCELERATION_S: Final[float] = 0.3
+"""Time the stage takes to reach its speed after touch-down."""
+DURATIONS_S: Final[tuple[float, ...]] = (6.0, 8.0)
+DURATION_WEIGHTS: Final[tuple[float, ...]] = (0.05, 0.95)
+"""Trial lengths and their shares, as in the dataset (50 trials of 6 s, 950 of 8 s)."""
+CONTACT_ALONG_MM: Final[tuple[float, float]] = (8.0, 14.0)
+CONTACT_LATERAL_STD_MM: Final[float] = 1.0
+
+
+@dataclass(frozen=True)
+class FlatSlideSensor:
+    """Sensor constants of the flat-slide protocol, calibrated on half of the real materials.
+
+    Each has a physical range (``PHYSICAL_RANGES``) checked on construction, so a
+    calibration cannot drift into values no BioTac has.
+
+    - ``pac_band_hz``: corners of the PAC band-pass (the data sheet: 10-1040 Hz).
+    - ``pac_noise_counts``: white noise of PAC (ADC and amplifier), counts RMS.
+    - ``drag_counts_per_n``: PAC counts per newton of friction-force change (the stage
+      drags the skin; the fluid sees part of the tangential load).
+    - ``drag_fluctuation``: relative RMS fluctuation of the friction force while sliding.
+    - ``drag_bandwidth_hz``: content of that fluctuation (stage and finger compliance).
+    - ``vibration_gain``: scale of the texture vibration and stick-slip pickup.
+    - ``pdc_gain``: scale of the PDC force response (1 = the in-hand 643 counts/N slope).
+    - ``electrode_contact_gain``: scale of the in-hand electrode drop under the patch.
+    - ``electrode_fluid_counts_per_n``: per-electrode change per newton from the fluid the
+      press pushes around the core (the sign is lost in the dataset's offsets).
+    - ``electrode_noise_counts``, ``pdc_noise_counts``: white noise, counts RMS.
+    - ``relaxed_fraction``, ``relaxation_time_s``: the contact force relaxes from its
+      touch-down value towards this fraction with this time constant.
+    """
+
+    pac_band_hz: tuple[float, float] = (10.0, 1040.0)
+    pac_noise_counts: float = 2.0
+    drag_counts_per_n: float = 20000.0
+    drag_fluctuation: float = 0.2
+    drag_bandwidth_hz: float = 10.0
+    vibration_gain: float = 1.0
+    pdc_gain: float = 1.0
+    electrode_contact_gain: float = 1.0
+    electrode_fluid_counts_per_n: tuple[float, ...] = (0.0,) * N_ELECTRODES
+    electrode_noise_counts: float = 3.0
+    pdc_noise_counts: float = 1.5
+    relaxed_fraction: float = 0.35
+    relaxation_time_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name, (low, high) in PHYSICAL_RANGES.items():
+            value = getattr(self, name)
+            values = value if isinstance(value, tuple) else (value,)
+            for v in values:
+                if isinstance(v, bool) or not isinstance(v, int | float):
+                    raise ConfigError(f"flat-slide sensor {name} must be numeric, got {value!r}")
+                if not (math.isfinite(v) and low <= v <= high):
+                    raise ConfigError(
+                        f"flat-slide sensor {name} must be in [{low:g}, {high:g}], got {value!r}"
+                    )
+        if len(self.pac_band_hz) != 2 or self.pac_band_hz[0] >= self.pac_band_hz[1]:
+            raise ConfigError(f"pac_band_hz must be (low, high), got {self.pac_band_hz!r}")
+        if len(self.electrode_fluid_counts_per_n) != N_ELECTRODES:
+            raise ConfigError(
+                f"electrode_fluid_counts_per_n needs {N_ELECTRODES} values, "
+                f"got {len(self.electrode_fluid_counts_per_n)}"
+            )
+
+    def replace(self, **changes: object) -> FlatSlideSensor:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+
+PHYSICAL_RANGES: Final[dict[str, tuple[float, float]]] = {
+    "pac_band_hz": (1.0, 1100.0),
+    "pac_noise_counts": (0.5, 30.0),
+    "drag_counts_per_n": (0.0, 63000.0),
+    "drag_fluctuation": (0.0, 1.0),
+    "drag_bandwidth_hz": (0.5, 50.0),
+    "vibration_gain": (0.05, 20.0),
+    "pdc_gain": (0.1, 3.0),
+    "electrode_contact_gain": (0.0, 3.0),
+    "electrode_fluid_counts_per_n": (-3000.0, 3000.0),
+    "electrode_noise_counts": (0.2, 10.0),
+    "pdc_noise_counts": (0.2, 10.0),
+    "relaxed_fraction": (0.05, 1.0),
+    "relaxation_time_s": (0.3, 30.0),
+}
+"""Bounds a real BioTac's constants lie in: the PAC corners inside the ADC's Nyquist band,
+the drag coupling at most the nominal pressure sensitivity (~63 000 counts/N, see
+``vibration.PRESSURE_COUNTS_PER_N``), gains within a few times nominal, noise of a
+fraction of a count to tens of counts, relaxation between not at all and to 5 %."""
+
+FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor()
+"""The calibrated constants (fitted on the odd-numbered real materials)."""
+
+
+def generate_flat_slide_trial(
+    obj: ObjectSpec,
+    rng: np.random.Generator,
+    config: SynthesisConfig = DEFAULT_CONFIG,
+    *,
+    resting: NDArray[np.float64] | None = None,
+    sensor: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+) -> Trial:
+    """Simulate one flat-slide trial of ``obj`` (the window starts at touch-down).
+
+    ``config`` gives the hand (``hand_seed``), noise and drift scales and the texture gain;
+    its in-hand speed, force, stroke and duration settings do not apply here (the protocol
+    fixes them, see the module constants). ``resting`` as in ``generate_trial``.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+    hand = HandSensors.from_seed(config.hand_seed)
+    f = FINGERS.index(SLIDING_FINGER)
+    duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
+    n_frames = round(duration * FRAME_RATE_HZ)
+    n_win = n_frames * N_PAC
+    n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
+    n_all = n_pre + n_win
+    force0 = CONTACT_FORCE_N * float(np.clip(rng.normal(1.0, CONTACT_FORCE_SPREAD), 0.4, 1.8))
+    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
+    orientation = float(rng.uniform(0.0, math.pi))
+    location = np.array([rng.uniform(*CONTACT_ALONG_MM),
+                         float(np.clip(rng.normal(0.0, CONTACT_LATERAL_STD_MM), -3.0, 3.0))])
+    delta_t = float(rng.normal(*TEMPERATURE_DIFFERENCE_K))
+    drift = start_drift(Drift.draw(rng, config.drift_scale), hand, resting)
+
+    # motion: at rest during the pre-roll, then the stage accelerates and slides one way
+    t = (np.arange(n_all) - n_pre) / PAC_RATE_HZ
+    ramp = np.clip(t / ACCELERATION_S, 0.0, 1.0)
+    jitter = 1.0 + SPEED_JITTER * smooth_noise(rng, n_all, PAC_RATE_HZ, 5.0)
+    velocity = speed * ramp * ramp * (3.0 - 2.0 * ramp) * jitter
+    position_m = np.cumsum(velocity) / PAC_RATE_HZ
+    # force: touch-down value relaxing under the fixed indentation
+    tt = np.maximum(t, 0.0)
+    relax = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
+        -tt / sensor.relaxation_time_s
+    )
+    force_t = force0 * relax
+    compliance = obj.compliance_mm_per_n
+    radii = contact_radii_mm(obj.geometry, compliance, force0)
+    texture = sample_texture(
+        obj.surface, position_m * 1000.0, rng,
+        direction_cos=math.cos(orientation),
+        contact_radius_mm=0.5 * (radii[0] + radii[1]),
+        compliance_mm_per_n=compliance,
+        dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
+    )
+    texture_force = contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3
+    vib = texture_vibration(texture.fine_um, velocity, force0, compliance)
+    slips = ring(
+        slip_impulses(rng, velocity, PAC_RATE_HZ, force0, obj.friction, compliance),
+        float(hand.slip_resonance_hz[f]), PAC_RATE_HZ,
+    )
+    moving = velocity / speed
+    drag = (
+        obj.friction.kinetic * force_t * moving * sensor.drag_fluctuation
+        * (1.0 + obj.friction.stick_slip)
+        * smooth_noise(rng, n_all, PAC_RATE_HZ, sensor.drag_bandwidth_hz)
+    )
+    raw_pac = (
+        sensor.vibration_gain * config.pac_gain * (vib + slips)
+        + PRESSURE_COUNTS_PER_N * texture_force
+        + sensor.drag_counts_per_n * drag
+    )
+    sos = signal.butter(2, sensor.pac_band_hz, btype="bandpass", fs=PAC_RATE_HZ, output="sos")
+    pac = signal.sosfilt(sos, raw_pac)[n_pre:]
+
+    def per_frame(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        out: NDArray[np.float64] = x[n_pre:].reshape(n_frames, N_PAC).mean(axis=1)
+        return out
+
+    frame_force = per_frame(force_t + texture_force)
+    levels = (hand.resting + drift.offset)[None, :, :] + (
+        drift.frames(n_frames) - drift.offset[None]
+    )
+    levels[:, f, PAC] += pac.reshape(n_frames, N_PAC)
+    centre = np.repeat(location[None, :], n_frames, axis=0)
+    levels[:, f, ELECTRODES] += (
+        sensor.electrode_contact_gain
+        * electrode_deltas(frame_force, centre, radii, orientation, hand.electrode_gain[f])
+        + frame_force[:, None] * np.asarray(sensor.electrode_fluid_counts_per_n)[None, :]
+    )
+    levels[:, f, PDC] += sensor.pdc_gain * pdc_delta(frame_force)
+    heat = contact_factor(obj.thermal_effusivity, obj.surface.roughness_um)
+    tdc, tac = thermal_deltas(heat, delta_t, np.arange(n_frames) / FRAME_RATE_HZ)
+    levels[:, f, TDC] += tdc
+    levels[:, f, TAC] += tac
+    noise = NOISE_STD.copy()
+    noise[PAC] = sensor.pac_noise_counts
+    noise[ELECTRODES] = sensor.electrode_noise_counts
+    noise[PDC] = sensor.pdc_noise_counts
+    if config.noise_scale > 0.0:
+        levels += rng.standard_normal(levels.shape) * (noise * config.noise_scale)
+    frames = quantise(levels)
+
+    joints = np.repeat(rest_posture()[None, :], n_frames, axis=0)
+    joints = np.clip(joints + rng.normal(0.0, 0.002, joints.shape), JOINT_LOWER, JOINT_UPPER)
+    is_f = np.arange(N_FINGERS) == f
+    params = TrialParameters(
+        speed_m_s=np.where(is_f, speed, 0.0),
+        normal_force_n=np.where(is_f, force0, 0.0),
+        stroke_length_m=np.where(is_f, float(position_m[-1] - position_m[n_pre]), 0.0),
+        contact_location_mm=np.where(is_f[:, None], location[None, :], 0.0),
+        orientation_rad=orientation,
+        contact_angle_rad=np.where(is_f, orientation, 0.0),
+        slide_direction_cos=np.where(is_f, math.cos(orientation), 1.0),
+        temperature_difference_k=np.where(is_f, delta_t, 0.0),
+        contact_lead_s=np.zeros(N_FINGERS),
+        drift=drift,
+    )
+    return Trial(
+        object_name=obj.name,
+        frames=frames,
+        joint_positions=joints,
+        sliding_fingers=(SLIDING_FINGER,),
+        holding_fingers=(),
+        parameters=params,
+    )
+
+
+TrialGenerator = Callable[..., Trial]
+
+
+def trial_generator(protocol: Protocol) -> TrialGenerator:
+    """The trial generator of a library's protocol (``library.protocol``)."""
+    if protocol == "flat_slide":
+        return generate_flat_slide_trial
+    return generate_trial
+
+
+def longest_window_s(protocol: Protocol, config: SynthesisConfig) -> float:
+    """The longest sliding window a trial of this protocol can have, in seconds."""
+    if protocol == "flat_slide":
+        return max(DURATIONS_S)
+    return config.n_frames / FRAME_RATE_HZ

@@ -1,0 +1,133 @@
+"""The dataset's exploration protocol (flat slide), the 20-material library and its
+calibration, and that the default in-hand protocol is untouched."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pytest
+from biotac_driver_sim.errors import ConfigError, ObjectLibraryError
+from biotac_driver_sim.flat_slide import (
+    FLAT_SLIDE_SENSOR,
+    PHYSICAL_RANGES,
+    FlatSlideSensor,
+    generate_flat_slide_trial,
+    trial_generator,
+)
+from biotac_driver_sim.objects import library_from_mapping, materials_library, shipped_library
+from biotac_driver_sim.sensor import HandSensors
+from biotac_driver_sim.stream import ExplorationScheduler
+from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
+from tactile_common.layout import ELECTRODES, FINGERS, PDC
+
+from biotac_driver_sim import flat_slide
+
+DATASET_MATERIALS = (
+    "Carpet net", "Cotton", "Bath towel", "Leather fake", "Polypropileno", "Felt",
+    "Soft material 2", "Paper 2", "Polypropileno smooth", "Polypropylene thin",
+    "Soft material 1", "Cork", "Eva", "Paper 1", "Fiber board", "Wood hard", "Styrofoam",
+    "Sponge soft", "Foam", "Metal",
+)
+IN_HAND_CHECKSUM = "0ea42b639db79fb43e6db6dad1be8cb6ee8181f51fc1a0e078f9974f79649578"
+"""sha256 of frames and joints of one trial per shipped object (seed 1000 + index), taken
+before the flat-slide protocol was added: the default protocol must not change."""
+
+
+def test_default_library_trials_are_unchanged_bit_for_bit():
+    library = shipped_library()
+    assert library.protocol == "in_hand"
+    digest = hashlib.sha256()
+    for k, name in enumerate(library.names()):
+        trial = generate_trial(library[name], np.random.default_rng(1000 + k))
+        digest.update(trial.frames.tobytes())
+        digest.update(trial.joint_positions.tobytes())
+    assert digest.hexdigest() == IN_HAND_CHECKSUM
+
+
+def test_materials_library_is_the_datasets_twenty_flat_materials():
+    library = materials_library()
+    assert library.protocol == "flat_slide"
+    assert library.names() == DATASET_MATERIALS
+    assert all(library[n].geometry.shape == "flat" for n in library)
+    assert library.with_role("prior") == DATASET_MATERIALS[0::2]
+    assert library.with_role("new") == DATASET_MATERIALS[1::2]
+
+
+def test_protocol_field_is_validated(base_object):
+    lib = library_from_mapping({"protocol": "flat_slide", "objects": [base_object]})
+    assert lib.protocol == "flat_slide"
+    assert library_from_mapping({"objects": [base_object]}).protocol == "in_hand"
+    with pytest.raises(ObjectLibraryError, match=r"field 'protocol'.*in_hand, flat_slide"):
+        library_from_mapping({"protocol": "rolling", "objects": [base_object]}, "mine.yaml")
+    with pytest.raises(ObjectLibraryError, match="set the same 'protocol'"):
+        shipped_library().merged(lib)
+
+
+def test_flat_slide_is_one_finger_at_the_documented_force_speed_and_duration():
+    obj = materials_library()["Cork"]
+    durations = set()
+    for seed in range(6):
+        trial = generate_flat_slide_trial(obj, np.random.default_rng(seed))
+        durations.add(trial.duration_s)
+        assert trial.sliding_fingers == ("ff",) and trial.holding_fingers == ()
+        p = trial.parameters
+        f = FINGERS.index("ff")
+        assert p.normal_force_n[f] == pytest.approx(flat_slide.CONTACT_FORCE_N, rel=0.8)
+        assert p.speed_m_s[f] == pytest.approx(flat_slide.SLIDE_SPEED_M_S, rel=0.3)
+        assert np.count_nonzero(p.normal_force_n) == 1
+        # one direction across the sample: speed times duration, less the start ramp
+        assert p.stroke_length_m[f] == pytest.approx(
+            p.speed_m_s[f] * (trial.duration_s - flat_slide.ACCELERATION_S / 2), rel=0.05
+        )
+        # the touching finger's PDC rises, the lifted fingers' PDC stays at rest
+        hand = HandSensors.from_seed(DEFAULT_CONFIG.hand_seed)
+        rest = hand.resting + p.drift.offset
+        pdc_rise = trial.frames[:, :, PDC].astype(float) - rest[:, PDC]
+        assert np.median(pdc_rise[:, f]) > 5.0
+        assert np.all(np.abs(np.median(pdc_rise[:, 1:], axis=0)) < 10.0)
+        assert trial.frames.shape[1:] == (5, 44)
+    assert durations <= {6.0, 8.0}
+
+
+def test_flat_slide_force_relaxes_and_is_deterministic():
+    obj = materials_library()["Felt"]
+    a = generate_flat_slide_trial(obj, np.random.default_rng(5))
+    b = generate_flat_slide_trial(obj, np.random.default_rng(5))
+    assert np.array_equal(a.frames, b.frames)
+    pdc = a.frames[:, 0, PDC].astype(float)
+    assert pdc[:50].mean() > pdc[-50:].mean() + 3.0
+
+
+def test_stream_uses_the_librarys_protocol():
+    library = materials_library()
+    assert trial_generator(library.protocol) is generate_flat_slide_trial
+    assert trial_generator(shipped_library().protocol) is generate_trial
+    scheduler = ExplorationScheduler(library, seed=1, rest_s=0.1, approach_s=0.1,
+                                     release_s=0.1)
+    scheduler.request("Metal", 1)
+    assert scheduler.trial_s == pytest.approx(0.3 + 8.0)
+    starts = []
+    n_slide = 0
+    for _ in range(900):
+        tick = scheduler.tick()
+        starts += [e for e in tick.events if e.phase == "start"]
+        n_slide += tick.phase == "slide"
+    assert [(e.sliding_fingers, e.holding_fingers) for e in starts] == [(("ff",), ())]
+    assert n_slide in (600, 800)
+
+
+def test_calibration_stays_in_physical_ranges():
+    for name, (low, high) in PHYSICAL_RANGES.items():
+        value = getattr(FLAT_SLIDE_SENSOR, name)
+        values = value if isinstance(value, tuple) else (value,)
+        assert all(low <= v <= high for v in values), name
+    lo, hi = FLAT_SLIDE_SENSOR.pac_band_hz
+    assert 1.0 <= lo < 20.0 and 500.0 <= hi <= 1100.0
+    assert len(FLAT_SLIDE_SENSOR.electrode_fluid_counts_per_n) == len(range(19))
+    with pytest.raises(ConfigError, match="pdc_gain must be in"):
+        FlatSlideSensor(pdc_gain=50.0)
+    with pytest.raises(ConfigError, match="electrode_fluid_counts_per_n needs 19"):
+        FlatSlideSensor(electrode_fluid_counts_per_n=(1.0, 2.0))
+    trial = generate_flat_slide_trial(materials_library()["Metal"], np.random.default_rng(0))
+    assert trial.frames[:, 0, ELECTRODES].min() >= 0
