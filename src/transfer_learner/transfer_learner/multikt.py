@@ -199,24 +199,33 @@ def _solve_subgradient(
     """
     M, _, k = R.shape
     wR = w[:, None, :] * np.transpose(R, (0, 2, 1))  # (M, k, n): gradient weights
-    return _descend(r, w, (M, k), lambda lam: r - np.matmul(R, lam[:, :, None])[:, :, 0],
+
+    def margins_into(lam: FloatArray, out: FloatArray) -> None:
+        np.subtract(r, np.matmul(R, lam[:, :, None])[:, :, 0], out=out)
+
+    return _descend(r, w, (M, k), margins_into,
                     lambda viol: np.matmul(wR, viol[:, :, None])[:, :, 0], radius, max_iter)
 
 
 def _descend(r: FloatArray, w: FloatArray, shape: tuple[int, int],
-             margins_of: Callable[[FloatArray], FloatArray],
+             margins_into: Callable[[FloatArray, FloatArray], None],
              gradient_of: Callable[[NDArray[np.bool_]], FloatArray],
              radius: float, max_iter: int) -> FloatArray:
-    """The λ search of :func:`_solve_subgradient` given how to form the margins ``r − Rλ``
-    (M, n) and the subgradient ``Σ_i w_i viol_i R_i`` (M, k) of the layout in use."""
+    """The λ search of :func:`_solve_subgradient` given how to write the margins ``r − Rλ``
+    (M, n) into a buffer and form the subgradient ``Σ_i w_i viol_i R_i`` (M, k) of the layout
+    in use. The (M, n) work goes to preallocated buffers: at small n the search is bound by
+    numpy's per-call cost, not by arithmetic."""
     lam = np.zeros(shape)
     best = lam.copy()
     best_loss = np.einsum("mn,mn->m", w, np.maximum(r, 0.0))
     stall = 0
+    margins = np.empty_like(r)
+    viol = np.empty(r.shape, dtype=bool)
     for t in range(1, max_iter + 1):
-        margins = margins_of(lam)
-        viol = margins > 0.0
-        loss = np.einsum("mn,mn->m", w, np.where(viol, margins, 0.0))
+        margins_into(lam, margins)
+        np.greater(margins, 0.0, out=viol)
+        np.maximum(margins, 0.0, out=margins)
+        loss = np.einsum("mn,mn->m", w, margins)
         better = loss < best_loss * (1.0 - 1e-12)
         significant = bool(np.any(loss < best_loss * (1.0 - TOL)))
         if better.any():
@@ -235,7 +244,8 @@ def _descend(r: FloatArray, w: FloatArray, shape: tuple[int, int],
         lam += ((STEP0 / np.sqrt(t)) / np.maximum(gn, 1e-300))[:, None] * g
         norm = np.sqrt(np.einsum("mk,mk->m", lam, lam))
         lam /= np.maximum(1.0, norm / radius)[:, None]
-    final = np.einsum("mn,mn->m", w, np.maximum(margins_of(lam), 0.0))
+    margins_into(lam, margins)
+    final = np.einsum("mn,mn->m", w, np.maximum(margins, 0.0))
     better = final < best_loss
     best[better] = lam[better]
     return best
@@ -391,8 +401,21 @@ def _subgradient_shared(r: FloatArray, S: FloatArray, A: FloatArray, mask: Float
     ``(w ∘ viol ∘ S) A`` are one matrix product each.
     """
     wS = w * S
-    return _descend(r, w, mask.shape, lambda lam: r - S * (lam @ A.T),
-                    lambda viol: (np.where(viol, wS, 0.0) @ A) * mask, radius, max_iter)
+    At = np.ascontiguousarray(A.T)
+    LA = np.empty_like(r)
+    G = np.empty_like(r)
+
+    def margins_into(lam: FloatArray, out: FloatArray) -> None:
+        np.matmul(lam, At, out=LA)
+        np.multiply(S, LA, out=out)
+        np.subtract(r, out, out=out)
+
+    def gradient_of(viol: NDArray[np.bool_]) -> FloatArray:
+        np.multiply(wS, viol, out=G)
+        out: FloatArray = (G @ A) * mask
+        return out
+
+    return _descend(r, w, mask.shape, margins_into, gradient_of, radius, max_iter)
 
 
 def _check_problem(Y: FloatArray, P: FloatArray, eligible: NDArray[np.bool_] | None,
