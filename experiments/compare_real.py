@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final
@@ -25,7 +25,7 @@ from typing import Any, Final
 import numpy as np
 from biotac_driver_sim.objects import ObjectLibrary, shipped_library
 from biotac_driver_sim.sensor import HandSensors
-from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
+from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial
 from numpy.typing import NDArray
 from scipy import signal
 from tactile_common.layout import ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC
@@ -92,25 +92,49 @@ def real_trials(data_dir: Path) -> tuple[list[TrialStats], list[NDArray[np.float
 
 
 def simulated_trials(
-    library: ObjectLibrary, names: Sequence[str], per_object: int, seed: int
+    library: ObjectLibrary, names: Sequence[str], per_object: int, seed: int,
+    generate: Callable[..., Trial] = generate_trial,
 ) -> tuple[list[TrialStats], list[tuple[NDArray[np.float64], NDArray[np.float64]]]]:
-    """Stats of the first sliding finger of simulated trials, processed like the real data
-    (``|x - resting level|``); also (offsets, signed deltas) frames per trial."""
+    """Stats of simulated trials made by ``generate(obj, rng)`` (see :func:`trial_offsets`)
+    and their (offsets, signed deltas) frames."""
     rng = np.random.default_rng(seed)
-    hand = HandSensors.from_seed(DEFAULT_CONFIG.hand_seed)
     out, raw = [], []
     for name in names:
         for _ in range(per_object):
-            trial = generate_trial(library[name], rng)
-            f = FINGERS.index(trial.sliding_fingers[0])
-            rest = hand.resting[f] + trial.parameters.drift.offset[f]
-            signed = trial.frames[:, f, :].astype(np.float64) - rest
-            offsets = np.abs(signed)
-            stats, _ = _stats(name, offsets[:, PAC].ravel(), offsets[:, PDC],
-                              offsets[:, ELECTRODES])
+            stats, frames = trial_offsets(generate(library[name], rng))
             out.append(stats)
-            raw.append((offsets, signed))
+            raw.append(frames)
     return out, raw
+
+
+def trial_offsets(
+    trial: Trial, hand_seed: int = DEFAULT_CONFIG.hand_seed
+) -> tuple[TrialStats, tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Stats of a simulated trial's first sliding finger processed like the real data
+    (``|x - resting level|``), and its (offsets, signed deltas) frames."""
+    hand = HandSensors.from_seed(hand_seed)
+    f = FINGERS.index(trial.sliding_fingers[0])
+    rest = hand.resting[f] + trial.parameters.drift.offset[f]
+    signed = trial.frames[:, f, :].astype(np.float64) - rest
+    offsets = np.abs(signed)
+    stats, _ = _stats(trial.object_name, offsets[:, PAC].ravel(), offsets[:, PDC],
+                      offsets[:, ELECTRODES])
+    return stats, (offsets, signed)
+
+
+TRIAL_STATISTICS: Final[tuple[tuple[str, Callable[[TrialStats], float]], ...]] = (
+    ("PAC RMS of offsets (counts)", lambda t: t.pac_rms),
+    ("PAC mean frequency (Hz)", lambda t: t.pac_mean_hz),
+    *(
+        (f"PAC power fraction {lo:g}-{hi:g} Hz", lambda t, i=i: float(t.band_fraction[i]))
+        for i, (lo, hi) in enumerate(BANDS_HZ)
+    ),
+    ("PDC contact delta (counts)", lambda t: t.pdc_delta),
+    ("largest electrode delta (counts)", lambda t: float(t.electrode_delta.max())),
+    ("electrodes with delta > 20 counts", lambda t: float((t.electrode_delta > 20).sum())),
+    ("std of electrode mean over the trial (counts)", lambda t: t.electrode_mean_std),
+)
+"""The per-trial statistics of the comparison table: (name, value of one trial)."""
 
 
 def _median_iqr(values: Sequence[float] | NDArray[np.float64]) -> str:
@@ -144,18 +168,8 @@ def summary(real: Sequence[TrialStats], sim: Sequence[TrialStats]) -> list[tuple
     def add(name: str, fn: Any) -> None:
         rows.append((name, fn(real), fn(sim)))
 
-    add("PAC RMS of offsets (counts)", lambda s: _median_iqr([t.pac_rms for t in s]))
-    add("PAC mean frequency (Hz)", lambda s: _median_iqr([t.pac_mean_hz for t in s]))
-    for i, (lo, hi) in enumerate(BANDS_HZ):
-        add(f"PAC power fraction {lo:g}-{hi:g} Hz",
-            lambda s, i=i: _median_iqr([t.band_fraction[i] for t in s]))
-    add("PDC contact delta (counts)", lambda s: _median_iqr([t.pdc_delta for t in s]))
-    add("largest electrode delta (counts)",
-        lambda s: _median_iqr([t.electrode_delta.max() for t in s]))
-    add("electrodes with delta > 20 counts",
-        lambda s: _median_iqr([(t.electrode_delta > 20).sum() for t in s]))
-    add("std of electrode mean over the trial (counts)",
-        lambda s: _median_iqr([t.electrode_mean_std for t in s]))
+    for name, value in TRIAL_STATISTICS:
+        add(name, lambda s, value=value: _median_iqr([value(t) for t in s]))
     add("within-class CV of PAC RMS", lambda s: f"{_class_cv(s, 'pac_rms'):.2f}")
     add("within-class CV of PDC delta", lambda s: f"{_class_cv(s, 'pdc_delta'):.2f}")
     add("class spread / within-class spread, log PAC power",

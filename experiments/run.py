@@ -1,6 +1,7 @@
 """Command line: ``python -m experiments.run NAME [--out DIR] [--reps N] [--seed S]``.
 
-NAME is one of fig3a, fig3b, fig3c, fig4, real, real-5priors, real-negative, or ``all``
+NAME is one of fig3a, fig3b, fig3c, fig4, real, real-5priors, real-negative, sim-vs-real
+(the simulator's flat slide against the real data, see experiments/sim_vs_real.py) or ``all``
 (every run, fig4 first so fig3c reuses its dissimilar set). Each run writes
 ``<out>/<name>.json`` and ``<out>/<name>.png``. BLAS is limited to one thread: the
 learner's many small matrix products run several times faster that way on few cores.
@@ -29,6 +30,9 @@ from experiments.suite import (
     run_named,
 )
 
+SIM_VS_REAL = "sim-vs-real"
+"""experiments.sim_vs_real, imported only when asked for (it needs the simulator's flat-slide
+protocol, which an older installed workspace lacks)."""
 PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "paper_sigma_zeros_s0.1", "refit_each_sample",
                                      "batch_lssvm", "paper_no_guard", "default_no_guard",
                                      "no_transfer_true_kernel")
@@ -99,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Run the paper's experiments and the real-data runs; write "
                     "<out>/<name>.json/.png.",
     )
-    parser.add_argument("name", choices=[*EXPERIMENTS, "all"])
+    parser.add_argument("name", choices=[*EXPERIMENTS, SIM_VS_REAL, "all"])
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="output directory (default results/)")
     parser.add_argument("--reps", type=int, default=None,
@@ -117,6 +121,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.reps is not None and args.reps < 1:
         parser.error(f"--reps must be >= 1, got {args.reps}")
+    if args.name == SIM_VS_REAL:
+        from experiments import sim_vs_real
+
+        return sim_vs_real.main(["--out", str(args.out), "--seed", str(args.seed)])
     names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     t0 = time.perf_counter()
     try:

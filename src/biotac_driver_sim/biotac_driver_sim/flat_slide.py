@@ -29,6 +29,7 @@ from tactile_common.layout import (
     ELECTRODES,
     FINGERS,
     FRAME_RATE_HZ,
+    N_COLUMNS,
     N_ELECTRODES,
     N_FINGERS,
     N_PAC,
@@ -174,6 +175,173 @@ FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor()
 """The calibrated constants (fitted on the odd-numbered real materials)."""
 
 
+@dataclass(frozen=True)
+class FlatSlideDraw:
+    """Everything random and everything physical of one flat-slide trial, before the sensor.
+
+    Splitting the draw from :func:`sense_flat_slide` lets a calibration re-run only the
+    sensor model on the same trials (common random numbers).
+    """
+
+    obj: ObjectSpec
+    hand: HandSensors
+    n_frames: int
+    n_pre: int
+    force0_n: float
+    speed_m_s: float
+    orientation_rad: float
+    location_mm: NDArray[np.float64]
+    delta_t_k: float
+    drift: Drift
+    time_s: NDArray[np.float64]  # (n_pre + n_win,) PAC-rate time, 0 at touch-down
+    velocity_m_s: NDArray[np.float64]
+    stroke_length_m: float
+    radii_mm: tuple[float, float]
+    surface_pac: NDArray[np.float64]  # texture vibration and stick-slip ringing, counts
+    texture_force_n: NDArray[np.float64]  # normal-force change from the coarse texture
+    drag_white: NDArray[np.float64]  # unit white noise behind the drag fluctuation
+    noise_white: NDArray[np.float64]  # (n_frames, 5, 44) unit white sensor noise
+    joints: NDArray[np.float64]
+
+
+def draw_flat_slide(
+    obj: ObjectSpec,
+    rng: np.random.Generator,
+    config: SynthesisConfig = DEFAULT_CONFIG,
+    resting: NDArray[np.float64] | None = None,
+) -> FlatSlideDraw:
+    """Draw a trial's exploration and run the surface physics (no sensor constants)."""
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+    hand = HandSensors.from_seed(config.hand_seed)
+    f = FINGERS.index(SLIDING_FINGER)
+    duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
+    n_frames = round(duration * FRAME_RATE_HZ)
+    n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
+    n_all = n_pre + n_frames * N_PAC
+    force0 = CONTACT_FORCE_N * float(np.clip(rng.normal(1.0, CONTACT_FORCE_SPREAD), 0.4, 1.8))
+    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
+    orientation = float(rng.uniform(0.0, math.pi))
+    location = np.array([rng.uniform(*CONTACT_ALONG_MM),
+                         float(np.clip(rng.normal(0.0, CONTACT_LATERAL_STD_MM), -3.0, 3.0))])
+    delta_t = float(rng.normal(*TEMPERATURE_DIFFERENCE_K))
+    drift = start_drift(Drift.draw(rng, config.drift_scale), hand, resting)
+    # motion: at rest during the pre-roll, then the stage accelerates and slides one way
+    t = (np.arange(n_all) - n_pre) / PAC_RATE_HZ
+    ramp = np.clip(t / ACCELERATION_S, 0.0, 1.0)
+    jitter = 1.0 + SPEED_JITTER * smooth_noise(rng, n_all, PAC_RATE_HZ, 5.0)
+    velocity = speed * ramp * ramp * (3.0 - 2.0 * ramp) * jitter
+    position_m = np.cumsum(velocity) / PAC_RATE_HZ
+    compliance = obj.compliance_mm_per_n
+    radii = contact_radii_mm(obj.geometry, compliance, force0)
+    texture = sample_texture(
+        obj.surface, position_m * 1000.0, rng,
+        direction_cos=math.cos(orientation),
+        contact_radius_mm=0.5 * (radii[0] + radii[1]),
+        compliance_mm_per_n=compliance,
+        dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
+    )
+    vib = texture_vibration(texture.fine_um, velocity, force0, compliance)
+    slips = ring(
+        slip_impulses(rng, velocity, PAC_RATE_HZ, force0, obj.friction, compliance),
+        float(hand.slip_resonance_hz[f]), PAC_RATE_HZ,
+    )
+    drag_white = rng.standard_normal(n_all)
+    noise_white = rng.standard_normal((n_frames, N_FINGERS, N_COLUMNS))
+    joints = np.repeat(rest_posture()[None, :], n_frames, axis=0)
+    joints = np.clip(joints + rng.normal(0.0, 0.002, joints.shape), JOINT_LOWER, JOINT_UPPER)
+    return FlatSlideDraw(
+        obj=obj, hand=hand, n_frames=n_frames, n_pre=n_pre, force0_n=force0,
+        speed_m_s=speed, orientation_rad=orientation, location_mm=location,
+        delta_t_k=delta_t, drift=drift, time_s=t, velocity_m_s=velocity,
+        stroke_length_m=float(position_m[-1] - position_m[n_pre]), radii_mm=radii,
+        surface_pac=vib + slips,
+        texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
+        drag_white=drag_white, noise_white=noise_white, joints=joints,
+    )
+
+
+def _unit_lowpass(white: NDArray[np.float64], bandwidth_hz: float) -> NDArray[np.float64]:
+    """White noise low-passed at ``bandwidth_hz`` (2nd-order), scaled to unit variance."""
+    sos = signal.butter(2, bandwidth_hz, btype="lowpass", fs=PAC_RATE_HZ, output="sos")
+    out: NDArray[np.float64] = signal.sosfilt(sos, white)
+    # variance of filtered unit white noise ~ equivalent noise bandwidth / (fs / 2)
+    out /= math.sqrt(1.11 * bandwidth_hz / (0.5 * PAC_RATE_HZ))
+    return out
+
+
+def sense_flat_slide(
+    draw: FlatSlideDraw,
+    config: SynthesisConfig = DEFAULT_CONFIG,
+    sensor: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+) -> Trial:
+    """The frames a BioTac with these constants reads during the drawn trial."""
+    obj, hand, n_frames, n_pre = draw.obj, draw.hand, draw.n_frames, draw.n_pre
+    f = FINGERS.index(SLIDING_FINGER)
+    # force: touch-down value relaxing under the fixed indentation
+    tt = np.maximum(draw.time_s, 0.0)
+    relax = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
+        -tt / sensor.relaxation_time_s
+    )
+    force_t = draw.force0_n * relax
+    drag = (
+        obj.friction.kinetic * force_t * (draw.velocity_m_s / draw.speed_m_s)
+        * sensor.drag_fluctuation * (1.0 + obj.friction.stick_slip)
+        * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
+    )
+    raw_pac = (
+        sensor.vibration_gain * config.pac_gain * draw.surface_pac
+        + PRESSURE_COUNTS_PER_N * draw.texture_force_n
+        + sensor.drag_counts_per_n * drag
+    )
+    sos = signal.butter(2, sensor.pac_band_hz, btype="bandpass", fs=PAC_RATE_HZ, output="sos")
+    pac = signal.sosfilt(sos, raw_pac)[n_pre:]
+    frame_force = (force_t + draw.texture_force_n)[n_pre:].reshape(n_frames, N_PAC).mean(axis=1)
+    drift = draw.drift
+    levels = (hand.resting + drift.offset)[None, :, :] + (
+        drift.frames(n_frames) - drift.offset[None]
+    )
+    levels[:, f, PAC] += pac.reshape(n_frames, N_PAC)
+    centre = np.repeat(draw.location_mm[None, :], n_frames, axis=0)
+    levels[:, f, ELECTRODES] += (
+        sensor.electrode_contact_gain
+        * electrode_deltas(frame_force, centre, draw.radii_mm, draw.orientation_rad,
+                           hand.electrode_gain[f])
+        + frame_force[:, None] * np.asarray(sensor.electrode_fluid_counts_per_n)[None, :]
+    )
+    levels[:, f, PDC] += sensor.pdc_gain * pdc_delta(frame_force)
+    heat = contact_factor(obj.thermal_effusivity, obj.surface.roughness_um)
+    tdc, tac = thermal_deltas(heat, draw.delta_t_k, np.arange(n_frames) / FRAME_RATE_HZ)
+    levels[:, f, TDC] += tdc
+    levels[:, f, TAC] += tac
+    noise = NOISE_STD.copy()
+    noise[PAC] = sensor.pac_noise_counts
+    noise[ELECTRODES] = sensor.electrode_noise_counts
+    noise[PDC] = sensor.pdc_noise_counts
+    levels += draw.noise_white * (noise * config.noise_scale)
+    is_f = np.arange(N_FINGERS) == f
+    params = TrialParameters(
+        speed_m_s=np.where(is_f, draw.speed_m_s, 0.0),
+        normal_force_n=np.where(is_f, draw.force0_n, 0.0),
+        stroke_length_m=np.where(is_f, draw.stroke_length_m, 0.0),
+        contact_location_mm=np.where(is_f[:, None], draw.location_mm[None, :], 0.0),
+        orientation_rad=draw.orientation_rad,
+        contact_angle_rad=np.where(is_f, draw.orientation_rad, 0.0),
+        slide_direction_cos=np.where(is_f, math.cos(draw.orientation_rad), 1.0),
+        temperature_difference_k=np.where(is_f, draw.delta_t_k, 0.0),
+        contact_lead_s=np.zeros(N_FINGERS),
+        drift=drift,
+    )
+    return Trial(
+        object_name=obj.name,
+        frames=quantise(levels),
+        joint_positions=draw.joints,
+        sliding_fingers=(SLIDING_FINGER,),
+        holding_fingers=(),
+        parameters=params,
+    )
+
+
 def generate_flat_slide_trial(
     obj: ObjectSpec,
     rng: np.random.Generator,
@@ -188,115 +356,7 @@ def generate_flat_slide_trial(
     its in-hand speed, force, stroke and duration settings do not apply here (the protocol
     fixes them, see the module constants). ``resting`` as in ``generate_trial``.
     """
-    if not isinstance(rng, np.random.Generator):
-        raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
-    hand = HandSensors.from_seed(config.hand_seed)
-    f = FINGERS.index(SLIDING_FINGER)
-    duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
-    n_frames = round(duration * FRAME_RATE_HZ)
-    n_win = n_frames * N_PAC
-    n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
-    n_all = n_pre + n_win
-    force0 = CONTACT_FORCE_N * float(np.clip(rng.normal(1.0, CONTACT_FORCE_SPREAD), 0.4, 1.8))
-    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
-    orientation = float(rng.uniform(0.0, math.pi))
-    location = np.array([rng.uniform(*CONTACT_ALONG_MM),
-                         float(np.clip(rng.normal(0.0, CONTACT_LATERAL_STD_MM), -3.0, 3.0))])
-    delta_t = float(rng.normal(*TEMPERATURE_DIFFERENCE_K))
-    drift = start_drift(Drift.draw(rng, config.drift_scale), hand, resting)
-
-    # motion: at rest during the pre-roll, then the stage accelerates and slides one way
-    t = (np.arange(n_all) - n_pre) / PAC_RATE_HZ
-    ramp = np.clip(t / ACCELERATION_S, 0.0, 1.0)
-    jitter = 1.0 + SPEED_JITTER * smooth_noise(rng, n_all, PAC_RATE_HZ, 5.0)
-    velocity = speed * ramp * ramp * (3.0 - 2.0 * ramp) * jitter
-    position_m = np.cumsum(velocity) / PAC_RATE_HZ
-    # force: touch-down value relaxing under the fixed indentation
-    tt = np.maximum(t, 0.0)
-    relax = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
-        -tt / sensor.relaxation_time_s
-    )
-    force_t = force0 * relax
-    compliance = obj.compliance_mm_per_n
-    radii = contact_radii_mm(obj.geometry, compliance, force0)
-    texture = sample_texture(
-        obj.surface, position_m * 1000.0, rng,
-        direction_cos=math.cos(orientation),
-        contact_radius_mm=0.5 * (radii[0] + radii[1]),
-        compliance_mm_per_n=compliance,
-        dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
-    )
-    texture_force = contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3
-    vib = texture_vibration(texture.fine_um, velocity, force0, compliance)
-    slips = ring(
-        slip_impulses(rng, velocity, PAC_RATE_HZ, force0, obj.friction, compliance),
-        float(hand.slip_resonance_hz[f]), PAC_RATE_HZ,
-    )
-    moving = velocity / speed
-    drag = (
-        obj.friction.kinetic * force_t * moving * sensor.drag_fluctuation
-        * (1.0 + obj.friction.stick_slip)
-        * smooth_noise(rng, n_all, PAC_RATE_HZ, sensor.drag_bandwidth_hz)
-    )
-    raw_pac = (
-        sensor.vibration_gain * config.pac_gain * (vib + slips)
-        + PRESSURE_COUNTS_PER_N * texture_force
-        + sensor.drag_counts_per_n * drag
-    )
-    sos = signal.butter(2, sensor.pac_band_hz, btype="bandpass", fs=PAC_RATE_HZ, output="sos")
-    pac = signal.sosfilt(sos, raw_pac)[n_pre:]
-
-    def per_frame(x: NDArray[np.float64]) -> NDArray[np.float64]:
-        out: NDArray[np.float64] = x[n_pre:].reshape(n_frames, N_PAC).mean(axis=1)
-        return out
-
-    frame_force = per_frame(force_t + texture_force)
-    levels = (hand.resting + drift.offset)[None, :, :] + (
-        drift.frames(n_frames) - drift.offset[None]
-    )
-    levels[:, f, PAC] += pac.reshape(n_frames, N_PAC)
-    centre = np.repeat(location[None, :], n_frames, axis=0)
-    levels[:, f, ELECTRODES] += (
-        sensor.electrode_contact_gain
-        * electrode_deltas(frame_force, centre, radii, orientation, hand.electrode_gain[f])
-        + frame_force[:, None] * np.asarray(sensor.electrode_fluid_counts_per_n)[None, :]
-    )
-    levels[:, f, PDC] += sensor.pdc_gain * pdc_delta(frame_force)
-    heat = contact_factor(obj.thermal_effusivity, obj.surface.roughness_um)
-    tdc, tac = thermal_deltas(heat, delta_t, np.arange(n_frames) / FRAME_RATE_HZ)
-    levels[:, f, TDC] += tdc
-    levels[:, f, TAC] += tac
-    noise = NOISE_STD.copy()
-    noise[PAC] = sensor.pac_noise_counts
-    noise[ELECTRODES] = sensor.electrode_noise_counts
-    noise[PDC] = sensor.pdc_noise_counts
-    if config.noise_scale > 0.0:
-        levels += rng.standard_normal(levels.shape) * (noise * config.noise_scale)
-    frames = quantise(levels)
-
-    joints = np.repeat(rest_posture()[None, :], n_frames, axis=0)
-    joints = np.clip(joints + rng.normal(0.0, 0.002, joints.shape), JOINT_LOWER, JOINT_UPPER)
-    is_f = np.arange(N_FINGERS) == f
-    params = TrialParameters(
-        speed_m_s=np.where(is_f, speed, 0.0),
-        normal_force_n=np.where(is_f, force0, 0.0),
-        stroke_length_m=np.where(is_f, float(position_m[-1] - position_m[n_pre]), 0.0),
-        contact_location_mm=np.where(is_f[:, None], location[None, :], 0.0),
-        orientation_rad=orientation,
-        contact_angle_rad=np.where(is_f, orientation, 0.0),
-        slide_direction_cos=np.where(is_f, math.cos(orientation), 1.0),
-        temperature_difference_k=np.where(is_f, delta_t, 0.0),
-        contact_lead_s=np.zeros(N_FINGERS),
-        drift=drift,
-    )
-    return Trial(
-        object_name=obj.name,
-        frames=frames,
-        joint_positions=joints,
-        sliding_fingers=(SLIDING_FINGER,),
-        holding_fingers=(),
-        parameters=params,
-    )
+    return sense_flat_slide(draw_flat_slide(obj, rng, config, resting), config, sensor)
 
 
 TrialGenerator = Callable[..., Trial]

@@ -1,0 +1,339 @@
+"""The simulator's flat-slide protocol against the real recordings, on held-out materials.
+
+Run from the project root::
+
+    python -m experiments.run sim-vs-real --out results      # or: make experiment NAME=sim-vs-real
+    python -m experiments.sim_vs_real --fit                   # re-calibrate the sensor model
+
+The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
+materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
+calibration half, the even-numbered ones (2, 4, ..., 20) the held-out half; the split was
+fixed before any result was seen. ``--fit`` fits the flat-slide sensor constants
+(``biotac_driver_sim.flat_slide.FlatSlideSensor``) to the calibration half and prints
+them; the run compares the shipped constants with the real data on the held-out half,
+statistic by statistic (those of ``docs/simulator.md``, computed by
+``experiments.compare_real``), and writes ``<out>/sim-vs-real.json`` and two figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+from biotac_driver_sim.flat_slide import (
+    FLAT_SLIDE_SENSOR,
+    PHYSICAL_RANGES,
+    FlatSlideDraw,
+    FlatSlideSensor,
+    draw_flat_slide,
+    sense_flat_slide,
+)
+from biotac_driver_sim.objects import ObjectLibrary, materials_library
+from numpy.typing import NDArray
+from scipy import optimize
+from tactile_common.layout import ELECTRODES, PAC, PAC_RATE_HZ, PDC
+
+from biotac_driver_sim import flat_slide
+from experiments.compare_real import (
+    DEFAULT_DATA,
+    TRIAL_STATISTICS,
+    TrialStats,
+    real_trials,
+    trial_offsets,
+)
+
+NAME: Final[str] = "sim-vs-real"
+DEFAULT_PER_MATERIAL: Final[int] = 20
+FIT_PER_MATERIAL: Final[int] = 6
+TRACE_MATERIAL: Final[str] = "Cork"
+
+
+def split(library: ObjectLibrary) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(calibration materials, held-out materials): odd and even dataset numbers."""
+    names = library.names()
+    return names[0::2], names[1::2]
+
+
+def quartiles(values: Sequence[float]) -> tuple[float, float, float]:
+    q1, q2, q3 = np.percentile(np.asarray(values, dtype=np.float64), [25, 50, 75])
+    return float(q1), float(q2), float(q3)
+
+
+def statistics_table(
+    real: Sequence[TrialStats], sim: Sequence[TrialStats]
+) -> list[dict[str, Any]]:
+    """One row per statistic: real quartiles, simulated median and quartiles, inside?"""
+    rows = []
+    for name, value in TRIAL_STATISTICS:
+        r25, r50, r75 = quartiles([value(t) for t in real])
+        s25, s50, s75 = quartiles([value(t) for t in sim])
+        rows.append({
+            "name": name, "real_q25": r25, "real_median": r50, "real_q75": r75,
+            "sim_q25": s25, "sim_median": s50, "sim_q75": s75,
+            "inside_iqr": bool(r25 <= s50 <= r75),
+        })
+    return rows
+
+
+def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
+    out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
+    return out
+
+
+# ---- calibration -------------------------------------------------------------------------
+_FITTED: Final[tuple[str, ...]] = (
+    "pac_noise_counts", "drag_fluctuation", "drag_bandwidth_hz", "pac_low_hz",
+    "vibration_gain", "pdc_gain", "electrode_contact_gain", "relaxed_fraction",
+    "relaxation_time_s",
+)
+
+
+def _sensor_from(theta: NDArray[np.float64], base: FlatSlideSensor) -> FlatSlideSensor:
+    """Sensor constants from log-parameters, clipped into their physical ranges."""
+    values = dict(zip(_FITTED, np.exp(theta), strict=True))
+    changes: dict[str, Any] = {}
+    for name, v in values.items():
+        key = "pac_band_hz" if name == "pac_low_hz" else name
+        low, high = PHYSICAL_RANGES[key]
+        if name == "pac_low_hz":
+            low, high = 1.0, 20.0
+        changes[name] = float(np.clip(v, low, high))
+    low_hz = changes.pop("pac_low_hz")
+    return base.replace(pac_band_hz=(low_hz, base.pac_band_hz[1]), **changes)
+
+
+def _theta_from(sensor: FlatSlideSensor) -> NDArray[np.float64]:
+    values = [sensor.pac_band_hz[0] if n == "pac_low_hz" else getattr(sensor, n)
+              for n in _FITTED]
+    return np.log(np.maximum(values, 1e-3))
+
+
+def calibrate(
+    real: Sequence[TrialStats],
+    library: ObjectLibrary,
+    materials: Sequence[str],
+    per_material: int = FIT_PER_MATERIAL,
+    seed: int = 0,
+    rounds: int = 3,
+    evaluations: int = 150,
+    start: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+) -> tuple[FlatSlideSensor, float]:
+    """Fit the sensor constants to the real statistics of ``materials`` only.
+
+    The cost is the sum over the statistics of ((sim median - real median) / real IQR)²
+    plus the mean over electrodes of the same for each electrode's median |delta|; the
+    trials are drawn once (common random numbers) and only the sensor model re-runs.
+    Nelder-Mead over the scalar constants alternates with a proportional update of the
+    per-electrode fluid response. Returns the constants and the final cost.
+    """
+    wanted = set(materials)
+    real_fit = [t for t in real if t.label in wanted]
+    targets = statistics_table(real_fit, real_fit)
+    real_ele = _electrode_medians(real_fit)
+    ele_iqr = np.subtract(*np.percentile([t.electrode_delta for t in real_fit], [75, 25], 0))
+    rng = np.random.default_rng(seed)
+    draws: list[FlatSlideDraw] = [
+        draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)
+    ]
+    mean_force = flat_slide.CONTACT_FORCE_N * 0.6
+
+    def simulate(sensor: FlatSlideSensor) -> list[TrialStats]:
+        return [trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
+
+    def cost_of(sim: Sequence[TrialStats]) -> float:
+        total = 0.0
+        for row, (_, value) in zip(targets, TRIAL_STATISTICS, strict=True):
+            iqr = max(row["real_q75"] - row["real_q25"], 1e-6)
+            total += ((float(np.median([value(t) for t in sim])) - row["real_median"]) / iqr) ** 2
+        ele = _electrode_medians(sim)
+        return total + float(np.mean(((ele - real_ele) / (ele_iqr + 1.0)) ** 2))
+
+    sensor = start
+    if not any(start.electrode_fluid_counts_per_n):
+        sensor = start.replace(electrode_fluid_counts_per_n=tuple(
+            float(np.clip(v / mean_force, -2900.0, 2900.0)) for v in real_ele
+        ))
+    cost = math.inf
+    for _ in range(rounds):
+        base = sensor
+
+        def objective(theta: NDArray[np.float64], base: FlatSlideSensor = base) -> float:
+            return cost_of(simulate(_sensor_from(theta, base)))
+
+        result = optimize.minimize(
+            objective, _theta_from(base), method="Nelder-Mead",
+            options={"maxfev": evaluations, "xatol": 1e-2, "fatol": 1e-3},
+        )
+        sensor = _sensor_from(result.x, base)
+        sim_ele = _electrode_medians(simulate(sensor))
+        ratio = np.where(sim_ele > 0.5, real_ele / np.maximum(sim_ele, 0.5), 1.0)
+        fluid = np.asarray(sensor.electrode_fluid_counts_per_n) * np.clip(ratio, 0.5, 2.0)
+        sensor = sensor.replace(
+            electrode_fluid_counts_per_n=tuple(float(np.clip(v, -2900.0, 2900.0)) for v in fluid)
+        )
+        cost = cost_of(simulate(sensor))
+        print(f"calibration round: cost {cost:.3f}", file=sys.stderr)
+    return sensor, cost
+
+
+# ---- the run -------------------------------------------------------------------------------
+def run(
+    out: Path, seed: int = 0, per_material: int = DEFAULT_PER_MATERIAL,
+    data_dir: Path = DEFAULT_DATA,
+) -> dict[str, Any]:
+    """Compare the shipped flat-slide sensor with the real held-out materials; write the
+    JSON and figures into ``out``; returns the JSON dict."""
+    t0 = time.perf_counter()
+    library = materials_library()
+    fit, held_out = split(library)
+    real, real_raw, _ = real_trials(data_dir)
+    keep = set(held_out)
+    real_held = [t for t in real if t.label in keep]
+    rng = np.random.default_rng(seed)
+    sim, sim_raw = [], []
+    for name in held_out:
+        for _ in range(per_material):
+            trial = sense_flat_slide(draw_flat_slide(library[name], rng))
+            stats, frames = trial_offsets(trial)
+            sim.append(stats)
+            sim_raw.append(frames[0])
+    rows = statistics_table(real_held, sim)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = [
+        _trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
+        _statistics_figure(out / f"{NAME}-statistics.png", real_held, sim),
+    ]
+    result: dict[str, Any] = {
+        "name": NAME,
+        "held_out_materials": list(held_out),
+        "calibration_materials": list(fit),
+        "real_trials": len(real_held),
+        "sim_trials_per_material": per_material,
+        "seed": seed,
+        "protocol": {
+            "contact_force_n": flat_slide.CONTACT_FORCE_N,
+            "slide_speed_m_s": flat_slide.SLIDE_SPEED_M_S,
+            "durations_s": list(flat_slide.DURATIONS_S),
+            "finger": flat_slide.SLIDING_FINGER,
+        },
+        "sensor": dataclasses.asdict(FLAT_SLIDE_SENSOR),
+        "statistics": rows,
+        "inside_iqr": sum(r["inside_iqr"] for r in rows),
+        "figures": [p.name for p in figures],
+        "seconds": time.perf_counter() - t0,
+    }
+    path = out / f"{NAME}.json"
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
+    tmp.replace(path)
+    return result
+
+
+def _pyplot() -> Any:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise SystemExit(f"{NAME} needs matplotlib: {exc}") from exc
+    return plt
+
+
+def _trace_figure(
+    path: Path, real: Sequence[TrialStats], real_raw: Sequence[NDArray[np.float64]],
+    sim: Sequence[TrialStats], sim_raw: Sequence[NDArray[np.float64]],
+) -> Path:
+    """One real and one simulated trial of the same held-out material on shared axes."""
+    plt = _pyplot()
+    r = next(i for i, s in enumerate(real) if s.label == TRACE_MATERIAL)
+    s = next(i for i, t in enumerate(sim) if t.label == TRACE_MATERIAL)
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7), sharex=True, sharey="row")
+    for col, (title, frames) in enumerate(
+        ((f"real: {TRACE_MATERIAL} (offsets)", real_raw[r]),
+         (f"simulated flat slide: {TRACE_MATERIAL}, |x - rest|", sim_raw[s]))
+    ):
+        n = frames.shape[0]
+        axes[0, col].plot(np.arange(n * 22) / PAC_RATE_HZ, frames[:, PAC].ravel(), lw=0.4)
+        axes[0, col].set_title(title)
+        axes[1, col].plot(np.arange(n) / 100.0, frames[:, ELECTRODES], lw=0.6)
+        axes[2, col].plot(np.arange(n) / 100.0, frames[:, PDC], lw=0.8)
+        axes[2, col].set_xlabel("time in trial (s)")
+    axes[0, 0].set_ylabel("PAC (counts)")
+    axes[1, 0].set_ylabel("electrodes (counts)")
+    axes[2, 0].set_ylabel("PDC (counts)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _statistics_figure(
+    path: Path, real: Sequence[TrialStats], sim: Sequence[TrialStats]
+) -> Path:
+    """Per statistic, the real and simulated distributions over the held-out trials."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 3, figsize=(12, 9))
+    for ax, (name, value) in zip(axes.ravel(), TRIAL_STATISTICS, strict=True):
+        ax.boxplot([[value(t) for t in real], [value(t) for t in sim]], showfliers=False)
+        ax.set_xticks([1, 2], ["real", "sim"])
+        ax.set_title(name, fontsize=9)
+    fig.suptitle("held-out materials: real (box = IQR) and simulated flat slide")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def print_table(rows: Sequence[dict[str, Any]]) -> None:
+    print("| statistic (held-out materials) | real median [IQR] | sim median [IQR] | inside |")
+    print("|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['name']} | {r['real_median']:.3g} [{r['real_q25']:.3g}, "
+              f"{r['real_q75']:.3g}] | {r['sim_median']:.3g} [{r['sim_q25']:.3g}, "
+              f"{r['sim_q75']:.3g}] | {'yes' if r['inside_iqr'] else 'no'} |")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the comparison (or ``--fit`` the calibration); returns the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m experiments.sim_vs_real",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="real dataset folder")
+    parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
+    parser.add_argument("--fit", action="store_true",
+                        help="fit the sensor constants on the calibration half and print them")
+    parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
+    args = parser.parse_args(argv)
+    if args.per_material < 2:
+        parser.error("--per-material must be at least 2")
+    try:
+        if args.fit:
+            library = materials_library()
+            fit, _ = split(library)
+            real, _, _ = real_trials(args.data)
+            sensor, cost = calibrate(real, library, fit, seed=args.seed, rounds=args.rounds)
+            print(f"# cost {cost:.3f} on {', '.join(fit)}")
+            print(repr(sensor))
+            return 0
+        result = run(args.out, args.seed, args.per_material, args.data)
+    except FileNotFoundError as exc:
+        print(f"{NAME}: {exc}", file=sys.stderr)
+        return 2
+    print_table(result["statistics"])
+    print(f"{result['inside_iqr']} of {len(result['statistics'])} simulated medians inside "
+          f"the real IQR; wrote {args.out / (NAME + '.json')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
