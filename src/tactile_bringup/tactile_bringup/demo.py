@@ -45,13 +45,19 @@ class DemoConfig:
     """Sizes of the demo run (the paper's protocol, reduced so it runs in minutes)."""
 
     prior_trials: int = 10
+    """Explorations of each prior object (the priors' training set)."""
     new_train: int = 5
+    """Training explorations of each new object, learned one round at a time."""
     new_test: int = 5
+    """Test explorations of each new object, recognised in one goal per object."""
     time_scale: float = 4.0
+    """Simulated seconds per wall second (the simulator then publishes /clock)."""
     rest_s: float = 0.5
     sliding_duration_s: float = 3.0
+    """Simulator trial timing: pause between trials, slide length (shorter than the paper's)."""
     seed: int = 0
     out: Path = field(default_factory=lambda: Path("demo_output"))
+    """Where the bag, the models and the plot go."""
     storage: str = "sqlite3"
 
 
