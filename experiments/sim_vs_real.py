@@ -38,7 +38,6 @@ from biotac_driver_sim.flat_slide import (
 )
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from numpy.typing import NDArray
-from scipy import optimize
 from tactile_common.layout import ELECTRODES, PAC, PAC_RATE_HZ, PDC
 
 from biotac_driver_sim import flat_slide
@@ -89,31 +88,21 @@ def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
 
 
 # ---- calibration -------------------------------------------------------------------------
-_FITTED: Final[tuple[str, ...]] = (
-    "pac_noise_counts", "drag_fluctuation", "drag_bandwidth_hz", "pac_low_hz",
-    "vibration_gain", "pdc_gain", "electrode_contact_gain", "relaxed_fraction",
-    "relaxation_time_s",
-)
+PAC_LOW_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.5, 6.0, 10.0)
+DRAG_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (4.0, 8.0, 16.0, 32.0)
+RELAXED_FRACTION_GRID: Final[tuple[float, ...]] = (0.1, 0.2, 0.35, 0.55)
+RELAXATION_TIME_GRID_S: Final[tuple[float, ...]] = (1.0, 2.0, 4.0, 8.0)
+CONTACT_GAIN_GRID: Final[tuple[float, ...]] = (0.0, 0.03, 0.1, 0.3)
+_SPECTRAL: Final[tuple[int, ...]] = (1, 2, 3, 4)
+"""Rows of TRIAL_STATISTICS the band-pass and drag bandwidth are chosen on (mean
+frequency and the three band fractions)."""
+_CONTACT: Final[tuple[int, ...]] = (5, 6, 7, 8)
+"""Rows the force relaxation is chosen on (PDC, largest electrode, count, mean std)."""
 
 
-def _sensor_from(theta: NDArray[np.float64], base: FlatSlideSensor) -> FlatSlideSensor:
-    """Sensor constants from log-parameters, clipped into their physical ranges."""
-    values = dict(zip(_FITTED, np.exp(theta), strict=True))
-    changes: dict[str, Any] = {}
-    for name, v in values.items():
-        key = "pac_band_hz" if name == "pac_low_hz" else name
-        low, high = PHYSICAL_RANGES[key]
-        if name == "pac_low_hz":
-            low, high = 1.0, 20.0
-        changes[name] = float(np.clip(v, low, high))
-    low_hz = changes.pop("pac_low_hz")
-    return base.replace(pac_band_hz=(low_hz, base.pac_band_hz[1]), **changes)
-
-
-def _theta_from(sensor: FlatSlideSensor) -> NDArray[np.float64]:
-    values = [sensor.pac_band_hz[0] if n == "pac_low_hz" else getattr(sensor, n)
-              for n in _FITTED]
-    return np.log(np.maximum(values, 1e-3))
+def _clip(name: str, value: float) -> float:
+    low, high = PHYSICAL_RANGES[name]
+    return float(np.clip(value, low, high))
 
 
 def calibrate(
@@ -123,65 +112,84 @@ def calibrate(
     per_material: int = FIT_PER_MATERIAL,
     seed: int = 0,
     rounds: int = 3,
-    evaluations: int = 150,
     start: FlatSlideSensor = FLAT_SLIDE_SENSOR,
 ) -> tuple[FlatSlideSensor, float]:
     """Fit the sensor constants to the real statistics of ``materials`` only.
 
-    The cost is the sum over the statistics of ((sim median - real median) / real IQR)²
-    plus the mean over electrodes of the same for each electrode's median |delta|; the
-    trials are drawn once (common random numbers) and only the sensor model re-runs.
-    Nelder-Mead over the scalar constants alternates with a proportional update of the
-    per-electrode fluid response. Returns the constants and the final cost.
+    Moment matching, a few rounds: gains by the ratio of real to simulated medians (PDC
+    gain on the PDC delta, drag fluctuation on the PAC RMS, PAC noise on the 100-1100 Hz
+    power fraction, each electrode's fluid response on its median |delta|), shapes by a
+    small grid (PAC high-pass corner x drag bandwidth on the spectral statistics, force
+    relaxation on the contact statistics, electrode drop gain on the per-electrode
+    medians); each grid point is scored by the sum of ((sim median - real median) / real
+    IQR)². The trials are drawn once (common random numbers) and only the sensor model
+    re-runs. Returns the constants and the final cost over all statistics.
     """
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
-    targets = statistics_table(real_fit, real_fit)
+    target = statistics_table(real_fit, real_fit)
     real_ele = _electrode_medians(real_fit)
     ele_iqr = np.subtract(*np.percentile([t.electrode_delta for t in real_fit], [75, 25], 0))
     rng = np.random.default_rng(seed)
     draws: list[FlatSlideDraw] = [
         draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)
     ]
-    mean_force = flat_slide.CONTACT_FORCE_N * 0.6
 
     def simulate(sensor: FlatSlideSensor) -> list[TrialStats]:
         return [trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
 
-    def cost_of(sim: Sequence[TrialStats]) -> float:
-        total = 0.0
-        for row, (_, value) in zip(targets, TRIAL_STATISTICS, strict=True):
-            iqr = max(row["real_q75"] - row["real_q25"], 1e-6)
-            total += ((float(np.median([value(t) for t in sim])) - row["real_median"]) / iqr) ** 2
-        ele = _electrode_medians(sim)
-        return total + float(np.mean(((ele - real_ele) / (ele_iqr + 1.0)) ** 2))
+    def medians(sim: Sequence[TrialStats]) -> list[float]:
+        return [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
 
-    sensor = start
-    if not any(start.electrode_fluid_counts_per_n):
-        sensor = start.replace(electrode_fluid_counts_per_n=tuple(
-            float(np.clip(v / mean_force, -2900.0, 2900.0)) for v in real_ele
+    def cost(sim: Sequence[TrialStats], rows: Sequence[int] | None = None) -> float:
+        got = medians(sim)
+        use = range(len(target)) if rows is None else rows
+        return float(sum(
+            ((got[i] - target[i]["real_median"])
+             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6)) ** 2
+            for i in use
         ))
-    cost = math.inf
+
+    def electrode_cost(sim: Sequence[TrialStats]) -> float:
+        return float(np.mean(((_electrode_medians(sim) - real_ele) / (ele_iqr + 1.0)) ** 2))
+
+    sensor, final = start, math.inf
     for _ in range(rounds):
-        base = sensor
-
-        def objective(theta: NDArray[np.float64], base: FlatSlideSensor = base) -> float:
-            return cost_of(simulate(_sensor_from(theta, base)))
-
-        result = optimize.minimize(
-            objective, _theta_from(base), method="Nelder-Mead",
-            options={"maxfev": evaluations, "xatol": 1e-2, "fatol": 1e-3},
+        sim = simulate(sensor)
+        got = medians(sim)
+        sim_ele = _electrode_medians(sim)
+        fluid = np.asarray(sensor.electrode_fluid_counts_per_n)
+        fluid = np.where(
+            (sim_ele > 1.0) & (fluid != 0.0),
+            fluid * np.clip(real_ele / np.maximum(sim_ele, 1.0), 0.3, 3.0),
+            real_ele / (0.5 * flat_slide.CONTACT_FORCE_N),
         )
-        sensor = _sensor_from(result.x, base)
-        sim_ele = _electrode_medians(simulate(sensor))
-        ratio = np.where(sim_ele > 0.5, real_ele / np.maximum(sim_ele, 0.5), 1.0)
-        fluid = np.asarray(sensor.electrode_fluid_counts_per_n) * np.clip(ratio, 0.5, 2.0)
         sensor = sensor.replace(
-            electrode_fluid_counts_per_n=tuple(float(np.clip(v, -2900.0, 2900.0)) for v in fluid)
+            pdc_gain=_clip("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
+            drag_fluctuation=_clip("drag_fluctuation", sensor.drag_fluctuation
+                                   * target[0]["real_median"] / got[0]),
+            pac_noise_counts=_clip("pac_noise_counts", sensor.pac_noise_counts * math.sqrt(
+                target[4]["real_median"] / max(got[4], 1e-6))),
+            electrode_fluid_counts_per_n=tuple(
+                _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid),
         )
-        cost = cost_of(simulate(sensor))
-        print(f"calibration round: cost {cost:.3f}", file=sys.stderr)
-    return sensor, cost
+        sensor = min(
+            (sensor.replace(pac_band_hz=(lo, sensor.pac_band_hz[1]), drag_bandwidth_hz=bw)
+             for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
+            key=lambda c: cost(simulate(c), _SPECTRAL),
+        )
+        sensor = min(
+            (sensor.replace(relaxed_fraction=r, relaxation_time_s=tau)
+             for r in RELAXED_FRACTION_GRID for tau in RELAXATION_TIME_GRID_S),
+            key=lambda c: cost(simulate(c), _CONTACT),
+        )
+        sensor = min(
+            (sensor.replace(electrode_contact_gain=g) for g in CONTACT_GAIN_GRID),
+            key=lambda c: electrode_cost(simulate(c)),
+        )
+        final = cost(simulate(sensor))
+        print(f"calibration round: cost {final:.3f}", file=sys.stderr)
+    return sensor, final
 
 
 # ---- the run -------------------------------------------------------------------------------

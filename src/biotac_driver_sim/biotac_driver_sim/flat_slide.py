@@ -171,8 +171,28 @@ the drag coupling at most the nominal pressure sensitivity (~63 000 counts/N, se
 ``vibration.PRESSURE_COUNTS_PER_N``), gains within a few times nominal, noise of a
 fraction of a count to tens of counts, relaxation between not at all and to 5 %."""
 
-FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor()
-"""The calibrated constants (fitted on the odd-numbered real materials)."""
+FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
+    pac_band_hz=(10.0, 1040.0),
+    pac_noise_counts=6.0,
+    drag_counts_per_n=20000.0,
+    drag_fluctuation=0.746,
+    drag_bandwidth_hz=4.0,
+    vibration_gain=1.0,
+    pdc_gain=1.41,
+    electrode_contact_gain=0.03,
+    electrode_fluid_counts_per_n=(
+        606.0, 18.4, 42.8, 93.5, 66.5, 65.2, 16.2, 2.44, 2.37, 2.06,
+        910.0, 44.8, 67.5, 163.0, 130.0, 106.0, 16.8, 88.9, 109.0,
+    ),
+    electrode_noise_counts=3.0,
+    pdc_noise_counts=1.5,
+    relaxed_fraction=0.2,
+    relaxation_time_s=2.0,
+)
+"""The calibrated constants: ``python -m experiments.sim_vs_real --fit`` (seed 0, three
+rounds, 6 trials of each odd-numbered real material; cost 0.82), rounded to three digits.
+The fields the fit does not move keep their defaults (drag coupling, vibration gain,
+electrode and PDC noise)."""
 
 
 @dataclass(frozen=True)
