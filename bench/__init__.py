@@ -3,8 +3,10 @@
 Importing the package pins OpenBLAS to one thread unless the caller chose otherwise
 (on this project's 2-core machines the learners' small matrices run 5-10x faster
 without BLAS threading; the peers, scikit-learn, get the same setting), and puts the
-checkout's src/<pkg> directories first on sys.path so the library measured is the
-code of this tree. Both must happen before numpy or a package is first imported.
+checkout's library packages first on sys.path so the library measured is the code of
+this tree (tactile_bringup, whose executable lookup starts the installed nodes, stays the
+installed one: with the checkout's copy first the busy-machine run lost explore replies).
+Both must happen before numpy or a package is first imported.
 """
 
 import os
@@ -17,7 +19,6 @@ BLAS_THREADS_FROM_USER = os.environ.get("OPENBLAS_NUM_THREADS")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 _SRC = Path(__file__).resolve().parents[1] / "src"
-for _pkg in ("tactile_common", "tactile_bags", "biotac_driver_sim", "texture_features",
-             "transfer_learner", "tactile_bringup"):
+for _pkg in ("tactile_common", "biotac_driver_sim", "texture_features", "transfer_learner"):
     if str(_SRC / _pkg) not in sys.path:
         sys.path.insert(0, str(_SRC / _pkg))
