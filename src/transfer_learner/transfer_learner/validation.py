@@ -1,7 +1,5 @@
 """Input checks shared by the estimators, so every boundary fails the same clear way."""
 
-
-
 from collections.abc import Sequence
 
 import numpy as np
@@ -13,39 +11,34 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-def as_matrix(X: ArrayLike, name: str = "X", n_features: int | None = None) -> FloatArray:
-    """Return X as a finite float64 matrix (n, d), with a clear error otherwise."""
+def _as_array(x: ArrayLike, name: str, ndim: int, n_features: int | None) -> FloatArray:
+    """x as a finite float64 array of ``ndim`` (1: a vector (d,), 2: a matrix (n, d))."""
+    kind, count, shape = (("vector", "values", "1-D") if ndim == 1
+                          else ("matrix", "features", "2-D (n_samples, n_features)"))
     try:
-        arr = np.asarray(X, dtype=np.float64)
+        arr = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric matrix: {exc}") from None
-    if arr.ndim != 2:
-        raise ShapeError(f"{name} must be 2-D (n_samples, n_features), got shape {arr.shape}")
-    if arr.shape[1] == 0:
-        raise ShapeError(f"{name} has no features")
-    if n_features is not None and arr.shape[1] != n_features:
-        raise ShapeError(f"{name} has {arr.shape[1]} features, expected {n_features}")
+        raise ShapeError(f"{name} must be a numeric {kind}: {exc}") from None
+    if arr.ndim != ndim:
+        raise ShapeError(f"{name} must be {shape}, got shape {arr.shape}")
+    if arr.shape[-1] == 0:
+        raise ShapeError(f"{name} is empty" if ndim == 1 else f"{name} has no features")
+    if n_features is not None and arr.shape[-1] != n_features:
+        raise ShapeError(f"{name} has {arr.shape[-1]} {count}, expected {n_features}")
     if not np.isfinite(arr).all():
         bad = int(np.count_nonzero(~np.isfinite(arr)))
         raise NonFiniteError(f"{name} contains {bad} non-finite value(s) (NaN or inf)")
     return arr
 
 
+def as_matrix(X: ArrayLike, name: str = "X", n_features: int | None = None) -> FloatArray:
+    """Return X as a finite float64 matrix (n, d), with a clear error otherwise."""
+    return _as_array(X, name, 2, n_features)
+
+
 def as_vector(x: ArrayLike, name: str = "x", n_features: int | None = None) -> FloatArray:
     """Return x as a finite float64 vector (d,), with a clear error otherwise."""
-    try:
-        arr = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric vector: {exc}") from None
-    if arr.ndim != 1:
-        raise ShapeError(f"{name} must be 1-D, got shape {arr.shape}")
-    if arr.shape[0] == 0:
-        raise ShapeError(f"{name} is empty")
-    if n_features is not None and arr.shape[0] != n_features:
-        raise ShapeError(f"{name} has {arr.shape[0]} values, expected {n_features}")
-    if not np.isfinite(arr).all():
-        raise NonFiniteError(f"{name} contains non-finite value(s) (NaN or inf)")
-    return arr
+    return _as_array(x, name, 1, n_features)
 
 
 def as_labels(labels: Sequence[object], n: int, name: str = "labels") -> list[str]:
