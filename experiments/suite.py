@@ -79,27 +79,26 @@ ALL_VARIANTS: tuple[str, ...] = (
     "paper", "paper_sigma_lambda", "paper_sigma_zeros_s0.1", "paper_crammer",
     "refit_each_sample", "refit_radius0.5", "batch_lssvm",
 )
+FEWER_PRIOR_VARIANTS: tuple[str, ...] = ("paper", "refit_each_sample", "batch_lssvm")
+"""Variants of the runs with 5 of the 10 priors."""
+GUARD_VARIANTS: tuple[str, ...] = (
+    "paper", "paper_no_guard", "refit_each_sample", "default_no_guard", "batch_lssvm")
+"""Variants of the runs whose priors should not help (dissimilar objects, shuffled labels)."""
 CURVE_SPECS: dict[str, CurveSpec] = {
     s.name: s
     for s in (
         CurveSpec("fig3a", "simulator", 10, 50, ALL_VARIANTS,
                   description="simulator, the 10 prior objects, the 12 new objects"),
-        CurveSpec("fig3b", "simulator", 5, 50,
-                  ("paper", "refit_each_sample", "batch_lssvm"),
+        CurveSpec("fig3b", "simulator", 5, 50, FEWER_PRIOR_VARIANTS,
                   description="simulator, 5 random priors of the 10, the 12 new objects"),
-        CurveSpec("fig3c", "simulator", 10, 50,
-                  ("paper", "paper_no_guard", "refit_each_sample", "default_no_guard",
-                   "batch_lssvm"),
+        CurveSpec("fig3c", "simulator", 10, 50, GUARD_VARIANTS,
                   description="simulator, the 10 priors, the new objects dissimilar to them "
                   "(chosen by fig4)"),
         CurveSpec("real", "real", 10, 50, ALL_VARIANTS,
                   description="real BioTac data, 10 random prior materials, the other 10 new"),
-        CurveSpec("real-5priors", "real", 5, 50,
-                  ("paper", "refit_each_sample", "batch_lssvm"),
+        CurveSpec("real-5priors", "real", 5, 50, FEWER_PRIOR_VARIANTS,
                   description="real data, 5 random priors of the 10, the other 10 new"),
-        CurveSpec("real-negative", "real", 10, 50,
-                  ("paper", "paper_no_guard", "refit_each_sample", "default_no_guard",
-                   "batch_lssvm"),
+        CurveSpec("real-negative", "real", 10, 50, GUARD_VARIANTS,
                   shuffle_prior_labels=True,
                   description="real data as `real`, priors trained on shuffled labels (noise)"),
     )
