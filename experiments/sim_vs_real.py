@@ -23,7 +23,9 @@ import json
 import math
 import sys
 import time
+import zlib
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Final
 
@@ -39,6 +41,9 @@ from biotac_driver_sim.flat_slide import (
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from numpy.typing import NDArray
 from tactile_common.layout import ELECTRODES, PAC, PAC_RATE_HZ, PDC
+from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+from texture_features.trial import TrialWindow
+from threadpoolctl import threadpool_limits
 
 from biotac_driver_sim import flat_slide
 from experiments.compare_real import (
@@ -48,6 +53,9 @@ from experiments.compare_real import (
     real_trials,
     trial_offsets,
 )
+from experiments.datasets import DescriptorSet
+from experiments.protocol import Protocol
+from experiments.suite import CURVE_SPECS, RunContext, _real_choose, real_data, run_curves
 
 NAME: Final[str] = "sim-vs-real"
 DEFAULT_PER_MATERIAL: Final[int] = 20
@@ -192,10 +200,73 @@ def calibrate(
     return sensor, final
 
 
+# ---- learning on simulated and real materials ---------------------------------------------
+LEARNING_VARIANTS: Final[tuple[str, ...]] = ("paper",)
+LEARNING_REPS: Final[int] = 20
+
+
+def simulated_materials_set(
+    library: ObjectLibrary, per_material: int, seed: int
+) -> DescriptorSet:
+    """Descriptors of simulated flat-slide trials of every material, processed like the
+    real data (the touching finger's ``|x - rest|``, one finger per window)."""
+    rows, labels = [], []
+    for name in library.names():
+        rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
+        for i in range(per_material):
+            trial = sense_flat_slide(draw_flat_slide(library[name], rng))
+            offsets = trial_offsets(trial)[1][0]
+            window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,
+                                 fingers=trial.sliding_fingers, source="simulator")
+            rows.append(window.descriptor(DEFAULT_CONFIG))
+            labels.append(name)
+    return DescriptorSet(np.vstack(rows), tuple(labels), descriptor_names(DEFAULT_CONFIG),
+                         "simulator")
+
+
+def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict[str, Any]:
+    """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
+    on the real descriptors and on simulated flat-slide trials of the same 20 materials."""
+    spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
+                   variant_names=LEARNING_VARIANTS)
+    ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
+                     progress=False)
+    real = real_data(ctx)
+    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed)
+    curves = {}
+    for label, data in (("real", real), ("sim", sim)):
+        with threadpool_limits(limits=1):  # as experiments.run: small products, few cores
+            result = run_curves(spec, ctx, reps, data, _real_choose(data, spec.n_priors), {})
+        curves[label] = {name: result[name]["mean"] for name in ("hybrid", "no_transfer")}
+        curves[label].update({name: v["mean"] for name, v in result["variants"].items()})
+    gaps = {
+        name: float(np.max(np.abs(np.subtract(curves["sim"][name], curves["real"][name]))))
+        for name in curves["real"]
+    }
+    return {"reps": reps, "curves": curves, "largest_gap": gaps}
+
+
+def _learning_figure(path: Path, learning: dict[str, Any]) -> Path:
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for k, name in enumerate(learning["curves"]["real"]):
+        for label, style in (("real", "-"), ("sim", "--")):
+            y = learning["curves"][label][name]
+            ax.plot(np.arange(1, len(y) + 1), y, style, color=f"C{k}", label=f"{name}, {label}")
+    ax.set_xlabel("training samples per new material (t)")
+    ax.set_ylabel("accuracy on the 10 new materials")
+    ax.set_title(f"real-data protocol, {learning['reps']} draws: real vs simulated materials")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 # ---- the run -------------------------------------------------------------------------------
 def run(
     out: Path, seed: int = 0, per_material: int = DEFAULT_PER_MATERIAL,
-    data_dir: Path = DEFAULT_DATA,
+    data_dir: Path = DEFAULT_DATA, learning_reps: int = LEARNING_REPS,
 ) -> dict[str, Any]:
     """Compare the shipped flat-slide sensor with the real held-out materials; write the
     JSON and figures into ``out``; returns the JSON dict."""
@@ -219,6 +290,9 @@ def run(
         _trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
         _statistics_figure(out / f"{NAME}-statistics.png", real_held, sim),
     ]
+    learning = learning_comparison(out, seed, learning_reps) if learning_reps else None
+    if learning is not None:
+        figures.append(_learning_figure(out / f"{NAME}-learning.png", learning))
     result: dict[str, Any] = {
         "name": NAME,
         "held_out_materials": list(held_out),
@@ -235,6 +309,7 @@ def run(
         "sensor": dataclasses.asdict(FLAT_SLIDE_SENSOR),
         "statistics": rows,
         "inside_iqr": sum(r["inside_iqr"] for r in rows),
+        "learning": learning,
         "figures": [p.name for p in figures],
         "seconds": time.perf_counter() - t0,
     }
@@ -310,6 +385,10 @@ def print_table(rows: Sequence[dict[str, Any]]) -> None:
               f"{r['sim_q75']:.3g}] | {'yes' if r['inside_iqr'] else 'no'} |")
 
 
+def _fmt(curve: Sequence[float]) -> str:
+    return " ".join(f"{v:.3f}" for v in curve)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the comparison (or ``--fit`` the calibration); returns the exit status."""
     parser = argparse.ArgumentParser(prog="python -m experiments.sim_vs_real",
@@ -321,6 +400,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--fit", action="store_true",
                         help="fit the sensor constants on the calibration half and print them")
     parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
+    parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS,
+                        help="draws of the real-data learning protocol (0: skip it)")
     args = parser.parse_args(argv)
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
@@ -333,11 +414,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"# cost {cost:.3f} on {', '.join(fit)}")
             print(repr(sensor))
             return 0
-        result = run(args.out, args.seed, args.per_material, args.data)
+        result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps)
     except FileNotFoundError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2
     print_table(result["statistics"])
+    if result["learning"]:
+        for name, gap in result["learning"]["largest_gap"].items():
+            print(f"learning, {name}: real {_fmt(result['learning']['curves']['real'][name])}")
+            print(f"learning, {name}: sim  {_fmt(result['learning']['curves']['sim'][name])}"
+                  f"  (largest gap {gap:.3f})")
     print(f"{result['inside_iqr']} of {len(result['statistics'])} simulated medians inside "
           f"the real IQR; wrote {args.out / (NAME + '.json')}")
     return 0
