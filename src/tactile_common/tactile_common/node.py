@@ -23,6 +23,8 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 
 N = TypeVar("N", bound=Node)
+SHUTDOWN_WAIT_S = 2.0
+"""Longest wait at shutdown for an executor's callbacks still running."""
 ParameterRow = tuple[str, Any, ParameterDescriptor]
 """(name, default, descriptor) of one declared parameter."""
 
@@ -100,6 +102,7 @@ def run_node(
         print(f"{refused}{exc}", file=sys.stderr)
         rclpy.try_shutdown()
         raise SystemExit(1) from None
+    spinner = None
     try:
         if executor is None:
             rclpy.spin(node)
@@ -110,6 +113,11 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if spinner is not None:
+            # A multi-threaded executor's workers may still run callbacks when spin() ends;
+            # shutdown() is the documented wait for them (rclpy 7.1.x returns at once, so a
+            # callback cut off by destroy_node() may still log "exception was never retrieved").
+            spinner.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         if on_exit is not None:
             on_exit(node)
         node.destroy_node()
