@@ -364,24 +364,30 @@ def fit_multikt_shared(
     w = np.broadcast_to(valid.astype(np.float64), (M, n))
     mask = np.zeros((M, K))
     np.put_along_axis(mask, cand, usable.astype(np.float64), axis=1)
+    # λ is zero off the candidates: the search and the model need only the columns some
+    # class may weight (at most M·top_k of a bank of any size).
+    cols = np.flatnonzero(mask.any(axis=0))
+    Ac, mask = A[:, cols], mask[:, cols]
     if fixed_lambda is not None:
-        lam = np.asarray(fixed_lambda, dtype=np.float64) * mask
-    elif cfg.optimize_lambda:
-        lam = _subgradient_shared(r, S, A, mask, w, cfg.radius, cfg.max_iter)
+        lam = np.asarray(fixed_lambda, dtype=np.float64)[:, cols] * mask
+    elif cfg.optimize_lambda and cols.size:
+        lam = _subgradient_shared(r, S, Ac, mask, w, cfg.radius, cfg.max_iter)
     else:
-        lam = np.zeros((M, K))
-    alpha = a - A @ lam.T  # (n, M)
-    bias = b_a - lam @ b_P
+        lam = np.zeros((M, cols.size))
+    alpha = a - Ac @ lam.T  # (n, M)
+    bias = b_a - lam @ b_P[cols]
     Yt = Y.T
     loo = np.where(valid, Yt - alpha.T / hs, 0.0)
+    dense = np.zeros((M, K))
+    dense[:, cols] = lam
     return MultiKTSolution(
         candidates=cand,
         usable=usable,
-        lam=np.take_along_axis(lam, cand, axis=1),
+        lam=np.take_along_axis(dense, cand, axis=1),
         alpha=np.ascontiguousarray(alpha),
         bias=bias,
-        loo_loss=_hinge_shared(r, S, A, w, lam),
-        loo_loss_zero=_hinge_shared(r, S, A, w, np.zeros_like(lam)),
+        loo_loss=_hinge_shared(r, S, Ac, w, lam),
+        loo_loss_zero=_hinge_shared(r, S, Ac, w, np.zeros_like(lam)),
         loo=np.ascontiguousarray(loo.T),
     )
 
