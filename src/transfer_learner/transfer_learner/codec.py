@@ -23,8 +23,9 @@ from numpy.typing import NDArray
 from transfer_learner.errors import LabelError, LearnerError, ModelFileError
 from transfer_learner.hybrid import HybridConfig, HybridLearner
 from transfer_learner.kernels import Kernel
+from transfer_learner.lambda_search import PATIENCE, STEP0, TOL
 from transfer_learner.lssvm import LSSVMModel
-from transfer_learner.multikt import PATIENCE, STEP0, TOL, MultiKTConfig
+from transfer_learner.multikt import MultiKTConfig
 from transfer_learner.online_base import OnlineLearner
 from transfer_learner.pa import PA_OPTIONS, KernelPA
 from transfer_learner.priors import PriorBank
