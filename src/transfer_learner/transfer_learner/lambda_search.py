@@ -105,13 +105,13 @@ def _descend(r: FloatArray, w: FloatArray, shape: tuple[int, int],
 
 
 def hinge_shared(r: FloatArray, S: FloatArray, A: FloatArray, w: FloatArray,
-                  lam: FloatArray) -> FloatArray:
+                 lam: FloatArray) -> FloatArray:
     out: FloatArray = np.sum(w * np.maximum(r - S * (lam @ A.T), 0.0), axis=1)
     return out
 
 
 def subgradient_shared(r: FloatArray, S: FloatArray, A: FloatArray, mask: FloatArray,
-                        w: FloatArray, radius: float, max_iter: int) -> FloatArray:
+                       w: FloatArray, radius: float, max_iter: int) -> FloatArray:
     """:func:`_solve_subgradient` for ``R[m, i, :] = S[m, i]·A[i, :]·mask[m, :]`` (dense λ).
 
     The same steps, projections and stopping rule, with λ dense over all priors (zero off
