@@ -9,26 +9,27 @@ import os
 import platform
 import pstats
 import subprocess
-from collections.abc import Callable, Mapping, Sequence
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from experiments.records import pct
 
 ROOT = Path(__file__).resolve().parents[1]
-CLK_TCK = os.sysconf("SC_CLK_TCK")
+T = TypeVar("T")
 
 
-def quantiles(values: Sequence[float]) -> dict[str, float]:
-    """Median, p10, p90, p99, min and count of a sample (seconds in, as given)."""
-    arr = np.asarray(values, dtype=np.float64)
+def quantiles(values: Sequence[float], scale: float = 1.0) -> dict[str, float]:
+    """Median, p10, p90, p99 and min of a sample, times ``scale`` (1e3: seconds to ms)."""
+    arr = scale * np.asarray(values, dtype=np.float64)
     if arr.size == 0:
         raise ValueError("no values to summarise")
     p10, p50, p90, p99 = np.percentile(arr, [10, 50, 90, 99])
     return {"median": float(p50), "p10": float(p10), "p90": float(p90), "p99": float(p99),
-            "min": float(arr.min()), "n": float(arr.size)}
+            "min": float(arr.min())}
 
 
 def ratio(numerator: float, denominator: float) -> float:
@@ -38,13 +39,25 @@ def ratio(numerator: float, denominator: float) -> float:
     return numerator / denominator
 
 
-def interleaved(runs: Mapping[str, Callable[[], float]], repeats: int) -> dict[str, list[float]]:
-    """Call each run ``repeats`` times, alternating between them, and collect what they return.
+def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
+    """Wall seconds of ``fn(item)`` for each item in turn: the one per-call timing loop."""
+    out = []
+    for item in items:
+        t0 = time.perf_counter()
+        fn(item)
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
+    """Call each run once untimed (warm-up), then ``repeats`` times alternating between them.
 
     Alternating A, B, A, B... means a contender and its peer see the same machine load;
-    each call returns its own measurement (seconds per operation).
+    each call returns its own measurement.
     """
-    out: dict[str, list[float]] = {name: [] for name in runs}
+    for run in runs.values():
+        run()
+    out: dict[str, list[T]] = {name: [] for name in runs}
     for _ in range(repeats):
         for name, run in runs.items():
             out[name].append(run())
@@ -71,21 +84,19 @@ def profile(fn: Callable[[], object], runs: int, top: int = 10) -> list[dict[str
     return sorted(rows, key=lambda r: -float(r["own µs"]))[:top]
 
 
-# -- /proc ----------------------------------------------------------------------------
 def cpu_seconds(pid: int) -> float:
     """utime + stime of a process (seconds), from /proc/<pid>/stat."""
     text = Path(f"/proc/{pid}/stat").read_text()
     fields = text[text.rindex(")") + 2 :].split()
-    return (int(fields[11]) + int(fields[12])) / CLK_TCK
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def rss_mb(pid: int | str = "self", peak: bool = False) -> float:
     """Resident set size (VmRSS, or its peak VmHWM) of a process in MB."""
     key = "VmHWM:" if peak else "VmRSS:"
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith(key):
-            return int(line.split()[1]) / 1024.0
-    raise ValueError(f"/proc/{pid}/status has no {key} line")
+    line = next(x for x in Path(f"/proc/{pid}/status").read_text().splitlines()
+                if x.startswith(key))
+    return int(line.split()[1]) / 1024.0
 
 
 def loadavg() -> list[float]:
@@ -93,7 +104,6 @@ def loadavg() -> list[float]:
     return [float(v) for v in Path("/proc/loadavg").read_text().split()[:3]]
 
 
-# -- environment ------------------------------------------------------------------------
 def git_commit() -> str:
     """Short commit of the checkout, and whether src/ or bench/ differ from it."""
     def git(*args: str) -> str:
@@ -103,37 +113,35 @@ def git_commit() -> str:
         except (OSError, subprocess.TimeoutExpired):
             return "unknown"
     dirty = git("status", "--porcelain", "--", "src", "bench")
-    head = git("rev-parse", "--short", "HEAD") or "unknown (not a git checkout)"
-    return head + (" with uncommitted changes" if dirty else "")
+    return (git("rev-parse", "--short", "HEAD") or "unknown (not a git checkout)") + (
+        " with uncommitted changes" if dirty else "")
+
+
+def _version(dist: str) -> str:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
 
 
 def environment() -> dict[str, Any]:
-    """What the numbers were measured on: CPU, cores, BLAS threading, versions, load."""
+    """What the numbers were measured on: CPU, cores, BLAS threading, versions."""
     import scipy.linalg  # noqa: F401 -- loads scipy's BLAS so threadpoolctl lists it
     import sklearn  # noqa: F401
     from threadpoolctl import threadpool_info
-
-    blas = "; ".join(f"{b.get('internal_api')} {b.get('version')} ({b.get('prefix')}, "
-                     f"{b.get('num_threads')} thread(s), {b.get('architecture')})"
-                     for b in threadpool_info())
-    def version(dist: str) -> str:
-        try:
-            return importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            return "not installed"
 
     cpuinfo = Path("/proc/cpuinfo").read_text().splitlines()
     return {
         "cpu_model": next((line.split(":", 1)[1].strip() for line in cpuinfo
                            if line.startswith("model name")), platform.processor()),
-        "logical_cpus": os.cpu_count(),
-        "cpus_usable": len(os.sched_getaffinity(0)),
+        "logical_cpus": os.cpu_count(), "cpus_usable": len(os.sched_getaffinity(0)),
         "memory_gb": round(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2**30, 1),
-        "kernel": platform.release(),
-        "python": platform.python_version(),
-        "versions": {d.replace("-", "_"): version(d) for d in
+        "kernel": platform.release(), "python": platform.python_version(),
+        "versions": {d.replace("-", "_"): _version(d) for d in
                      ("numpy", "scipy", "scikit-learn", "threadpoolctl", "rclpy")},
         "rmw_implementation": os.environ.get("RMW_IMPLEMENTATION", "default"),
         "openblas_num_threads": os.environ.get("OPENBLAS_NUM_THREADS", "unset"),
-        "blas": blas,
+        "blas": "; ".join(f"{b.get('internal_api')} {b.get('version')} ({b.get('prefix')}, "
+                          f"{b.get('num_threads')} thread(s), {b.get('architecture')})"
+                          for b in threadpool_info()),
     }
