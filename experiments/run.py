@@ -1,7 +1,8 @@
 """Command line: ``python -m experiments.run NAME [--out DIR] [--reps N] [--seed S]``.
 
 NAME is one of fig3a, fig3b, fig3c, fig4, real, real-5priors, real-negative, sim-vs-real
-(the simulator's flat slide against the real data, see experiments/sim_vs_real.py) or ``all``
+(the simulator's flat slide against the real data, see experiments/sim_vs_real.py),
+real-open-set, sim-open-set (the unknown flag, experiments/open_set.py) or ``all``
 (every run, fig4 first so fig3c reuses its dissimilar set). Each run writes
 ``<out>/<name>.json`` and ``<out>/<name>.png``. BLAS is limited to one thread: the
 learner's many small matrix products run several times faster that way on few cores.
@@ -19,6 +20,7 @@ from typing import Any
 
 from threadpoolctl import threadpool_limits
 
+from experiments import open_set
 from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
 from experiments.plots import confusion_figure, curve_figure
 from experiments.protocol import Protocol
@@ -33,6 +35,8 @@ from experiments.suite import (
 SIM_VS_REAL = "sim-vs-real"
 """experiments.sim_vs_real, imported only when asked for (it needs the simulator's flat-slide
 protocol, which an older installed workspace lacks)."""
+OPEN_SET = open_set.NAMES
+"""experiments.open_set: the unknown score on textures the task was never taught."""
 PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "paper_sigma_zeros_s0.1", "refit_each_sample",
                                      "batch_lssvm", "paper_no_guard", "default_no_guard",
                                      "no_transfer_true_kernel")
@@ -103,7 +107,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Run the paper's experiments and the real-data runs; write "
                     "<out>/<name>.json/.png.",
     )
-    parser.add_argument("name", choices=[*EXPERIMENTS, SIM_VS_REAL, "all"])
+    parser.add_argument("name", choices=[*EXPERIMENTS, SIM_VS_REAL, *OPEN_SET, "all"])
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="output directory (default results/)")
     parser.add_argument("--reps", type=int, default=None,
@@ -125,6 +129,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         from experiments import sim_vs_real
 
         return sim_vs_real.main(["--out", str(args.out), "--seed", str(args.seed)])
+    if args.name in OPEN_SET:
+        try:
+            open_set.run(args.name, args.out, args.seed, args.reps, args.trials,
+                         cache=not args.no_cache, progress=not args.quiet)
+        except ExperimentError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     names = list(EXPERIMENTS) if args.name == "all" else [args.name]
     t0 = time.perf_counter()
     try:

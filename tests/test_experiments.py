@@ -16,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from transfer_learner.settings import LearnerConfig
 
+from experiments import open_set
 from experiments.datasets import DescriptorSet, real_set, simulated_descriptors, simulated_set
 from experiments.errors import ProtocolError, UnknownExperimentError
 from experiments.progress import ProgressBar
@@ -254,3 +256,39 @@ def test_goals_are_reported_as_numbers(sim_out):
         for g in goals:
             assert isinstance(g["met"], bool)
             assert math.isfinite(g["value"])
+
+
+def _check_open_set(result, out, name, n_t):
+    on_disk = json.loads((out / f"{name}.json").read_text())
+    assert on_disk == json.loads(json.dumps(result))
+    assert (out / f"{name}.png").is_file()
+    assert on_disk["t"] == list(range(1, n_t + 1))
+    for key in ("auroc", "detect_at_5"):
+        values = np.asarray(on_disk[key]["mean"], dtype=float)
+        assert values.shape == (n_t,) and np.all((values >= 0.0) & (values <= 1.0))
+    assert on_disk["default_threshold"] == LearnerConfig().unknown_threshold
+    assert on_disk["score"] in on_disk["scores"]
+    assert set(on_disk["at_default_threshold"]) == {
+        "false_unknown", "detected", "seen_accuracy_unknown_on", "seen_accuracy_closed_set"}
+    for drawn in on_disk["textures"]:
+        assert not set(drawn["seen"]) & set(drawn["unseen"]) and drawn["unseen"]
+    return on_disk
+
+
+def test_sim_open_set_writes_auroc_detection_and_the_threshold(tmp_path):
+    result = open_set.run("sim-open-set", tmp_path, seed=0, reps=2, protocol=TINY,
+                          cache=False, progress=False)
+    on_disk = _check_open_set(result, tmp_path, "sim-open-set", 3)
+    assert on_disk["protocol"]["n_seen"] == 8 and on_disk["protocol"]["n_unseen"] == 4
+
+
+@needs_real
+def test_real_open_set_uses_the_real_runs_textures(tmp_path, real_out):
+    result = open_set.run("real-open-set", tmp_path, seed=0, reps=2, protocol=TINY,
+                          cache=False, progress=False)
+    _check_open_set(result, tmp_path, "real-open-set", 3)
+    real = real_out[1]["real"]["textures"]
+    for drawn, same in zip(result["textures"], real, strict=True):
+        assert drawn["priors"] == same["priors"]
+        assert sorted(drawn["seen"] + drawn["unseen"]) == sorted(same["new"])
+        assert len(drawn["seen"]) == 7

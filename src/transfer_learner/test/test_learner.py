@@ -220,6 +220,19 @@ def test_unknown_flag_and_confidence(data):
     assert answer.confidence == pytest.approx(1.0 / e.sum())
 
 
+def test_default_threshold_flags_an_unseen_descriptor_and_not_a_taught_one(data):
+    Xp, _, new, new_labels = data
+    learner = trained(data)
+    learner.reset_task()
+    for x, lab in zip(new, new_labels, strict=True):
+        learner.add_sample(x, lab)
+    taught = learner.classify(new[0])
+    assert taught.label == new_labels[0] and not taught.unknown
+    far = learner.classify(Xp.mean(axis=0) + 40.0 * Xp.std(axis=0))
+    assert far.unknown
+    assert max(far.scores) < LearnerConfig().unknown_threshold
+
+
 def test_prepared_priors_refused_when_samples_changed(data):
     Xp, yp, _, _ = data
     learner = TransferLearner()

@@ -41,6 +41,7 @@ from transfer_learner.lssvm import (
     check_cs,
     check_gammas,
 )
+from transfer_learner.novelty import unknown_score
 from transfer_learner.pa import KernelPA
 from transfer_learner.priors import PriorBank
 from transfer_learner.results import AddSampleResult, Classification, PreparedPriors
@@ -431,7 +432,11 @@ class TransferLearner:
         return AddSampleResult(pred, pred == lab, new_class, task.n_samples)
 
     def classify(self, x: ArrayLike, names: Sequence[str] | None = None) -> Classification:
-        """Classify one descriptor with the task model (no state change)."""
+        """Classify one descriptor with the task model (no state change).
+
+        ``unknown`` is :func:`~transfer_learner.novelty.unknown_score` (the top class score)
+        below ``config.unknown_threshold``: no taught class claims the descriptor.
+        """
         z = self._task_vector(x, names)
         task = self._task
         assert task is not None
@@ -450,7 +455,7 @@ class TransferLearner:
             classes=task.classes,
             scores=tuple(float(s) for s in scores),
             confidence=confidence,
-            unknown=bool(scores[win] < self.config.unknown_threshold),
+            unknown=bool(unknown_score(scores) < self.config.unknown_threshold),
             priors=priors,
             prior_weights=weights,
         )

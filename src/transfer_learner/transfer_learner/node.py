@@ -147,8 +147,9 @@ class TransferLearnerNode(Node):
                 "What labelled descriptors on /texture_features/descriptors train: auto = "
                 "prior samples until the priors are trained, then the current task.",
                 read_only=False, choices=TOPIC_LEARNING)),
-            ("unknown_threshold", 0.0, described(
-                "A winning score below this marks the texture unknown.")),
+            ("unknown_threshold", defaults.unknown_threshold, described(
+                "A top class score below this marks the texture unknown (no taught class "
+                "claims it; transfer_learner.novelty, docs/results.md).")),
             ("max_descriptor_dim", 4096, int_range(1, 65536, "Largest descriptor accepted.")),
             ("diagnostics_period_s", 1.0, float_range(0.1, 60.0, "Period of /diagnostics.")),
         ])

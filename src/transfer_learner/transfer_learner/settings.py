@@ -14,6 +14,7 @@ from transfer_learner.errors import ConfigError
 from transfer_learner.hybrid import MAX_TASK_SAMPLES as MAX_TASK_SAMPLES
 from transfer_learner.hybrid import HybridConfig
 from transfer_learner.lssvm import SELECTIONS, Selection
+from transfer_learner.novelty import DEFAULT_UNKNOWN_THRESHOLD
 from transfer_learner.standardize import METRICS, Metric
 
 Method = Literal["hybrid", "no_transfer"]
@@ -44,7 +45,8 @@ class LearnerConfig:
     # Chosen by the experiments (docs/results.md): the prior classes' within-class metric.
     metric: Metric = "within_class"
     hybrid: HybridConfig = field(default_factory=HybridConfig)
-    unknown_threshold: float = 0.0
+    # Chosen by the open-set experiment (transfer_learner.novelty, docs/results.md).
+    unknown_threshold: float = DEFAULT_UNKNOWN_THRESHOLD
     max_features: int = 4096
 
     def __post_init__(self) -> None:
