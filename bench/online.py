@@ -10,9 +10,8 @@ contenders interleaved repetition by repetition.
 
 from __future__ import annotations
 
-import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -21,7 +20,7 @@ from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridLearner
 from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
 
-from bench.common import interleaved, quantiles, ratio
+from bench.common import interleaved, quantiles, ratio, timed_each
 from bench.learning import Prepared, make_sgd
 from experiments.paper_hybrid import BatchMultiKT
 from experiments.records import Record, num, pct
@@ -32,111 +31,94 @@ GOAL_VS_SVC_REFIT = 10.0
 GOAL_WORST_MS_AT_1000 = 15.0
 """Worst add_sample (predict, then learn) of 100 once the task holds 1000 samples."""
 DRIFT_UPDATES = 1000
+UPDATES = {"hybrid": "HybridLearner.learn_one + ensure_fit (exact Multi-KT)",
+           "no_transfer_pa": "KernelPA.learn_one (RBF)",
+           "sklearn_sgd_partial_fit": "SGDClassifier(hinge, pa1).partial_fit"}
 
 
-# -- online updates ---------------------------------------------------------------------
 def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
     """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
 
     Each repetition replays the stream from scratch; the first sample of every class
     (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
-    following updates (t = 2..10, known classes) is timed on its own.
+    following updates (t = 2..10, known classes) is timed on its own. The test accuracy
+    is that of the last repetition's learners, which have learned the whole stream.
     """
     M = len(p.classes)
-    labels = [str(v) for v in p.data.new.y_train]
-    first, rest = p.stream[:M], p.stream[M:]
-    kernel = p.bank.groups[0].kernel
-    all_classes = np.asarray(p.classes)
+    classes = np.asarray(p.classes)
 
-    def _run(name: str, make: Callable[[], Any], step: Callable[[Any, int], None],
-             init: Callable[[Any], None] | None = None) -> Callable[[], float]:
-        def once() -> float:
-            learner = make()
-            for i in first:
-                step(learner, int(i))
-            if init is not None:
-                init(learner)
-            times = np.empty(rest.shape[0])
-            for j, i in enumerate(rest):
-                t0 = time.perf_counter()
-                step(learner, int(i))
-                times[j] = time.perf_counter() - t0
-            per_rep.setdefault(name, []).extend(times.tolist())
-            return float(np.median(times))
+    Step = tuple[Any, Callable[[int], object]]  # (the learner, one update of sample i)
+
+    def hybrid() -> Step:
+        h = HybridLearner(p.bank)
+
+        def step(i: int) -> None:
+            h.learn_one(p.Zn[i], p.labels[i])
+            h.ensure_fit()  # the exact model of all samples so far, not only the system
+        return h, step
+
+    def pa() -> Step:
+        learner = KernelPA(p.bank.groups[0].kernel, p.Zn.shape[1])
+        return learner, lambda i: learner.learn_one(p.Zn[i], p.labels[i])
+
+    def sgd() -> Step:
+        clf = make_sgd()
+        return clf, lambda i: clf.partial_fit(p.Zn[i : i + 1], [p.labels[i]], classes=classes)
+
+    def replay(make: Callable[[], Step]) -> Callable[[], tuple[list[float], Any]]:
+        def once() -> tuple[list[float], Any]:
+            learner, step = make()
+            for i in p.stream[:M]:
+                step(int(i))
+            return timed_each(step, p.stream[M:]), learner
         return once
 
-    per_rep: dict[str, list[float]] = {}
-
-    def hybrid_step(h: HybridLearner, i: int) -> None:
-        h.learn_one(p.Zn[i], labels[i])
-        h.ensure_fit()  # the exact model of all samples so far, not only the system
-
-    def pa_step(pa: KernelPA, i: int) -> None:
-        pa.learn_one(p.Zn[i], labels[i])
-
-    def sgd_step(clf: Any, i: int) -> None:
-        clf.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=all_classes)
-
-    def make_hybrid() -> HybridLearner:
-        return HybridLearner(p.bank)
-
-    def make_pa() -> KernelPA:
-        return KernelPA(kernel, p.Zn.shape[1])
-
-    runs = {
-        "hybrid": _run("hybrid", make_hybrid, hybrid_step, lambda h: h.lambdas()),
-        "no_transfer_pa": _run("no_transfer_pa", make_pa, pa_step),
-        "sklearn_sgd_partial_fit": _run("sklearn_sgd_partial_fit", make_sgd, sgd_step),
-    }
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for run in runs.values():  # warm-up: imports, first-call caches
-            run()
-        per_rep.clear()
-        medians = interleaved(runs, repeats)
-    pooled = per_rep
-    out: dict[str, Any] = {"updates_per_repeat": int(rest.shape[0]), "repeats": repeats,
+        res = interleaved({"hybrid": replay(hybrid), "no_transfer_pa": replay(pa),
+                           "sklearn_sgd_partial_fit": replay(sgd)}, repeats)
+    out: dict[str, Any] = {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
                            "classes": M, "descriptor_dim": int(p.Zn.shape[1])}
-    for name in runs:
-        out[name] = {"median_of_repeat_medians_us": 1e6 * float(np.median(medians[name])),
-                     "pooled_us": {k: 1e6 * v if k != "n" else v
-                                   for k, v in quantiles(pooled[name]).items()}}
-    sgd = out["sklearn_sgd_partial_fit"]["median_of_repeat_medians_us"]
-    for name in ("hybrid", "no_transfer_pa"):
-        out[name]["speedup_vs_sgd"] = ratio(sgd, out[name]["median_of_repeat_medians_us"])
-        out[name]["goal_met"] = out[name]["speedup_vs_sgd"] >= GOAL_UPDATE_SPEEDUP
-    out["accuracy_after_t10"] = _final_accuracy(p)
+    us = {k: 1e6 * float(np.median([np.median(t) for t, _ in v])) for k, v in res.items()}
+    sgd_us = us["sklearn_sgd_partial_fit"]
+    rows = []
+    for key, label in UPDATES.items():
+        pooled = quantiles([t for times, _ in res[key] for t in times], 1e6)
+        predicted = np.asarray(res[key][-1][1].predict(p.Zn_test))
+        rows.append({"update": label, "median of repeat medians (µs)": us[key],
+                     "p10": pooled["p10"], "p90": pooled["p90"], "p99": pooled["p99"],
+                     "speed vs partial_fit": f"{num(ratio(sgd_us, us[key]))}×",
+                     "test accuracy after t = 10": pct(np.mean(predicted == p.data.new.y_test))})
+    out["table"] = rows
     out["vs_refit"] = _vs_refit(p, max(3, repeats // 3))
-    out["records"] = out["vs_refit"].pop("records")
-    out["records"] += [Record(
+    out["records"] = out["vs_refit"].pop("records") + [Record(
         label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
-        f"{num(out[key]['median_of_repeat_medians_us'])} µs", f"partial_fit {num(sgd)} µs",
-        f"{num(out[key]['speedup_vs_sgd'])}× faster", out[key]["goal_met"]).row()
+        f"{num(us[key])} µs", f"partial_fit {num(sgd_us)} µs",
+        f"{num(ratio(sgd_us, us[key]))}× faster",
+        ratio(sgd_us, us[key]) >= GOAL_UPDATE_SPEEDUP).row()
         for key, label in (("hybrid", "Online update, hybrid"),
                            ("no_transfer_pa", "Online update, no-transfer PA"))]
-    out["table"] = [
-        {"update": label, "median of repeat medians (µs)": x["median_of_repeat_medians_us"],
-         "p10": x["pooled_us"]["p10"], "p90": x["pooled_us"]["p90"],
-         "p99": x["pooled_us"]["p99"],
-         "speed vs partial_fit": f"{num(x.get('speedup_vs_sgd', 1.0))}×",
-         "test accuracy after t = 10": pct(out["accuracy_after_t10"][key])}
-        for key, label in (("hybrid", "HybridLearner.learn_one + ensure_fit (exact Multi-KT)"),
-                           ("no_transfer_pa", "KernelPA.learn_one (RBF)"),
-                           ("sklearn_sgd_partial_fit", "SGDClassifier(hinge, pa1).partial_fit"))
-        for x in [out[key]]]
     return out
 
 
-def _svc_step(state: dict[str, Any], x: NDArray[np.float64], label: str) -> None:
-    """Predict with the SVC of the samples so far, then refit it on all of them."""
-    from sklearn.svm import SVC
+class SVCRefit:
+    """scikit-learn's SVC refit on all samples so far, predicting with the previous fit first."""
 
-    X, y = state.setdefault("X", []), state.setdefault("y", [])
-    if state.get("clf") is not None:
-        state["clf"].predict(x[None, :])
-    X.append(x)
-    y.append(label)
-    state["clf"] = SVC(kernel="rbf").fit(np.asarray(X), y) if len(set(y)) > 1 else None
+    def __init__(self) -> None:
+        self.X: list[NDArray[np.float64]] = []
+        self.y: list[str] = []
+        self.clf: Any = None
+
+    def learn_one(self, x: NDArray[np.float64], label: str, return_prediction: bool) -> None:
+        """What add_sample does, done by refitting."""
+        from sklearn.svm import SVC
+
+        if self.clf is not None and return_prediction:
+            self.clf.predict(x[None, :])
+        self.X.append(x)
+        self.y.append(label)
+        self.clf = SVC(kernel="rbf").fit(np.asarray(self.X), self.y) if len(set(self.y)) > 1 \
+            else None
 
 
 def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
@@ -147,50 +129,25 @@ def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
     samples, no class weights: the batch solve it equals) and scikit-learn's SVC refit on
     all samples so far, interleaved; medians over all calls of all repetitions.
     """
-    labels = [str(v) for v in p.data.new.y_train]
-    times: dict[str, list[float]] = {}
-    exact_cfg = HybridLearner(p.bank).config
+    cfg = HybridLearner(p.bank).config
 
-    def run(name: str, make: Callable[[], Any], step: Callable[[Any, int], None]
-            ) -> Callable[[], float]:
-        def once() -> float:
-            learner = make()
-            own = times.setdefault(name, [])
-            for i in p.stream:
-                t0 = time.perf_counter()
-                step(learner, int(i))
-                own.append(time.perf_counter() - t0)
-            return float(np.median(own))
-        return once
+    def run(make: Callable[[], Any]) -> Callable[[], list[float]]:
+        return lambda: list(_learn_ms(make(), p.Zn, p.labels, p.stream))
 
-    def learn(h: Any, i: int) -> None:
-        h.learn_one(p.Zn[i], labels[i], return_prediction=True)
-
-    runs = {
-        "exact": run("exact", lambda: HybridLearner(p.bank), learn),
-        "batch_refit": run("batch_refit",
-                           lambda: BatchMultiKT(p.bank, exact_cfg.multikt, exact_cfg.C), learn),
-        "svc_refit": run("svc_refit", dict, lambda st, i: _svc_step(st, p.Zn[i], labels[i])),
-    }
-    for r in runs.values():
-        r()  # warm-up
-    times.clear()
-    interleaved(runs, repeats)
-    med = {k: 1e3 * float(np.median(v)) for k, v in times.items()}
-    q = {k: {kk: 1e3 * vv for kk, vv in quantiles(v).items() if kk != "n"}
-         for k, v in times.items()}
-    speedup = ratio(med["svc_refit"], med["exact"])
-    n = int(p.stream.shape[0])
+    res = interleaved({"exact": run(lambda: HybridLearner(p.bank)),
+                       "batch_refit": run(lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
+                       "svc_refit": run(SVCRefit)}, repeats)
+    q = {k: quantiles([t for times in v for t in times]) for k, v in res.items()}
+    med = {k: v["median"] for k, v in q.items()}
+    speedup, n = ratio(med["svc_refit"], med["exact"]), int(p.stream.shape[0])
     return {
-        "samples": n, "repeats": repeats, "median_ms": med,
-        "speedup_vs_svc_refit": speedup, "speedup_vs_batch_refit": ratio(med["batch_refit"],
-                                                                         med["exact"]),
-        "table": [{"add_sample (predict, then learn)": label, "median": q[k]["median"],
-                   "p90": q[k]["p90"], "p99": q[k]["p99"]}
-                  for k, label in (("exact", "exact online Multi-KT (HybridLearner, shipped)"),
-                                   ("batch_refit", "Multi-KT re-solved on all samples "
-                                    "(the earlier default)"),
-                                   ("svc_refit", "scikit-learn SVC refit on all samples"))],
+        "samples": n, "repeats": repeats, "table": [
+            {"add_sample (predict, then learn)": label, "median": q[k]["median"],
+             "p90": q[k]["p90"], "p99": q[k]["p99"]}
+            for k, label in (("exact", "exact online Multi-KT (HybridLearner, shipped)"),
+                             ("batch_refit", "Multi-KT re-solved on all samples "
+                              "(the earlier default)"),
+                             ("svc_refit", "scikit-learn SVC refit on all samples"))],
         "records": [Record(
             f"add_sample at the paper's task size (n = 1..{n}, {len(p.classes)} classes)",
             f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",
@@ -200,65 +157,38 @@ def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
     }
 
 
-def _final_accuracy(p: Prepared) -> dict[str, float]:
-    """Test accuracy after the whole stream: the contenders learn, not just run."""
-    labels = [str(v) for v in p.data.new.y_train]
-    truth = p.data.new.y_test
-    h = HybridLearner(p.bank)
-    pa = KernelPA(p.bank.groups[0].kernel, p.Zn.shape[1])
-    sgd = make_sgd()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for i in p.stream:
-            h.learn_one(p.Zn[i], labels[i])
-            pa.learn_one(p.Zn[i], labels[i])
-            sgd.partial_fit(p.Zn[i : i + 1], [labels[i]], classes=np.asarray(p.classes))
-    return {
-        "hybrid": float(np.mean(np.asarray(h.predict(p.Zn_test)) == truth)),
-        "no_transfer_pa": float(np.mean(np.asarray(pa.predict(p.Zn_test)) == truth)),
-        "sklearn_sgd_partial_fit": float(np.mean(sgd.predict(p.Zn_test) == truth)),
-    }
+def _learn_ms(learner: Any, X: NDArray[np.float64], labels: list[str], indices: Iterable[int],
+              predict: bool = True) -> NDArray[np.float64]:
+    """ms of each learn_one of the samples ``indices`` (modulo the store), with the prediction
+    add_sample makes unless ``predict`` is False."""
+    return 1e3 * np.asarray(timed_each(lambda i: learner.learn_one(
+        X[i % len(labels)], labels[i % len(labels)], return_prediction=predict), indices))
 
 
-# -- long tasks: add_sample, drift and classify as the task grows ------------------------
-def _grown_stream(p: Prepared, n: int, rng: np.random.Generator) -> tuple[NDArray[np.float64],
-                                                                         list[str]]:
-    """n task samples: the new training samples cycled with small jitter (timing only)."""
-    idx = np.resize(p.stream, n)
-    labels = [str(p.data.new.y_train[i]) for i in idx]
-    return p.Zn[idx] + 0.05 * rng.standard_normal((n, p.Zn.shape[1])), labels
+def _classify_ms(h: HybridLearner, x: NDArray[np.float64], repeats: int = 50) -> float:
+    """Median ms of one descriptor's scores for every class."""
+    return 1e3 * float(np.median(timed_each(lambda _: h.decision_function(x[None, :]),
+                                            range(repeats))))
 
 
 def _drift(h: HybridLearner) -> dict[str, float]:
     """Largest relative difference of the learner's system and model to a fresh solve."""
-    n, M = h.n_samples, h.n_classes
-    X = h.samples
+    n, M, X = h.n_samples, h.n_classes, h.samples
     Minv = np.asarray(np.linalg.inv(h.kernel(X) + np.eye(n) / h.C), dtype=np.float64)
     Y = -np.ones((n, M))
     Y[np.arange(n), h._y[:n]] = 1.0
-    P = h._P[:n]
-    fresh = SharedSystem.from_inverse(Minv, Y, P)
-    mine = h.system()
+    fresh, mine = SharedSystem.from_inverse(Minv, Y, h._P[:n]), h.system()
     rel = {k: float(np.max(np.abs(getattr(mine, k) - getattr(fresh, k))))
            / max(float(np.max(np.abs(getattr(fresh, k)))), 1e-300)
            for k in ("v", "MinvY", "MinvP", "diag")}
     mk = h.config.multikt
-    sol = fit_multikt(h.kernel(X), Y, P, h.C, mk, h.priors.eligible(mk.min_prior_auc,
-                                                                   mk.min_prior_z))
+    sol = fit_multikt(h.kernel(X), Y, h._P[:n], h.C, mk,
+                      h.priors.eligible(mk.min_prior_auc, mk.min_prior_z))
     h.ensure_fit()
     rel["alpha"] = float(np.max(np.abs(h._A[:n, :M] - sol.alpha))) / float(
         np.max(np.abs(sol.alpha)))
     rel["lambda"] = float(np.max(np.abs(h._lam[:M] - sol.lambda_dense(h.priors.n_priors))))
     return rel
-
-
-def _classify_ms(h: HybridLearner, x: NDArray[np.float64], repeats: int = 50) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        h.decision_function(x[None, :])
-        ts.append(time.perf_counter() - t0)
-    return 1e3 * float(np.median(ts))
 
 
 def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner:
@@ -270,13 +200,10 @@ def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner
     for lab in h.classes[1:]:
         big._open_class(lab)
     big._grow_rows(n)
-    k = h.n_samples
-    reps = -(-n // k)
-    big._X[:n] = np.tile(h.samples, (reps, 1))[:n]
+    big._X[:n] = np.tile(h.samples, (-(-n // h.n_samples), 1))[:n]
     big._xsq[:n] = np.einsum("ij,ij->i", big._X[:n], big._X[:n])
     big._A[:n, : h.n_classes] = rng.standard_normal((n, h.n_classes)) * 1e-3
-    big._n = n
-    big._stale = False
+    big._n, big._stale = n, False
     return big
 
 
@@ -285,60 +212,41 @@ def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[
     the drift after DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
 
     The exact learner first holds n samples and learns one more (untimed), then the next
-    100, each timed (mean, median, worst); the batch re-solve it replaces is timed on a few.
+    100, each timed (mean, median, worst), then 20 without the prediction; the batch
+    re-solve it replaces is timed on 3. Samples: the new training samples cycled with
+    small jitter (timing only).
     """
     rng = np.random.default_rng(0)
-    window = 100
-    out: dict[str, Any] = {"sizes": list(sizes), "window": window, "results": {}}
-    big = max(sizes)
-    X, labels = _grown_stream(p, max(big, DRIFT_UPDATES) + 1 + window, rng)
-    rows = []
+    window, big = 100, max(sizes)
+    total = max(big, DRIFT_UPDATES) + 1 + window
+    idx = np.resize(p.stream, total)
+    X = p.Zn[idx] + 0.05 * rng.standard_normal((total, p.Zn.shape[1]))
+    labels = [p.labels[i] for i in idx]
+    rows, worst, batch_ms = [], float("nan"), float("nan")
     for n in sizes:
         h = HybridLearner(p.bank)
         h.partial_fit(X[:n], labels[:n])
-        h.learn_one(X[n], labels[n], return_prediction=True)
-        times, learn_only = [], []
-        for i in range(n + 1, n + 1 + window):
-            t0 = time.perf_counter()
-            h.learn_one(X[i], labels[i], return_prediction=True)
-            times.append(time.perf_counter() - t0)
-        for i in range(n + 1 + window, n + 1 + window + 20):
-            t0 = time.perf_counter()
-            h.learn_one(X[i % X.shape[0]], labels[i % X.shape[0]])
-            learn_only.append(time.perf_counter() - t0)
         batch = BatchMultiKT(p.bank, h.config.multikt, h.config.C)
         batch.partial_fit(X[:n], labels[:n])
-        b_times = []
-        for i in range(n, n + 3):
-            t0 = time.perf_counter()
-            batch.learn_one(X[i], labels[i], return_prediction=True)
-            b_times.append(time.perf_counter() - t0)
-        res = {"mean_ms": 1e3 * float(np.mean(times)), "median_ms": 1e3 * float(np.median(times)),
-               "max_ms": 1e3 * float(np.max(times)),
-               "learn_only_median_ms": 1e3 * float(np.median(learn_only)),
-               "batch_refit_median_ms": 1e3 * float(np.median(b_times)),
-               "factor_mb": FACTOR_BYTES_PER_N2 * n * n / 1e6, "refactors": h.refactors}
-        out["results"][str(n)] = res
-        rows.append({"n": str(n), "median": res["median_ms"], "mean": res["mean_ms"],
-                     "worst of 100": res["max_ms"],
-                     "system update only (median)": res["learn_only_median_ms"],
-                     "batch re-solve (earlier default)": res["batch_refit_median_ms"],
-                     "factor (MB)": res["factor_mb"]})
-    out["table"] = rows
+        add = _learn_ms(h, X, labels, range(n, n + 1 + window))[1:]  # the first untimed
+        learn_only = _learn_ms(h, X, labels, range(n + 1 + window, n + 21 + window), False)
+        worst, batch_ms = float(np.max(add)), float(np.median(_learn_ms(
+            batch, X, labels, range(n, n + 3))))
+        rows.append({"n": str(n), "median": float(np.median(add)), "mean": float(np.mean(add)),
+                     "worst of 100": worst,
+                     "system update only (median)": float(np.median(learn_only)),
+                     "batch re-solve (earlier default)": batch_ms,
+                     "factor (MB)": FACTOR_BYTES_PER_N2 * n * n / 1e6})
     h = HybridLearner(p.bank)
     h.partial_fit(X[:DRIFT_UPDATES], labels[:DRIFT_UPDATES])
-    out["drift"] = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
-    out["classify"] = [{"n": str(n), "classify (ms)": _classify_ms(_padded(h, n, rng), X[0])}
-                       for n in (100, 1000, 10_000)]
-    worst = out["results"][str(big)]["max_ms"] if str(big) in out["results"] else float("nan")
-    drift = max(v for k, v in out["drift"].items() if k not in ("updates", "refactors"))
-    out["records"] = [
+    drift = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
+    largest = max(v for k, v in drift.items() if k not in ("updates", "refactors"))
+    classify = [{"n": str(n), "classify (ms)": _classify_ms(_padded(h, n, rng), X[0])}
+                for n in (100, 1000, 10_000)]
+    return {"window": window, "table": rows, "drift": drift, "classify": classify, "records": [
         Record(f"add_sample at n = {big} task samples, worst of {window}",
                f"≤ {num(GOAL_WORST_MS_AT_1000)} ms", f"{num(worst)} ms",
-               f"batch re-solve {num(out['results'][str(big)]['batch_refit_median_ms'])} ms",
-               "", worst <= GOAL_WORST_MS_AT_1000).row(),
+               f"batch re-solve {num(batch_ms)} ms", "", worst <= GOAL_WORST_MS_AT_1000).row(),
         Record(f"Drift from a fresh solve after {DRIFT_UPDATES} updates", "≤ 1e-8 relative",
-               f"{drift:.1e}", f"re-factors: {out['drift']['refactors']}", "",
-               drift <= 1e-8).row(),
-    ]
-    return out
+               f"{largest:.1e}", f"re-factors: {drift['refactors']}", "",
+               largest <= 1e-8).row()]}
