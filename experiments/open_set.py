@@ -283,13 +283,18 @@ def roc_figure(result: dict[str, Any], path: Path) -> Path:
     for (t, roc), color in zip(result["roc"].items(), colors, strict=False):
         a = result["auroc"]["mean"][t_list.index(int(t))]
         ax.plot(roc["fpr"], roc["tpr"], color=color, lw=2, label=f"t = {t} (AUROC {a:.3f})")
+        at = result["at_default_threshold"]
+        i = t_list.index(int(t))
+        ax.plot(at["false_unknown"]["mean"][i], at["detected"]["mean"][i], "o", color=color,
+                ms=6, mec="black")
     ax.axvline(FALSE_UNKNOWN, color="gray", ls=":", lw=1)
     ax.plot([0, 1], [0, 1], color="gray", lw=0.8)
     p = result["protocol"]
     ax.set_xlabel("taught textures flagged unknown (false-unknown rate)")
     ax.set_ylabel("never-taught textures flagged unknown")
     ax.set_title(f"{result['name']}: {p['n_seen']} taught, {p['n_unseen']} unseen, "
-                 f"{p['reps']} reps, seed {p['seed']}", fontsize=9)
+                 f"{p['reps']} reps, seed {p['seed']}; dots: default threshold "
+                 f"{result['default_threshold']:g}", fontsize=8)
     ax.legend(loc="lower right")
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.01)

@@ -24,7 +24,6 @@ transfer_learner:
   ros__parameters:
     method: hybrid
     topic_learning: auto
-    unknown_threshold: 0.0
     diagnostics_period_s: 1.0
 bag_recorder:
   ros__parameters:

@@ -12,7 +12,8 @@ It was chosen on seed 1 of ``experiments/open_set.py`` (real data and the simula
 task is taught 7 of 10 new materials, the other 3 are the unknowns) against the top-1 minus
 top-2 margin and the kernel-space familiarity ``max_i k(x, x_i)`` to the task samples: the
 top score has the highest AUROC at every t on real data; on the simulator the familiarity is
-ahead up to t = 4 (0.89 against 0.87 at t = 1) and level with it from t = 5. docs/results.md ("Open-set recognition") has the figures on seed 0.
+ahead up to t = 4 (0.89 against 0.87 at t = 1) and level with it from t = 5.
+docs/results.md ("Open-set recognition") has the figures on seed 0.
 
 The default threshold is in the units of the hybrid learner's scores (LS-SVM outputs,
 targets ±1). The no-transfer PA's scores have another scale: with ``method =
