@@ -2,13 +2,13 @@
 
 ``real-open-set`` uses the real-data protocol of the ``real`` run repetition by repetition
 (the same prior/new materials, the same train/test trials and order, the same priors); the
-task is then taught only ``n_seen`` of the new materials (7 of the 10), drawn per
-repetition, and the test trials of the other, never-taught materials are the unknowns.
-``sim-open-set`` does the same on the simulator (the 10 prior objects, 9 of the 12 new
-objects taught, 3 held out). After each round t the unknown score of every test trial is
-compared between taught and never-taught materials:
+task is then taught only 7 of the 10 new materials, drawn per repetition, and the test
+trials of the other, never-taught materials are the unknowns. ``sim-open-set`` does the
+same on the simulator (the 10 prior objects, 8 of the 12 new objects taught, 4 held out):
+``HELD_OUT`` of the new textures, rounded, in both runs. After each round t the unknown
+score of every test trial is compared between taught and never-taught textures:
 
-- AUROC (never-taught = positive, low familiarity = unknown);
+- AUROC (never-taught = positive, a low score = unknown);
 - detection at 5 %: the share of never-taught trials flagged at the threshold that flags
   5 % of the taught materials' test trials (the rate a per-t oracle threshold reaches);
 - at the library's default threshold (``LearnerConfig().unknown_threshold``): the share of
@@ -68,6 +68,8 @@ DEFAULT_REPS = 50
 ROC_T: tuple[int, ...] = (1, 3, 10)
 FPR_GRID = np.linspace(0.0, 1.0, 101)
 FALSE_UNKNOWN = 0.05
+HELD_OUT = 0.3
+"""Share of the new textures the task is never taught (rounded, at least one)."""
 
 
 def _library(learner: OnlineLearner, Z: FloatArray, F: FloatArray) -> FloatArray:
@@ -180,7 +182,7 @@ def run_open_set(name: str, ctx: RunContext, reps: int, n_unseen: int | None = N
             priors, new = choose(streams)
             split = draw_split(data, priors, new, ctx.protocol, streams[1])
             trained = train_priors(data, split, config)
-            held = n_unseen if n_unseen is not None else max(1, round(0.3 * len(new)))
+            held = n_unseen if n_unseen is not None else max(1, round(HELD_OUT * len(new)))
             pick = np.random.default_rng(
                 np.random.SeedSequence([ctx.seed, zlib.crc32(name.encode()), r]))
             out_idx = set(pick.choice(len(new), held, replace=False).tolist())

@@ -292,3 +292,12 @@ def test_real_open_set_uses_the_real_runs_textures(tmp_path, real_out):
         assert drawn["priors"] == same["priors"]
         assert sorted(drawn["seen"] + drawn["unseen"]) == sorted(same["new"])
         assert len(drawn["seen"]) == 7
+
+
+def test_cli_runs_an_open_set_experiment(tmp_path):
+    cmd = [sys.executable, "-m", "experiments.run", "sim-open-set", "--out", str(tmp_path),
+           "--reps", "1", "--trials", "4,2,3,2", "--no-cache", "--quiet"]
+    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    result = json.loads((tmp_path / "sim-open-set.json").read_text())
+    assert len(result["auroc"]["mean"]) == len(result["detect_at_5"]["mean"]) == 3
