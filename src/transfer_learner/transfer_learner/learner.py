@@ -33,23 +33,17 @@ from transfer_learner.errors import (
 from transfer_learner.hybrid import HybridLearner
 from transfer_learner.lssvm import (
     SELECTIONS,
-    LSSVMGridSearch,
     LSSVMModel,
     Progress,
     Selection,
-    chance_accuracy,
-    check_cs,
-    check_gammas,
 )
 from transfer_learner.novelty import unknown_score
 from transfer_learner.pa import KernelPA
+from transfer_learner.prior_training import check_skill, checked_grids, fit_priors
 from transfer_learner.priors import PriorBank
 from transfer_learner.results import AddSampleResult, Classification, PreparedPriors
 from transfer_learner.settings import (
-    KFOLD_FOLDS,
-    KFOLD_SEED,
     MAX_CLASSES,
-    MAX_GRID,
     MAX_LABEL_LENGTH,
     MAX_PRIOR_SAMPLES,
     MAX_TASK_SAMPLES,
@@ -71,8 +65,6 @@ __all__ = ["AddSampleResult", "Classification", "LearnerConfig", "PreparedPriors
            "PriorTrainingResult", "TransferLearner"]
 
 Phase = Literal["collecting_priors", "priors_trained", "task"]
-CHANCE_MARGIN = 0.02
-"""Priors must beat chance (max(1/K, largest class share)) by this much in selection accuracy."""
 
 
 class TransferLearner:
@@ -250,17 +242,7 @@ class TransferLearner:
         if chosen not in SELECTIONS:
             raise ConfigError(f"selection must be one of {SELECTIONS}, got {chosen!r}")
         sel: Selection = chosen
-        grids: dict[str, tuple[float, ...] | None] = {}
-        for name, grid in (("gammas", gammas), ("cs", cs)):
-            if grid is None or len(grid) == 0:
-                grids[name] = None  # the grid search's own default grid
-            else:
-                arr = check_gammas(grid) if name == "gammas" else check_cs(grid)
-                if arr.size > MAX_GRID:
-                    raise SizeLimitError(
-                        f"{name} has {arr.size} values, limit {MAX_GRID}"
-                    )
-                grids[name] = tuple(arr.tolist())
+        grids = checked_grids(gammas, cs)
         base_version = self._version
         if X is None:
             Xa = self._prior_X
@@ -286,25 +268,8 @@ class TransferLearner:
             labs = as_labels(labels, Xa.shape[0])
             self._check_label_lengths(labs)
             kept = self._check_names(names, Xa.shape[1], adopt=True)
-        n_classes = len(set(labs))
-        if n_classes < 2:
-            raise ClassCountError(f"prior training needs at least two classes, got {n_classes}")
-        if sel == "kfold" and Xa.shape[0] < KFOLD_FOLDS:
-            raise ClassCountError(
-                f"{Xa.shape[0]} samples are too few for {KFOLD_FOLDS}-fold CV"
-            )
-        standardizer = Standardizer.fit(Xa, labels=labs, metric=self.config.metric)
-        Z = standardizer.transform(Xa)
-        search = LSSVMGridSearch(
-            gammas=grids["gammas"], cs=grids["cs"], selection=sel,
-            n_folds=KFOLD_FOLDS, random_state=KFOLD_SEED,
-        ).fit(Z, np.asarray(labs, dtype=np.str_), progress)
-        model = search.model_
-        result = PriorTrainingResult(
-            priors=model.classes, gamma=search.gamma_, C=search.C_,
-            selection_accuracy=search.score_, n_samples=Xa.shape[0],
-            selection=sel,
-        )
+        standardizer, model, result = fit_priors(Xa, labs, self.config.metric, sel, grids,
+                                                 progress)
         prepared = PreparedPriors(
             result, standardizer, model, Xa, tuple(labs), kept, X is None, base_version
         )
@@ -321,34 +286,15 @@ class TransferLearner:
         res = prepared.result
         kept = ("the previous priors are kept" if self._bank is not None
                 else "no priors were installed")
-        what = f"gamma={res.gamma:.4g}, C={res.C:.4g}"
-        m = prepared.model
-        parts = [m.alpha, m.bias] + [a for a in (m.loo_auc, m.loo_auc_z) if a is not None]
-        if not all(np.isfinite(a).all() for a in parts):
-            raise UnusableModelError(
-                f"training with {what} gave non-finite model coefficients (a numerically "
-                f"singular system): choose other gammas/cs; {kept}"
-            )
-        classes, y_idx = np.unique(np.asarray(prepared.labels, dtype=np.str_),
-                                   return_inverse=True)
-        k = int(classes.shape[0])
-        chance = chance_accuracy(y_idx.astype(np.int64), k)
-        if require_skill and not res.selection_accuracy > chance + CHANCE_MARGIN:
-            basis = "1/K" if chance <= 1.0 / k + 1e-12 else "the largest class's share"
-            raise UnusableModelError(
-                f"priors reach {res.selection} accuracy {res.selection_accuracy:.2f} (best "
-                f"{what}), no better than chance ({chance:.2f}, {basis}) for {k} classes: check "
-                f"the labels and the features (constant or mislabelled?) and the gammas/cs "
-                f"grids; {kept}"
-            )
+        check_skill(prepared.model, res, prepared.labels, require_skill, kept)
         candidate = TransferLearner(self.config)
         candidate._install(prepared)
         try:
             codec.round_trip(candidate.snapshot())
         except LearnerError as exc:
             raise UnusableModelError(
-                f"the trained priors ({what}) would not load back from a saved model "
-                f"({exc}); {kept}"
+                f"the trained priors (gamma={res.gamma:.4g}, C={res.C:.4g}) would not load "
+                f"back from a saved model ({exc}); {kept}"
             ) from None
 
     def commit_priors(self, prepared: PreparedPriors) -> PriorTrainingResult:
