@@ -17,7 +17,7 @@ import sys
 import time
 from typing import Any
 
-from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, graph, parts, reliable_qos
+from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, measure, reliable_qos
 from experiments.records import Record, num, pct, verdict
 
 TIME_SCALE = 4.0
@@ -31,22 +31,22 @@ CONFIGS: tuple[tuple[str, str, dict[str, object], dict[str, object]], ...] = (
     ("clock_every_frame", "/clock on every frame (400 Hz, as before the bound), feature node "
      "and learner on use_sim_time", {"clock_rate_hz": 400.0}, {"use_sim_time": True}),
 )
+BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
 
 
 def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object],
                  explore: bool) -> dict[str, Any]:
-    procs = {
-        "feature_node": g.node_proc("texture_features", "texture_features_node",
-                                    dict(node_params)),
-        "learner": g.node_proc("transfer_learner", "transfer_learner_node", dict(node_params)),
-    }
+    """Feature node and learner, then (once they subscribe) the simulator."""
+    procs = {"feature_node": g.node_proc("texture_features", "texture_features_node",
+                                         dict(node_params)),
+             "learner": g.node_proc("transfer_learner", "transfer_learner_node",
+                                    dict(node_params))}
     g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 1
                         and g.node.count_subscribers(DESCRIPTOR_TOPIC) >= 1, 60.0, "the nodes")
-    params = {**SIM, **sim_extra}
-    if explore:
-        params |= {"explore_objects": ["rough ball", "spray", "soap", "apple"],
-                   "trials_per_object": 1000}
-    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node", params)
+    explores = {"explore_objects": ["rough ball", "spray", "soap", "apple"],
+                "trials_per_object": 1000} if explore else {}
+    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node",
+                                     {**SIM, **sim_extra, **explores})
     return procs
 
 
@@ -64,47 +64,33 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
         def on_clock(msg: Any, kept: list[int] = clocks) -> None:
             kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
-        subs = [g.node.create_subscription(TextureDescriptor, DESCRIPTOR_TOPIC, got.append,
-                                           reliable_qos(1000)),
-                g.node.create_subscription(Clock, "/clock", on_clock, 10)]
-        procs = _start_graph(g, sim_extra, node_params, explore=True)
-        try:
+        with g.session():
+            g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC, got.append, reliable_qos(1000))
+            g.subscribe(Clock, "/clock", on_clock, 10)
+            procs = _start_graph(g, sim_extra, node_params, explore=True)
             g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
             g.client.spin_for(2.0, 0.005)
             n0, k0 = len(got), len(clocks)
-            cpu = g.cpu_window({k: p.pid for k, p in procs.items()},
-                               lambda: g.client.spin_for(window_s, 0.005))
-            wall = cpu.pop("window_s")
-            sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
-            rows.append({
-                "config": key, "label": label, "window_s": wall, "cpu_share": cpu,
-                "total_cpu_share": sum(cpu.values()),
-                "clock_hz_received": (len(clocks) - k0) / wall,
-                "sim_seconds_per_wall_second": sim_s / wall, "descriptors": len(got) - n0,
-                "descriptors_with_lost_frames": sum(d.missing_fraction > 0 for d in got[n0:])})
-        finally:
-            for s in subs:
-                g.node.destroy_subscription(s)
-            g.stop(*procs.values())
+            cpu = g.cpu_window(procs, lambda: g.client.spin_for(window_s, 0.005))
+        wall = cpu.pop("window_s")
+        sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
+        rows.append({"config": key, "label": label, "window_s": wall, "cpu": cpu,
+                     "total": sum(cpu.values()), "clock_hz": (len(clocks) - k0) / wall,
+                     "sim_per_wall": sim_s / wall, "descriptors": len(got) - n0,
+                     "lost_frames": sum(d.missing_fraction > 0 for d in got[n0:])})
     by = {r["config"]: r for r in rows}
-    records = [Record(
+    return {"window_s": rows[0]["window_s"], "goal_cpu_share": GOAL_CPU_SHARE, "records": [Record(
         f"Graph CPU at time_scale {num(TIME_SCALE)}, {by[k]['label']}",
-        f"< {pct(GOAL_CPU_SHARE)} of one core", pct(by[k]["total_cpu_share"]),
-        f"/clock every frame: {pct(rows[-1]['total_cpu_share'])}",
-        f"{num(by[k]['total_cpu_share'] / by['shipped']['total_cpu_share'])}× as shipped",
-        by[k]["total_cpu_share"] < GOAL_CPU_SHARE).row() for k in ("sim_time", "shipped")]
-    return {"rows": rows, "window_s": rows[0]["window_s"], "goal_cpu_share": GOAL_CPU_SHARE,
-            "records": records, "table": [{
-        "configuration": r["label"], **{k: pct(r["cpu_share"][n]) for k, n in (
-            ("simulator", "simulator"), ("feature node", "feature_node"),
-            ("learner", "learner"))},
-        "total": f"**{pct(r['total_cpu_share'])}**", "/clock Hz received": r["clock_hz_received"],
-        "sim s per wall s": r["sim_seconds_per_wall_second"],
-        "descriptors (with lost frames)":
-        f"{r['descriptors']} ({r['descriptors_with_lost_frames']})"} for r in rows]}
-
-
-BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
+        f"< {pct(GOAL_CPU_SHARE)} of one core", pct(by[k]["total"]),
+        f"/clock every frame: {pct(rows[-1]['total'])}",
+        f"{num(by[k]['total'] / by['shipped']['total'])}× as shipped",
+        by[k]["total"] < GOAL_CPU_SHARE).row() for k in ("sim_time", "shipped")],
+        "table": [{"configuration": r["label"], "simulator": pct(r["cpu"]["simulator"]),
+                   "feature node": pct(r["cpu"]["feature_node"]),
+                   "learner": pct(r["cpu"]["learner"]), "total": f"**{pct(r['total'])}**",
+                   "/clock Hz received": r["clock_hz"], "sim s per wall s": r["sim_per_wall"],
+                   "descriptors (with lost frames)": f"{r['descriptors']} ({r['lost_frames']})"}
+                  for r in rows]}
 
 
 def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, Any]:
@@ -117,24 +103,38 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
 
     objects = prior_objects()
     got: dict[int, Any] = {}
-    sub = g.node.create_subscription(TextureDescriptor, DESCRIPTOR_TOPIC,
-                                     lambda m: got.__setitem__(int(m.trial_id), m),
-                                     reliable_qos(1000))
-    procs = _start_graph(g, {}, {}, explore=False)
-    procs["bag_recorder"] = g.node_proc("tactile_bags", "bag_recorder", {
-        "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
-    trial_wall_s = (1.0 + 0.3 + 0.6) / TIME_SCALE
-    budget_s = n_explorations * trial_wall_s + 60.0
+    budget_s = n_explorations * (1.0 + 0.3 + 0.6) / TIME_SCALE + 60.0
     ids: list[int] = []
-    try:
+    counts = {"lost": 0, "refused": 0}
+
+    def explore_all() -> None:
+        deadline = time.monotonic() + budget_s
+        while len(ids) + counts["refused"] < n_explorations and time.monotonic() < deadline:
+            if sum(i not in got for i in ids) >= in_flight:
+                g.client.executor.spin_once(timeout_sec=0.02)
+                continue
+            res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
+            counts["lost"] += lost
+            if res.success:
+                ids.extend(res.trial_ids)
+            else:
+                counts["refused"] += 1
+        g.client.spin_until(lambda: all(i in got for i in ids),
+                            max(1.0, deadline - time.monotonic()), "the descriptors", fail=False)
+
+    with g.session():
+        g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC,
+                    lambda m: got.__setitem__(int(m.trial_id), m), reliable_qos(1000))
+        procs = _start_graph(g, {}, {}, explore=False)
+        procs["bag_recorder"] = g.node_proc("tactile_bags", "bag_recorder", {
+            "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
         g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2
-                     and g.node.count_subscribers("/exploration/trial") >= 2, 60.0,
-                     "the feature node and the recorder")
+                            and g.node.count_subscribers("/exploration/trial") >= 2, 60.0,
+                            "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             res, _ = g.explore("spray", 1, False)
             try:
-                first = int(res.trial_ids[0])
-                g.client.spin_until(lambda first=first: first in got, 15.0,
+                g.client.spin_until(lambda first=int(res.trial_ids[0]): first in got, 15.0,
                                     "a warm-up descriptor")
                 break
             except TimeoutError:
@@ -142,38 +142,16 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         got.clear()
         procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")
-        counts = {"lost": 0, "refused": 0}
-
-        def explore_all() -> None:
-            deadline = time.monotonic() + budget_s
-            while len(ids) + counts["refused"] < n_explorations and time.monotonic() < deadline:
-                if sum(i not in got for i in ids) >= in_flight:
-                    g.client.executor.spin_once(timeout_sec=0.02)
-                    continue
-                res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
-                counts["lost"] += lost
-                if res.success:
-                    ids.extend(res.trial_ids)
-                else:
-                    counts["refused"] += 1
-            g.client.spin_until(lambda: all(i in got for i in ids),
-                                max(1.0, deadline - time.monotonic()), "the descriptors",
-                                fail=False)
-
-        cpu = g.cpu_window({k: p.pid for k, p in procs.items()}, explore_all)
+        cpu = g.cpu_window(procs, explore_all)
         status = g.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
-    finally:
-        g.node.destroy_subscription(sub)
-        g.stop(*procs.values())
     received = [i for i in ids if i in got]
     return {
-        "explorations_requested": n_explorations, "explorations_queued": len(ids),
-        "descriptors_received": len(received), "lost_trials": n_explorations - len(received),
+        "explorations_requested": n_explorations, "descriptors_received": len(received),
+        "lost_trials": n_explorations - len(received),
         "descriptors_with_lost_frames": sum(got[i].missing_fraction > 0 for i in received),
         "replies_lost_and_retried": counts["lost"], "refused": counts["refused"],
         "learner_prior_samples": int(status.n_prior_samples), "wall_s": cpu.pop("window_s"),
-        "cpu_share": cpu, "cpu": ", ".join(f"{k.replace('_', ' ')} {pct(v)}"
-                                           for k, v in cpu.items()),
+        "cpu": ", ".join(f"{k.replace('_', ' ')} {pct(v)}" for k, v in cpu.items()),
         "verdict": verdict(len(received) == n_explorations),
         "records": [Record("Trials lost on a busy machine (recorder + a core spinning)", "0",
                            f"{n_explorations - len(received)} of {n_explorations}",
@@ -181,11 +159,8 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
                            len(received) == n_explorations).row()]}
 
 
-def run(domain: int, quick: bool = False) -> dict[str, Any]:
+def run(quick: bool = False) -> dict[str, Any]:
     """Both measurements on one private domain."""
-    out: dict[str, Any] = {"domain_id": domain, "time_scale": TIME_SCALE}
-    with graph(domain) as g:
-        parts(out, g, {"sim_time": lambda g: sim_time_cpu(g, 5.0 if quick else 20.0),
-                       "busy": lambda g: busy_graph(g, 20 if quick else 100)})
-    out["records"] = [r for k in ("sim_time", "busy") for r in out[k].pop("records", [])]
-    return out
+    return {"time_scale": TIME_SCALE, **measure({
+        "sim_time": lambda g: sim_time_cpu(g, 5.0 if quick else 20.0),
+        "busy": lambda g: busy_graph(g, 20 if quick else 100)})}

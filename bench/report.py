@@ -11,12 +11,11 @@ accuracy), a list of flat rows as a table. A field the results do not hold print
 
 from __future__ import annotations
 
-import json
 from string import Template
 from typing import Any
 
 from bench.common import ROOT
-from experiments.records import num, pct, summary_lines, summary_table, table
+from experiments.records import num, pct, summary_table, table
 
 TEMPLATE = ROOT / "bench" / "performance_template.md"
 PERCENT_KEYS = ("share", "fraction", "accuracy")
@@ -68,21 +67,3 @@ def render(results: dict[str, Any], sections: tuple[str, ...]) -> str:
                      runs=runs(results, sections))
     _flatten("", {k: v for k, v in results.items() if k not in fields}, fields)
     return Template(TEMPLATE.read_text()).substitute(fields)
-
-
-def summary_text(results: dict[str, Any], sections: tuple[str, ...]) -> str:
-    """The summary as plain lines for the terminal."""
-    return summary_lines(records(results, sections))
-
-
-def main() -> int:
-    """Re-render docs/performance.md from results/bench.json (after editing the template)."""
-    from bench.run_all import REPORT, RESULTS, SECTIONS
-
-    REPORT.write_text(render(json.loads(RESULTS.read_text()), SECTIONS))
-    print(f"wrote {REPORT.relative_to(ROOT)}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,14 +1,16 @@
-"""ROS 2 benchmarks' plumbing: node processes on a private domain and one client node.
+"""ROS 2 benchmarks' plumbing: node processes on a private domain, one client node, floors.
 
-Every node runs as its own process (the installed executables, as `ros2 run` would start
-them) on a private ROS_DOMAIN_ID in 90-99 with discovery limited to this machine; the
-bench process hosts one `tactile_common.client.SyncClient`. CPU shares come from
-/proc/<pid>/stat over a wall-clock window, memory from /proc/<pid>/status. Every wait is
-bounded, so a node that does not come up costs seconds, not the run.
+Every node runs as its own process (the installed executables, as `ros2 run` starts them)
+on a private ROS_DOMAIN_ID in 90-99, discovery limited to this machine; the bench process
+hosts one `tactile_common.client.SyncClient`; CPU and memory come from /proc. Every wait
+is bounded. The floors are trivial nodes (``python -m bench.ros_bench MODE``): ``trigger``
+a Trigger service on the learner's executor type (round trip and memory floor), ``sink``
+a do-nothing sensor-QoS subscriber, ``pub`` a full-size BiotacAll at 100 Hz.
 """
 
 from __future__ import annotations
 
+import array
 import contextlib
 import os
 import signal
@@ -24,14 +26,16 @@ from typing import TYPE_CHECKING, Any
 
 from tactile_bringup.bringup import executable
 from tactile_common.client import SyncClient
+from tactile_common.qos import SENSOR_STREAM_QOS
 
 from bench import BLAS_THREADS_FROM_USER
-from bench.common import ROOT, cpu_seconds
+from bench.common import ROOT, cpu_seconds, timed_each
 
 if TYPE_CHECKING:
     from bench.learning import Prepared
 
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
+TRIGGER_SERVICE = "/bench/trigger"
 
 
 def _param(name: str, value: object) -> list[str]:
@@ -42,6 +46,19 @@ def _param(name: str, value: object) -> list[str]:
     return ["-p", f"{name}:={text}"]
 
 
+def stamp_ns(msg: Any) -> int:
+    """A message's header stamp in nanoseconds."""
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def reliable_qos(depth: int) -> Any:
+    """A RELIABLE keep-last profile (events, descriptors, the probe of the sensor stream)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    make: Any = QoSProfile
+    return make(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
 @dataclass
 class Graph:
     """Node processes on one private domain, plus the in-process client node."""
@@ -49,6 +66,7 @@ class Graph:
     domain: int
     workdir: Path
     procs: list[subprocess.Popen[bytes]] = field(default_factory=list)
+    subs: list[Any] = field(default_factory=list)
     context: Any = None
     client: Any = None
 
@@ -56,23 +74,21 @@ class Graph:
     def node(self) -> Any:
         return self.client.node
 
-    def env(self, overrides: dict[str, str] | None = None) -> dict[str, str]:
+    def env(self) -> dict[str, str]:
         """Environment of node processes: private domain, localhost, the user's BLAS setting."""
-        env = dict(os.environ)
-        env.update(ROS_DOMAIN_ID=str(self.domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   ROS_LOG_DIR=str(self.workdir / "ros_log"), PYTHONUNBUFFERED="1")
+        env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain), PYTHONUNBUFFERED="1",
+                   ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_LOG_DIR=str(self.workdir / "ros_log"))
         env.pop("OPENBLAS_NUM_THREADS", None)
-        if BLAS_THREADS_FROM_USER is not None:
-            env["OPENBLAS_NUM_THREADS"] = BLAS_THREADS_FROM_USER
-        return env | (overrides or {})
+        return env | ({} if BLAS_THREADS_FROM_USER is None
+                      else {"OPENBLAS_NUM_THREADS": BLAS_THREADS_FROM_USER})
 
     def start(self, argv: list[str], label: str) -> subprocess.Popen[bytes]:
         """Start a process; its output goes to a log file in the work directory."""
         log = open(self.workdir / f"{label}-{len(self.procs)}.log", "wb")  # noqa: SIM115
-        proc = subprocess.Popen(argv, env=self.env(), stdout=log, stderr=subprocess.STDOUT,
-                                cwd=ROOT)
-        self.procs.append(proc)
-        return proc
+        self.procs.append(subprocess.Popen(argv, env=self.env(), stdout=log, cwd=ROOT,
+                                           stderr=subprocess.STDOUT))
+        return self.procs[-1]
 
     def node_proc(self, package: str, exe: str, params: dict[str, object],
                   *extra: str) -> subprocess.Popen[bytes]:
@@ -81,8 +97,24 @@ class Graph:
         return self.start([executable(package, exe), "--ros-args", *args, *extra], exe)
 
     def helper(self, *args: str) -> subprocess.Popen[bytes]:
-        """Start one of bench.ros_helpers' trivial nodes."""
-        return self.start([sys.executable, "-m", "bench.ros_helpers", *args], "helper-" + args[0])
+        """Start one of the trivial floor nodes of this module."""
+        return self.start([sys.executable, "-m", "bench.ros_bench", *args], "helper-" + args[0])
+
+    def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], object],
+                  qos: Any = SENSOR_STREAM_QOS, **kwargs: Any) -> None:
+        """A subscription of the client node, destroyed when the enclosing `session` ends."""
+        self.subs.append(self.node.create_subscription(msg_type, topic, callback, qos, **kwargs))
+
+    @contextlib.contextmanager
+    def session(self) -> Iterator[None]:
+        """On exit, destroy the subscriptions and stop the processes made inside it."""
+        n_procs, n_subs = len(self.procs), len(self.subs)
+        try:
+            yield
+        finally:
+            while len(self.subs) > n_subs:
+                self.node.destroy_subscription(self.subs.pop())
+            self.stop(*self.procs[n_procs:])
 
     @staticmethod
     def stop(*procs: subprocess.Popen[bytes] | None) -> None:
@@ -119,9 +151,12 @@ class Graph:
         return client
 
     def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
-        """One service call, waiting for the service first; raises on timeout."""
-        return self.client.call_service(self._client(srv_type, name, timeout_s),
-                                        srv_type.Request(**fields), timeout_s)[0]
+        """One service call, waiting for the service first; raises on timeout or failure."""
+        res = self.client.call_service(self._client(srv_type, name, timeout_s),
+                                       srv_type.Request(**fields), timeout_s)[0]
+        if not getattr(res, "success", True):
+            raise RuntimeError(f"{name} failed: {res.message}")
+        return res
 
     def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
                 timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
@@ -135,43 +170,22 @@ class Graph:
             self._client(Explore, "/biotac_sim/explore"), request, timeout_s, attempts)
 
     def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
-        """Round-trip seconds of each request, sent one after the other."""
+        """Round-trip ms of each request, sent one after the other; raises on a failure."""
         client = self._client(srv_type, name)
-        out = []
-        for req in requests:
-            t0 = time.perf_counter()
+
+        def one(req: Any) -> None:
             response, _ = self.client.call_service(client, req, 10.0)
-            out.append(time.perf_counter() - t0)
             if not getattr(response, "success", True):
                 raise RuntimeError(f"{name} failed: {getattr(response, 'message', '')}")
-        return out
+        return [1e3 * t for t in timed_each(one, requests)]
 
-    def cpu_window(self, pids: dict[str, int], run: Callable[[], None]) -> dict[str, float]:
+    def cpu_window(self, procs: dict[str, Any], run: Callable[[], None]) -> dict[str, float]:
         """CPU share of each process (of one core) while ``run`` spins; "window_s" the wall."""
-        c0, t0 = {k: cpu_seconds(p) for k, p in pids.items()}, time.monotonic()
+        c0, t0 = {k: cpu_seconds(p.pid) for k, p in procs.items()}, time.monotonic()
         run()
         wall = time.monotonic() - t0
-        return {"window_s": wall, **{k: (cpu_seconds(p) - c0[k]) / wall for k, p in pids.items()}}
-
-
-@contextlib.contextmanager
-def graph(domain: int) -> Iterator[Graph]:
-    """A Graph on ``domain`` with its client open; every process is stopped on exit."""
-    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
-        g = Graph(domain, Path(tmp))
-        try:
-            g.open_client()
-            yield g
-        finally:
-            g.close()
-
-
-def reliable_qos(depth: int) -> Any:
-    """A RELIABLE keep-last profile (events, descriptors, the probe of the sensor stream)."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    make: Any = QoSProfile
-    return make(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        return {"window_s": wall,
+                **{k: (cpu_seconds(p.pid) - c0[k]) / wall for k, p in procs.items()}}
 
 
 def pick_domain() -> int:
@@ -179,34 +193,86 @@ def pick_domain() -> int:
     return 90 + os.getpid() % 10
 
 
-def parts(out: dict[str, Any], g: Graph, jobs: dict[str, Callable[[Graph], dict[str, Any]]]
-          ) -> None:
-    """Run each measurement; one that fails is recorded with its error, the rest still run."""
-    for name, fn in jobs.items():
-        t = time.monotonic()
+def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, Any]:
+    """Run each part on one graph; one that fails is recorded with its error, the rest still
+    run; the parts' records are collected in order."""
+    out: dict[str, Any] = {"domain_id": pick_domain()}
+    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
+        g = Graph(out["domain_id"], Path(tmp))
         try:
-            out[name] = fn(g)
-        except (RuntimeError, TimeoutError, OSError) as exc:
-            out[name] = {"error": f"{type(exc).__name__}: {exc}"}
-        out[name]["seconds"] = time.monotonic() - t
+            g.open_client()
+            for name, fn in parts.items():
+                t = time.monotonic()
+                try:
+                    out[name] = fn(g)
+                except (RuntimeError, TimeoutError, OSError) as exc:
+                    out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+                out[name]["seconds"] = time.monotonic() - t
+        finally:
+            g.close()
+    out["records"] = [r for name in parts for r in out[name].pop("records", [])]
+    return out
 
 
 def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
     """The ROS section: the learner's round trips, the stream, the feature node."""
     from bench import ros_learner, ros_stream
 
-    out: dict[str, Any] = {"domain_id": pick_domain()}
+    state: dict[str, float | None] = {}
 
-    def trigger_ms() -> float | None:
-        return out["learner"].get("trigger_floor_ms", {}).get("median")  # type: ignore[no-any-return]
+    def learner(g: Graph) -> dict[str, Any]:
+        out = ros_learner.round_trips(g, p, 100 if quick else 500, big)
+        state["trigger_ms"] = out["trigger_floor_ms"]["median"]
+        return out
 
-    with graph(out["domain_id"]) as g:
-        parts(out, g, {
-            "learner": lambda g: ros_learner.round_trips(g, p, 100 if quick else 500, big),
-            "stream": lambda g: ros_stream.simulator_stream(g, 4.0 if quick else 10.0),
-            "time_scale": lambda g: ros_stream.time_scale_sweep(g, 3.0 if quick else 4.0),
-            "descriptors": lambda g: ros_stream.descriptor_latency(
-                g, 30.0 if quick else 45.0, 6 if quick else 15, trigger_ms())})
-    out["records"] = [r for part in ("learner", "stream", "time_scale", "descriptors")
-                      for r in out[part].pop("records", [])]
-    return out
+    return measure({
+        "learner": learner,
+        "stream": lambda g: ros_stream.simulator_stream(g, 4.0 if quick else 10.0),
+        "time_scale": lambda g: ros_stream.time_scale_sweep(g, 3.0 if quick else 4.0),
+        "descriptors": lambda g: ros_stream.descriptor_latency(
+            g, 30.0 if quick else 45.0, 6 if quick else 15, state.get("trigger_ms"))})
+
+
+def _floor_node(mode: str) -> Any:
+    """One of the trivial floor nodes (see the module's docstring)."""
+    import rclpy
+    from std_srvs.srv import Trigger
+
+    from tactile_interfaces.msg import BiotacAll
+
+    node = rclpy.create_node(f"bench_{mode}")
+    if mode == "trigger":
+        def serve(_req: Any, res: Any) -> Any:
+            res.success, res.message = True, "ok"
+            return res
+        node.create_service(Trigger, TRIGGER_SERVICE, serve)
+    elif mode == "sink":
+        node.create_subscription(BiotacAll, "/rh/tactile", lambda _msg: None, SENSOR_STREAM_QOS)
+    else:
+        pub = node.create_publisher(BiotacAll, "/bench/tactile", SENSOR_STREAM_QOS)
+        t0, epoch, sent = time.monotonic(), time.time_ns(), [0]
+
+        def tick() -> None:  # catches up after a late wake-up, as the simulator does
+            while sent[0] < int((time.monotonic() - t0) * 100.0):
+                msg = BiotacAll()
+                stamp = epoch + sent[0] * 10_000_000
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+                msg.header.frame_id = "rh_distal"
+                for tactile in msg.tactiles:
+                    tactile.pac = array.array("h", bytes(44))
+                    tactile.electrodes = array.array("h", bytes(38))
+                pub.publish(msg)
+                sent[0] += 1
+        node.create_timer(0.01, tick)
+    return node
+
+
+if __name__ == "__main__":
+    from rclpy.executors import MultiThreadedExecutor
+    from tactile_common.node import run_node
+
+    MODE = sys.argv[1]
+    if MODE not in ("trigger", "sink", "pub"):
+        raise SystemExit("usage: python -m bench.ros_bench {trigger,sink,pub}")
+    run_node(lambda: _floor_node(MODE), "bench helper: ", executor=(
+        lambda: MultiThreadedExecutor(num_threads=4)) if MODE == "trigger" else None)

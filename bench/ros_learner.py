@@ -10,34 +10,23 @@ through load_models and is measured again.
 
 from __future__ import annotations
 
-import shutil
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from texture_features.table import DescriptorTable
+from transfer_learner.codec import decode, encode
+from transfer_learner.learner import TransferLearner
+from transfer_learner.store import save_state
 
-from bench.common import quantiles, ratio, rss_mb
+from bench.common import quantiles, ratio, rss_mb, timed_each
 from bench.learning import Prepared
-from bench.ros_bench import Graph
+from bench.ros_bench import TRIGGER_SERVICE, Graph
 from experiments.records import Record, num
 
 
-def _table_file(p: Prepared, directory: Path) -> str:
-    from texture_features.table import DescriptorTable
-
-    X = p.data.prior.X_train
-    n = X.shape[0]
-    table = DescriptorTable(
-        values=X, names=p.data.names, blocks=p.data.names,
-        labels=tuple(str(v) for v in p.data.prior.y_train), trial_ids=np.arange(n),
-        fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
-    return str(table.save(directory / "priors.npz"))
-
-
-def _trained(p: Prepared) -> Any:
-    from transfer_learner.learner import TransferLearner
-
+def _trained(p: Prepared) -> TransferLearner:
     learner = TransferLearner()
     learner.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
                          names=p.data.names)
@@ -51,9 +40,6 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
     group, so its support, kernel and C are the group's; its prior arrays are replaced
     by the group's and the state goes through the store's decoder (validated).
     """
-    from transfer_learner.codec import decode, encode
-    from transfer_learner.store import save_state
-
     arrays, meta = encode(_trained(p).snapshot())
     if not (np.allclose(arrays["priors.support"], model.support)
             and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
@@ -66,18 +52,19 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
     t0 = time.perf_counter()
     save_state(decode(arrays, meta), directory)
     return {"priors": model.n_classes, "save_s": time.perf_counter() - t0,
-            "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20}
+            "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20,
+            "bank_arrays_mb": sum(a.nbytes for a in (model.alpha, model.support, model.bias))
+            / 2**20}
 
 
 def _task_stream(g: Graph, p: Prepared) -> list[float]:
     """A new hybrid task, then the task stream through add_sample: ms per call."""
     from tactile_interfaces.srv import AddSample, ResetTask
 
-    X, labels = p.data.new.X_train, [str(v) for v in p.data.new.y_train]
     g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
-    return [1e3 * t for t in g.timed_calls(AddSample, "/transfer_learner/add_sample", [
-        AddSample.Request(values=X[i].tolist(), names=list(p.data.names), label=labels[i])
-        for i in p.stream])]
+    return g.timed_calls(AddSample, "/transfer_learner/add_sample", [AddSample.Request(
+        values=p.data.new.X_train[i].tolist(), names=list(p.data.names), label=p.labels[i])
+        for i in p.stream])
 
 
 def _library_classify_ms(p: Prepared) -> dict[str, float]:
@@ -85,82 +72,68 @@ def _library_classify_ms(p: Prepared) -> dict[str, float]:
     learner = _trained(p)
     learner.reset_task("hybrid")
     for i in p.stream:
-        learner.add_sample(p.data.new.X_train[i], str(p.data.new.y_train[i]), p.data.names)
-    X, times = p.data.new.X_test, []
-    for i in range(200):
-        t0 = time.perf_counter()
-        learner.classify(X[i % X.shape[0]], p.data.names)
-        times.append(1e3 * (time.perf_counter() - t0))
-    return quantiles(times)
+        learner.add_sample(p.data.new.X_train[i], p.labels[i], p.data.names)
+    X = p.data.new.X_test
+    return quantiles(timed_each(lambda i: learner.classify(X[i % X.shape[0]], p.data.names),
+                                range(200)), 1e3)
 
 
 def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
     """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many priors."""
     from std_srvs.srv import Trigger
 
-    from bench.ros_helpers import TRIGGER_SERVICE
     from tactile_interfaces.srv import Classify, LoadModels, TrainPriors
 
-    learner = g.node_proc("transfer_learner", "transfer_learner_node", {})
-    trigger = g.helper("trigger")
     X = p.data.new.X_test
     creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.data.names))
             for i in range(calls)]
     treq = [Trigger.Request() for _ in range(calls)]
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
                            g.env().get("OPENBLAS_NUM_THREADS", "unset")}
-    try:
-        res = g.call(TrainPriors, "/transfer_learner/train_priors",
-                     descriptor_file=_table_file(p, g.workdir))
-        if not res.success:
-            raise RuntimeError(f"train_priors failed: {res.message}")
-        out["add_sample_ms"] = quantiles(_task_stream(g, p))
+    with g.session():
+        learner = g.node_proc("transfer_learner", "transfer_learner_node", {})
+        trigger = g.helper("trigger")
+        table = DescriptorTable(
+            values=p.data.prior.X_train, names=p.data.names, blocks=p.data.names,
+            labels=tuple(str(v) for v in p.data.prior.y_train),
+            trial_ids=np.arange(len(p.data.prior.y_train)),
+            fingers=("ff,mf",) * len(p.data.prior.y_train),
+            missing_fraction=np.zeros(len(p.data.prior.y_train)),
+            sources=("bench",) * len(p.data.prior.y_train))
+        g.call(TrainPriors, "/transfer_learner/train_priors",
+               descriptor_file=str(table.save(g.workdir / "priors.npz")))
+        add_ms = quantiles(_task_stream(g, p))
         g.timed_calls(Classify, "/transfer_learner/classify", creq[:20])  # warm-up
         g.timed_calls(Trigger, TRIGGER_SERVICE, treq[:20])
         cls_t: list[float] = []
         trg_t: list[float] = []
         for start in range(0, calls, 25):
-            cls_t += g.timed_calls(Classify, "/transfer_learner/classify",
-                                   creq[start : start + 25])
+            cls_t += g.timed_calls(Classify, "/transfer_learner/classify", creq[start : start + 25])
             trg_t += g.timed_calls(Trigger, TRIGGER_SERVICE, treq[start : start + 25])
-        out["classify_ms"] = quantiles([1e3 * v for v in cls_t])
-        out["trigger_floor_ms"] = quantiles([1e3 * v for v in trg_t])
-        out["library_classify_ms"] = _library_classify_ms(p)
+        c = out["classify_ms"] = quantiles(cls_t)
+        t = out["trigger_floor_ms"] = quantiles(trg_t)
         out["rss_mb"] = {"learner_10_priors": rss_mb(learner.pid),
                          "floor_trigger_node": rss_mb(trigger.pid)}
         if big is not None:
             directory = g.workdir / "big-model"
             mp = out["many_priors"] = save_big_learner(p, big, directory)
             t0 = time.perf_counter()
-            res = g.call(LoadModels, "/transfer_learner/load_models", timeout_s=120.0,
-                         directory=str(directory))
+            g.call(LoadModels, "/transfer_learner/load_models", timeout_s=120.0,
+                   directory=str(directory))
             mp["load_models_s"] = time.perf_counter() - t0
-            if not res.success:
-                raise RuntimeError(f"load_models failed: {res.message}")
             adds = _task_stream(g, p)
             mp["add_sample_ms"] = quantiles(adds)
             mp["first_repeat_add_sample_ms"] = adds[len(p.classes)]
-            mp["classify_ms"] = quantiles([1e3 * v for v in g.timed_calls(
-                Classify, "/transfer_learner/classify", creq[:100])])
+            mp["classify_ms"] = quantiles(g.timed_calls(Classify, "/transfer_learner/classify",
+                                                        creq[:100]))
             mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
-            mp["bank_arrays_mb"] = sum(a.nbytes for a in (big.alpha, big.support, big.bias)
-                                       ) / 2**20
-            shutil.rmtree(directory, ignore_errors=True)
-    finally:
-        g.stop(learner, trigger)
-    return _records(out)
-
-
-def _records(out: dict[str, Any]) -> dict[str, Any]:
-    c, t = out["classify_ms"], out["trigger_floor_ms"]
     out["classify_over_floor_p50"] = ratio(c["median"], t["median"])
     out["classify_over_floor_p99"] = ratio(c["p99"], t["p99"])
     out["table"] = [{"call": label, "p50": q["median"], "p90": q["p90"], "p99": q["p99"]}
                     for label, q in (("classify", c), ("Trigger (floor, same executor type)", t),
-                                     ("add_sample (the 120-sample task stream)",
-                                      out["add_sample_ms"]),
+                                     ("add_sample (the 120-sample task stream)", add_ms),
                                      ("TransferLearner.classify in-process (no ROS)",
-                                      out["library_classify_ms"]))]
+                                      _library_classify_ms(p)))]
     mine, bare = out["rss_mb"]["learner_10_priors"], out["rss_mb"]["floor_trigger_node"]
     out["records"] = [
         Record("classify service round trip", "–",
@@ -170,8 +143,8 @@ def _records(out: dict[str, Any]) -> dict[str, Any]:
                f"{num(out['classify_over_floor_p99'])}× (p99)").row(),
         Record("Learner node memory, 10 priors", "–", f"{num(mine)} MB",
                f"bare rclpy node (Trigger) {num(bare)} MB", f"{num(mine / bare)}×").row()]
-    mp = out.get("many_priors")
-    if mp:
+    if big is not None:
+        mp = out["many_priors"]
         out["records"].append(Record(
             f"Learner node memory, {mp['priors']:,} priors (loaded via load_models)", "–",
             f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",

@@ -1,11 +1,10 @@
 """`make bench`: run every benchmark, write results/bench.json and docs/performance.md.
 
-Usage: ``python -m bench.run_all [--quick] [--only SECTION ...] [--reuse-data]``.
-``--quick`` cuts repetitions (to check the harness, not for numbers); ``--only`` runs
-some sections and keeps the others from the previous results/bench.json (each section
-records the run it comes from, so the document can be regenerated from partial runs);
-``--reuse-data`` keeps the simulated descriptors in results/ between runs. A section
-that fails is recorded with its error and the rest still run; the exit status is 1 then.
+Usage: ``python -m bench.run_all [--quick] [--only SECTION ...]``. ``--quick`` cuts
+repetitions (to check the harness, not for numbers); ``--only`` runs some sections and
+keeps the others from the previous results/bench.json (each section records the run it
+comes from, so the document can be regenerated from partial runs). A section that fails
+is recorded with its error and the rest still run; the exit status is 1 then.
 """
 
 from __future__ import annotations
@@ -19,8 +18,8 @@ from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from typing import Any
 
-from bench import data
 from bench.common import ROOT, environment, git_commit, loadavg
+from experiments.records import summary_lines
 
 RESULTS = ROOT / "results" / "bench.json"
 REPORT = ROOT / "docs" / "performance.md"
@@ -42,17 +41,16 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
-        ) -> dict[str, Any]:
+def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     """Run the chosen sections in order; each result carries its run (errors recorded)."""
-    from bench import features_core, learning, load, online, prior_scale, ros_bench, simulator_core
+    from bench import cores, data, learning, load, online, prior_scale, ros_bench
 
     results: dict[str, Any] = {}
     state: dict[str, Any] = {}
 
     def prepared() -> learning.Prepared:
         if "prepared" not in state:
-            state["prepared"] = learning.prepare(data.load(0, cache=reuse_data))
+            state["prepared"] = learning.prepare(data.load(0))
             results["data"] = learning.describe(state["prepared"].data)
         prep: learning.Prepared = state["prepared"]
         return prep
@@ -63,8 +61,8 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
         return out
 
     jobs: dict[str, Callable[[], dict[str, Any]]] = {
-        "simulator_core": lambda: simulator_core.run(2 if quick else 5, 1000 if quick else 5000),
-        "features_core": lambda: features_core.run(50 if quick else 300),
+        "simulator_core": lambda: cores.simulator(2 if quick else 5, 1000 if quick else 5000),
+        "features_core": lambda: cores.descriptor(50 if quick else 300),
         "online_update": lambda: online.online_updates(prepared(), 3 if quick else 15),
         "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
         "task_growth": lambda: online.task_growth(prepared(), (100, 300) if quick
@@ -72,8 +70,7 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
         "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
         "prior_scale": scale,
         "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
-        "load": lambda: load.run(ros_bench.pick_domain(), quick),
-    }
+        "load": lambda: load.run(quick)}
     for name in sections:
         started, load0, t0 = datetime.now(UTC), loadavg(), time.monotonic()
         print(f"bench: {name} ...", flush=True)
@@ -92,10 +89,8 @@ def run(sections: Sequence[str], quick: bool, reuse_data: bool, command: str
 
 def merge(previous: dict[str, Any], fresh: dict[str, Any], env: dict[str, Any]
           ) -> dict[str, Any]:
-    """The previous results with the sections just run replaced (each keeps its own run);
-    the whole-run keys of the earlier layout ("errors", "meta") are dropped."""
-    kept = {k: v for k, v in previous.items() if k not in ("errors", "meta")}
-    merged: dict[str, Any] = _json_safe({**kept, **fresh, "environment": env})
+    """The previous results with the sections just run replaced (each keeps its own run)."""
+    merged: dict[str, Any] = _json_safe({**previous, **fresh, "environment": env})
     return merged
 
 
@@ -106,22 +101,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repetitions (harness check)")
     parser.add_argument("--only", nargs="+", choices=SECTIONS, help="sections to run")
-    parser.add_argument("--reuse-data", action="store_true",
-                        help="keep the simulated descriptors in results/ between runs")
     args = parser.parse_args(argv)
     sections = tuple(args.only) if args.only else SECTIONS
     if "ros" in sections and "prior_scale" not in sections:
         print("bench: ros without prior_scale measures the learner at 10 priors only")
-    command = " ".join(["python -m bench.run_all",
-                        *(argv if argv is not None else sys.argv[1:])])
-    env = environment()
+    command = " ".join(["python -m bench.run_all", *(sys.argv[1:] if argv is None else argv)])
     merged = merge(json.loads(RESULTS.read_text()) if RESULTS.is_file() else {},
-                   run(sections, args.quick, args.reuse_data, command), env)
+                   run(sections, args.quick, command), environment())
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
     REPORT.write_text(report.render(merged, SECTIONS))
     print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)}")
-    print(report.summary_text(merged, SECTIONS))
+    print(summary_lines(report.records(merged, SECTIONS)))
     return 1 if any("error" in merged[s] for s in sections) else 0
 
 

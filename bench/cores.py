@@ -1,9 +1,13 @@
-"""Core descriptor time per trial per finger for an 8 s trial (800 random frames, ADC counts).
+"""The core computations on process CPU time: the simulator's trials and the descriptor.
 
-compute_descriptor with the default and all blocks, 1 and 2 sliding fingers, beside a
-textbook numpy Hjorth of PAC and the 19 electrodes (``np.var`` of the signal and its
-differences), the least any Hjorth descriptor of the window must compute. The goal is
-checked on CPU time (the computation's cost whatever else runs); wall batches are shown too.
+``simulator``: whole trials (5 BioTacs, 2.2 kHz PAC, joints) of every shipped object as
+simulated seconds per CPU second (real time is 1x), and ExplorationScheduler.tick (the
+100 Hz stream with its trials), which bounds the node's time_scale from the library side.
+``descriptor``: compute_descriptor per trial per finger on 800 random frames (8 s, ADC
+counts), default and all blocks, 1 and 2 sliding fingers, beside a textbook numpy Hjorth
+of PAC and the 19 electrodes (``np.var`` of the signal and its differences), the least any
+Hjorth descriptor of the window must compute. CPU time is the computation's cost whatever
+else runs on the machine; wall batches are shown too.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
@@ -17,11 +21,52 @@ from typing import Any
 
 import numpy as np
 import texture_features.descriptors as fd
+from biotac_driver_sim.objects import shipped_library
+from biotac_driver_sim.stream import ExplorationScheduler
+from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
 from numpy.typing import NDArray
 from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PAC_RATE_HZ
 
 from bench.common import profile
 from experiments.records import Record, num
+
+GOAL_X_REALTIME = 50.0
+
+
+def simulator(rounds: int = 5, ticks: int = 5000, seed: int = 0) -> dict[str, Any]:
+    """generate_trial over every shipped object per round (goal on the median round), and ticks."""
+    library, rng = shipped_library(), np.random.default_rng(seed)
+    generate_trial(library["rough ball"], rng)  # warm-up: caches, imports
+    per_trial, wall = [], 0.0
+    for _ in range(rounds):
+        w0, c0 = time.perf_counter(), time.process_time()
+        for name in library.names():
+            generate_trial(library[name], rng)
+        per_trial.append((time.process_time() - c0) / len(library))
+        wall += time.perf_counter() - w0
+    trial_s = DEFAULT_CONFIG.sliding_duration_s
+    x, best = trial_s / statistics.median(per_trial), trial_s / min(per_trial)
+    x_wall = trial_s * rounds * len(library) / wall
+    scheduler = ExplorationScheduler(library, seed=seed)
+    for name in library.names():
+        scheduler.request(name, 2)
+    scheduler.tick()
+    c0 = time.process_time()
+    for _ in range(ticks):
+        scheduler.tick()
+    tick_s = (time.process_time() - c0) / ticks
+    return {"records": [Record(
+        "Simulator core, 5 fingers", f"≥ {num(GOAL_X_REALTIME)}× real time",
+        f"{num(x)}× real time (CPU, median round)", "real time (1×)", f"{num(x)}×",
+        x >= GOAL_X_REALTIME).row()], "table": [
+        {"What": "generate_trial (whole trial, 5 BioTacs, joints)",
+         "Simulated": f"{num(trial_s)} s trial",
+         "Cost": f"{num(1e3 * statistics.median(per_trial))} ms CPU (median round)",
+         "× real time": f"{num(x)}× (best round {num(best)}×, wall {num(x_wall)}×)"},
+        {"What": "ExplorationScheduler.tick (100 Hz stream incl. trials)",
+         "Simulated": "10 ms of stream", "Cost": f"{num(1e6 * tick_s)} µs CPU",
+         "× real time": f"{num(0.01 / tick_s)}×"}]}
+
 
 GOAL_MS = 1.0
 
@@ -54,7 +99,7 @@ def time_per_call(fn: Callable[[], object], reps: int) -> tuple[float, float, fl
     return min(times), statistics.median(times), (time.process_time() - cpu0) / (batches * 10)
 
 
-def run(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
+def descriptor(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
     """ms per trial per finger for each configuration and finger count, with the floor."""
     rng = np.random.default_rng(seed)
     rows: list[dict[str, Any]] = []
