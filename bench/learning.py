@@ -1,8 +1,8 @@
 """Learner benchmarks: the shared data and stream, the paper's transfer step, prior training.
 
-Every contender runs on the same standardised simulated descriptors (bench.data) and
-the same sample stream, and contenders are interleaved repetition by repetition so a
-busy machine slows them alike.
+Every contender runs on the same standardised simulated descriptors (`load`) and the
+same sample stream, and contenders are interleaved repetition by repetition so a busy
+machine slows them alike.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, Greek)
@@ -24,8 +24,55 @@ from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
 from bench.common import interleaved, profile, quantiles, ratio
-from bench.data import BenchData
 from experiments.records import Record, num, pct
+
+PRIOR_OBJECTS: tuple[str, ...] = (
+    "red ball", "yellow ball", "rough ball", "orange", "apple", "colorful ball",
+    "spongy ball", "pine-apple ball", "string ball", "mirror ball")
+NEW_OBJECTS: tuple[str, ...] = (
+    "soft sponge", "memory sponge", "toothbrush", "floor brush", "rough star", "soap",
+    "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler")
+
+
+@dataclass(frozen=True)
+class TrainTest:
+    """Training and test descriptors with their labels."""
+
+    X_train: NDArray[np.float64]
+    y_train: NDArray[np.str_]
+    X_test: NDArray[np.float64]
+    y_test: NDArray[np.str_]
+
+
+@dataclass(frozen=True)
+class BenchData:
+    """Prior and new-task splits (raw descriptors, not standardised)."""
+
+    prior: TrainTest
+    new: TrainTest
+    names: tuple[str, ...]
+    seconds_to_generate: float
+
+
+def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> TrainTest:
+    from experiments.datasets import simulated_descriptors
+
+    X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
+    y = np.asarray(labels, dtype=np.str_)
+    train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
+    return TrainTest(X[train], y[train], X[~train], y[~train])
+
+
+def load(seed: int = 0) -> BenchData:
+    """Simulated descriptors of the paper's 10 prior and 12 new objects, split as in its
+    protocol (docs/method.md §7): priors 30 training and 20 test trials each, new objects 10
+    and 20; the default descriptor (dimension 30); the same seed, the same data."""
+    from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+
+    t0 = time.perf_counter()
+    return BenchData(_split(PRIOR_OBJECTS, 30, 20, seed), _split(NEW_OBJECTS, 10, 20, seed + 1),
+                     descriptor_names(DEFAULT_CONFIG), time.perf_counter() - t0)
+
 
 PAPER_TRANSFER_MS = 360.0
 GOAL_TRANSFER_MS = 5.0
@@ -36,13 +83,13 @@ class Prepared:
     """Standardised data, the 10 prior LS-SVMs and the task stream (t = 1..10)."""
 
     data: BenchData
+    bank: PriorBank
     Zp: NDArray[np.float64]
     Zp_test: NDArray[np.float64]
-    Zn: NDArray[np.float64]
-    Zn_test: NDArray[np.float64]
-    bank: PriorBank
     stream: NDArray[np.int64]
     """Row indices into Zn in arrival order: t = 1 (one per class), then t = 2, ..."""
+    Zn: NDArray[np.float64]
+    Zn_test: NDArray[np.float64]
     classes: tuple[str, ...]
     labels: list[str]
     """The new training labels as str (what the learners are given)."""
@@ -59,10 +106,10 @@ def prepare(data: BenchData, seed: int = 0) -> Prepared:
     rng = np.random.default_rng(seed)
     stream = np.concatenate([rng.permutation([ix[t] for ix in by_class])
                              for t in range(min(len(ix) for ix in by_class))])
-    return Prepared(data, Zp, std.transform(data.prior.X_test), std.transform(data.new.X_train),
-                    std.transform(data.new.X_test),
-                    PriorBank([LSSVMGridSearch().fit(Zp, data.prior.y_train).model_]),
-                    stream.astype(np.int64), classes, [str(v) for v in y])
+    return Prepared(data, PriorBank([LSSVMGridSearch().fit(Zp, data.prior.y_train).model_]),
+                    Zp, std.transform(data.prior.X_test), stream.astype(np.int64),
+                    std.transform(data.new.X_train), std.transform(data.new.X_test), classes,
+                    [str(v) for v in y])
 
 
 def describe(data: BenchData) -> dict[str, Any]:

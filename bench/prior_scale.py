@@ -18,7 +18,6 @@ K - 10 synthetic ones.
 from __future__ import annotations
 
 import time
-import tracemalloc
 from dataclasses import replace
 from typing import Any
 
@@ -95,16 +94,6 @@ def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int 
     return h, time.perf_counter() - t0
 
 
-def _peak_alloc_mb(p: Prepared, bank: PriorBank, stream: NDArray[np.int64]) -> float:
-    """Peak memory allocated during one top-50 selection (tracemalloc sees numpy's), MB."""
-    tracemalloc.start()
-    try:
-        _select(p, bank, stream, 50)
-        return tracemalloc.get_traced_memory()[1] / 2**20
-    finally:
-        tracemalloc.stop()
-
-
 def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
                 sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
     """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive, over
@@ -155,7 +144,6 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
                      "bank MB": bank_mb, "select ms (top-50)": select_ms,
                      "floor: evaluate all ms": floor_ms,
                      "over floor": f"{num(ratio(select_ms, floor_ms))}×",
-                     "peak alloc MB": _peak_alloc_mb(p, bank, streams[0]),
                      "exhaustive ms": exhaustive_ms,
                      "accuracy top-50": pct(top["default"]),
                      "accuracy exhaustive": pct(full.get("default")),

@@ -43,14 +43,14 @@ def _json_safe(value: Any) -> Any:
 
 def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     """Run the chosen sections in order; each result carries its run (errors recorded)."""
-    from bench import cores, data, learning, load, online, prior_scale, ros_bench
+    from bench import cores, learning, load, online, prior_scale, ros_bench
 
     results: dict[str, Any] = {}
     state: dict[str, Any] = {}
 
     def prepared() -> learning.Prepared:
         if "prepared" not in state:
-            state["prepared"] = learning.prepare(data.load(0))
+            state["prepared"] = learning.prepare(learning.load(0))
             results["data"] = learning.describe(state["prepared"].data)
         prep: learning.Prepared = state["prepared"]
         return prep
