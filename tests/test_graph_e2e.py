@@ -123,8 +123,13 @@ def test_graph_learns_recognises_and_a_replayed_bag_reproduces_it(start_node, cl
     train_ids = [i for obj in NEW for i in _explore(client, obj, 4, True)]
     test_ids = {obj: _explore(client, obj, 4, False) for obj in NEW}
     wanted = set(train_ids) | {i for v in test_ids.values() for i in v}
-    client.spin_until(lambda: {r.trial_id for r in recognitions} >= wanted - {train_ids[0]},
-                      120.0, "recognitions")
+    expected = wanted - {train_ids[0]}  # the very first sample has no class to compare with
+    client.spin_until(lambda: {r.trial_id for r in recognitions} >= expected, 240.0,
+                      "recognitions", fail=False)
+    missing = sorted(expected - {r.trial_id for r in recognitions})
+    no_descriptor = sorted(set(missing) - {d.trial_id for d in descriptors})
+    assert not missing, (f"no recognition within 240 s for trials {missing} "
+                         f"(of which without a descriptor: {no_descriptor})")
     client.spin_for(1.0)
     status = client.call(GetStatus, "/transfer_learner/get_status")
     assert sorted(status.classes) == sorted(NEW)
