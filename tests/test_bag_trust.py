@@ -88,12 +88,14 @@ def test_a_killed_recorder_keeps_all_but_its_last_second_in_both_storages(
         assert stamps, f"{storage}: nothing kept"
         header = sorted(_frame_stamp(m.data) for m in read_bag(bag))
         lost_s = (seen[-1] - header[-1]) / 1e9
-        window = (seen[0], seen[-1] - 15 * 10**8)  # all but the last 1.5 s of the stream
+        # From the bag's first frame (a recorder whose subscription matched the simulator
+        # later than this test's did never saw the frames before) to 1.5 s before the kill.
+        window = (max(seen[0], header[0]), seen[-1] - 15 * 10**8)
         expected = sum(1 for s in seen if window[0] <= s <= window[1])
         kept = sum(1 for s in header if window[0] <= s <= window[1])
         print(f"{storage}: kept {len(stamps)} frames; of the {expected} frames this test "
-              f"received up to 1.5 s before the kill the bag holds {kept}; the last "
-              f"{lost_s:.2f} s of the stream before the kill lost")
+              f"received from its first frame to 1.5 s before the kill the bag holds {kept}; "
+              f"the last {lost_s:.2f} s of the stream before the kill lost")
         assert lost_s < 1.5, f"{storage}: {lost_s:.2f} s before the kill lost"
         # The recorder's subscription is best effort (sensor QoS) like this test's: on a busy
         # machine each drops some frames on reception, which is not what a kill costs.
