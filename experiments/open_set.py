@@ -52,10 +52,10 @@ from experiments.progress import ProgressBar
 from experiments.protocol import Protocol, draw_split, train_priors
 from experiments.suite import (
     RunContext,
-    _real_choose,
-    _rep_streams,
-    _sim_choose,
+    real_choose,
     real_data,
+    rep_streams,
+    sim_choose,
     simulator_data,
 )
 
@@ -145,10 +145,10 @@ def auroc(known: FloatArray, unseen: FloatArray) -> float:
 def _chooser(name: str, ctx: RunContext) -> tuple[DescriptorSet, Chooser, str, dict[str, Any]]:
     if name == "real-open-set":
         data = real_data(ctx)
-        return data, _real_choose(data, 10), "real", {"materials": sorted(data.classes)}
+        return data, real_choose(data, 10), "real", {"materials": sorted(data.classes)}
     new = list(new_objects())
     data = simulator_data(ctx, (*prior_objects(), *new))
-    return (data, _sim_choose(10, tuple(new)), "simulator",
+    return (data, sim_choose(10, tuple(new)), "simulator",
             {"prior_pool": list(prior_objects()), "new_objects": new})
 
 
@@ -178,7 +178,7 @@ def run_open_set(name: str, ctx: RunContext, reps: int, n_unseen: int | None = N
     drawn: list[dict[str, list[str]]] = []
     with ProgressBar(name, reps, enabled=ctx.progress) as bar:
         for r in range(reps):
-            streams = _rep_streams(ctx.seed, dataset, r)
+            streams = rep_streams(ctx.seed, dataset, r)
             priors, new = choose(streams)
             split = draw_split(data, priors, new, ctx.protocol, streams[1])
             trained = train_priors(data, split, config)

@@ -55,7 +55,7 @@ from experiments.compare_real import (
 )
 from experiments.datasets import DescriptorSet
 from experiments.protocol import Protocol
-from experiments.suite import CURVE_SPECS, RunContext, _real_choose, real_data, run_curves
+from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
 
 NAME: Final[str] = "sim-vs-real"
 DEFAULT_PER_MATERIAL: Final[int] = 20
@@ -236,7 +236,7 @@ def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict
     curves = {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores
-            result = run_curves(spec, ctx, reps, data, _real_choose(data, spec.n_priors), {})
+            result = run_curves(spec, ctx, reps, data, real_choose(data, spec.n_priors), {})
         curves[label] = {name: result[name]["mean"] for name in ("hybrid", "no_transfer")}
         curves[label].update({name: v["mean"] for name, v in result["variants"].items()})
     gaps = {

@@ -123,7 +123,7 @@ class RunContext:
     learner: LearnerConfig = field(default_factory=LearnerConfig)
 
 
-def _rep_streams(seed: int, dataset: str, rep: int) -> list[np.random.Generator]:
+def rep_streams(seed: int, dataset: str, rep: int) -> list[np.random.Generator]:
     """Three independent generators of one repetition: textures, split, extra draws."""
     ss = np.random.SeedSequence([seed, zlib.crc32(dataset.encode()), rep])
     return [np.random.default_rng(c) for c in ss.spawn(3)]
@@ -224,7 +224,7 @@ def run_curves(
     drawn: list[dict[str, list[str]]] = []
     with ProgressBar(spec.name, reps, enabled=ctx.progress) as bar:
         for r in range(reps):
-            streams = _rep_streams(ctx.seed, spec.dataset, r)
+            streams = rep_streams(ctx.seed, spec.dataset, r)
             priors, new = choose(streams)
             split: Split = draw_split(data, priors, new, ctx.protocol, streams[1])
             shuffle = copy.deepcopy(streams[2]) if spec.shuffle_prior_labels else None
@@ -306,7 +306,7 @@ def run_curves(
     return result
 
 
-def _sim_choose(n_priors: int, new: tuple[str, ...]) -> Callable[
+def sim_choose(n_priors: int, new: tuple[str, ...]) -> Callable[
     [list[np.random.Generator]], tuple[list[str], list[str]]
 ]:
     pool = list(prior_objects())
@@ -320,7 +320,7 @@ def _sim_choose(n_priors: int, new: tuple[str, ...]) -> Callable[
     return choose
 
 
-def _real_choose(data: DescriptorSet, n_priors: int) -> Callable[
+def real_choose(data: DescriptorSet, n_priors: int) -> Callable[
     [list[np.random.Generator]], tuple[list[str], list[str]]
 ]:
     materials = sorted(data.classes)
@@ -354,7 +354,7 @@ def fig4_result(ctx: RunContext, reps: int) -> dict[str, Any]:
     accuracy = np.zeros(reps)
     with ProgressBar("fig4", reps, enabled=ctx.progress) as bar:
         for r in range(reps):
-            rng = _rep_streams(ctx.seed, "fig4", r)[1]
+            rng = rep_streams(ctx.seed, "fig4", r)[1]
             tr: list[int] = []
             te: list[int] = []
             for c in labels:
@@ -459,12 +459,12 @@ def run_named(
             else:
                 new = list(new_objects())
             data = simulator_data(ctx, (*prior_objects(), *new))
-            choose = _sim_choose(spec.n_priors, tuple(new))
+            choose = sim_choose(spec.n_priors, tuple(new))
             extra["prior_pool"] = list(prior_objects())
             extra["new_objects"] = list(new)
         else:
             data = real_data(ctx)
-            choose = _real_choose(data, spec.n_priors)
+            choose = real_choose(data, spec.n_priors)
             extra["materials"] = sorted(data.classes)
         result = run_curves(spec, ctx, n, data, choose, extra, extra_methods)
     result["seconds"] = time.perf_counter() - t0
