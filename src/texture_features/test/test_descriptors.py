@@ -379,7 +379,7 @@ def test_bad_windows_raise_naming_context(window, message):
     [
         ({"blocks": ()}, "at least one block"),
         ({"blocks": ("pac_hjorth", "nope")}, "unknown descriptor block"),
-        ({"blocks": ("pac_hjorth", "pac_hjorth")}, "repeated"),
+        ({"blocks": ("pac_hjorth", "pac_hjorth")}, "listed twice: 'pac_hjorth'"),
         ({"pac_bands": 0}, "pac_bands"),
         ({"pac_band_high_hz": 5000.0}, "Nyquist"),
         ({"log_floor": 0.0}, "log_floor"),

@@ -15,6 +15,7 @@ import numpy as np
 from tactile_common.layout import FRAME_RATE_HZ, N_PAC
 
 from texture_features.errors import ConfigError
+from texture_features.names import known_subset
 from texture_features.signals import FloatArray
 
 BLOCKS: Final[tuple[str, ...]] = (
@@ -65,18 +66,10 @@ class DescriptorConfig:
     level_edge_frames: int = 10
 
     def __post_init__(self) -> None:
-        blocks = tuple(self.blocks)
-        object.__setattr__(self, "blocks", blocks)
+        blocks = known_subset(self.blocks, BLOCKS, "descriptor block", ConfigError)
         if not blocks:
             raise ConfigError("descriptor config needs at least one block")
-        unknown = [b for b in blocks if b not in BLOCKS]
-        if unknown:
-            raise ConfigError(
-                f"unknown descriptor block(s) {', '.join(map(repr, unknown))}; "
-                f"known blocks: {', '.join(BLOCKS)}"
-            )
-        if len(set(blocks)) != len(blocks):
-            raise ConfigError(f"descriptor blocks repeated: {blocks}")
+        object.__setattr__(self, "blocks", blocks)
         if not (math.isfinite(self.frame_rate_hz) and self.frame_rate_hz > 0):
             raise ConfigError(f"frame_rate_hz must be positive, got {self.frame_rate_hz}")
         if self.pac_bands < 1:
@@ -92,8 +85,6 @@ class DescriptorConfig:
             raise ConfigError(f"log_floor must be positive, got {self.log_floor}")
         if self.level_edge_frames < 1:
             raise ConfigError(f"level_edge_frames must be >= 1, got {self.level_edge_frames}")
-        ordered = tuple(b for b in BLOCKS if b in blocks)
-        object.__setattr__(self, "blocks", ordered)
 
     @property
     def pac_rate_hz(self) -> float:

@@ -14,22 +14,10 @@ from typing import Final
 from tactile_common.layout import FINGERS
 
 from texture_features.errors import TrialEventError
+from texture_features.names import known_subset
 
 PHASE_START: Final[int] = 0
 PHASE_END: Final[int] = 1
-
-
-def canonical_fingers(fingers: tuple[str, ...] | list[str], context: str) -> tuple[str, ...]:
-    """Finger names checked and put in FINGERS order (ff, mf, rf, lf, th)."""
-    unknown = [f for f in fingers if f not in FINGERS]
-    if unknown:
-        raise TrialEventError(
-            f"{context}: unknown finger(s) {', '.join(map(repr, unknown))}; "
-            f"expected names from {', '.join(FINGERS)}"
-        )
-    if len(set(fingers)) != len(fingers):
-        raise TrialEventError(f"{context}: finger listed twice in {list(fingers)}")
-    return tuple(f for f in FINGERS if f in fingers)
 
 
 @dataclass(frozen=True)
@@ -56,7 +44,7 @@ class StampedTrialEvent:
             raise TrialEventError(f"{context}: trial id must be >= 0")
         if self.stamp_ns < 0:
             raise TrialEventError(f"{context}: negative stamp {self.stamp_ns}")
-        fingers = canonical_fingers(tuple(self.sliding_fingers), context)
+        fingers = known_subset(self.sliding_fingers, FINGERS, "finger", TrialEventError, context)
         if self.phase == PHASE_START and not fingers:
             raise TrialEventError(f"{context}: a start event needs at least one sliding finger")
         object.__setattr__(self, "sliding_fingers", fingers)
