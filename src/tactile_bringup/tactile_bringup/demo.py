@@ -47,18 +47,24 @@ class DemoConfig:
     prior_trials: int = 10
     """Explorations of each prior object (the priors' training set)."""
     new_train: int = 5
-    """Training explorations of each new object, learned one round at a time."""
+    """Training explorations of each new object: round t teaches every new object its t-th
+    trial, in an order drawn from ``seed``, and the test trials are scored after it."""
     new_test: int = 5
     """Test explorations of each new object, recognised in one goal per object."""
     time_scale: float = 4.0
-    """Simulated seconds per wall second (the simulator then publishes /clock)."""
+    """Simulated seconds per wall second; other than 1, the simulator publishes /clock and the
+    bag recorder follows it, so the bag holds the simulated timeline."""
     rest_s: float = 0.5
+    """Simulated seconds of rest between two trials."""
     sliding_duration_s: float = 3.0
-    """Simulator trial timing: pause between trials, slide length (shorter than the paper's)."""
+    """Simulated seconds of one slide (shorter than the paper's)."""
     seed: int = 0
+    """Seed of the simulator (its ``seed`` parameter) and of the order in which each round
+    teaches the new objects."""
     out: Path = field(default_factory=lambda: Path("demo_output"))
     """Where the bag, the models and the plot go."""
     storage: str = "sqlite3"
+    """The recorder's bag storage: "sqlite3" or "mcap"."""
 
 
 def _log(text: str) -> None:

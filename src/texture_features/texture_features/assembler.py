@@ -47,9 +47,13 @@ class AssemblerConfig:
     """Timing parameters of the assembler (seconds)."""
 
     frame_rate_hz: float = FRAME_RATE_HZ
+    """Nominal frame rate (Hz): the period that counts lost frames from stamp gaps."""
     grace_s: float = 0.0
+    """How far the stream must move past a trial's end before the trial is emitted."""
     retention_s: float = 1.0
+    """How long before the newest frame a frame outside every open trial is still kept."""
     max_trial_s: float = 60.0
+    """A trial open longer than this is abandoned."""
 
     def __post_init__(self) -> None:
         for name in ("frame_rate_hz", "max_trial_s"):
@@ -67,10 +71,12 @@ class AssemblerStats:
     """Counters for diagnostics (the node publishes them, the bag reader reports them)."""
 
     frames_received: int = 0
+    """Well-formed frames given to the assembler, kept or not."""
     duplicate_frames: int = 0
     """Frames whose stamp was already buffered: ignored."""
     late_frames_dropped: int = 0
-    """Frames older than retention_s and than every open or pending trial: ignored."""
+    """Frames stamped more than retention_s before the newest frame and before the start of
+    every open or pending trial: no window can use them, so they are ignored."""
     unmatched_ends: int = 0
     """End events of trials not open (never started, already ended or abandoned)."""
     restarted_trials: int = 0
@@ -78,6 +84,7 @@ class AssemblerStats:
     abandoned_trials: int = 0
     """Trials open longer than max_trial_s: dropped without a window."""
     trials_emitted: int = 0
+    """Windows handed out, one per ended trial."""
 
 
 @dataclass
