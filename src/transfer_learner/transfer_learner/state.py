@@ -24,11 +24,19 @@ class PriorTrainingResult:
     """What ``train_priors`` chose: the prior models and the selected hyperparameters."""
 
     priors: tuple[str, ...]
+    """The prior classes (one one-vs-all LS-SVM each), in the models' order."""
     gamma: float
+    """The chosen RBF kernel parameter of ``k(x, z) = exp(-gamma * |x - z|^2)`` on standardised
+    descriptors (1 / squared standardised distance)."""
     C: float
+    """The chosen regularisation (dimensionless; larger fits the training set closer)."""
     selection_accuracy: float
+    """Accuracy (0..1) of the chosen (gamma, C) under ``selection``: leave-one-out or
+    k-fold on the prior samples, not a held-out test set."""
     n_samples: int
+    """Prior samples the models were trained on."""
     selection: Selection
+    """How (gamma, C) was chosen: "loo" or "kfold"."""
 
 
 @dataclass(frozen=True)
@@ -36,8 +44,12 @@ class Priors:
     """Installed priors: the standardiser of their training set, the models, the choice."""
 
     standardizer: Standardizer
+    """Fitted on the prior samples (mean, scale and, for the within-class metric, a
+    projection); every descriptor is standardised with it before a model sees it."""
     model: LSSVMModel
+    """The prior LS-SVMs, on standardised descriptors."""
     result: PriorTrainingResult
+    """What the training chose (reported by status and the fit_priors action)."""
 
 
 @dataclass(frozen=True)
