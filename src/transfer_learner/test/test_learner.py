@@ -25,14 +25,15 @@ NAMES = [f"f{i}" for i in range(6)]
 
 
 @pytest.fixture
-def data():
+def data(blobs):
+    """Five prior classes of 15 samples in 6-D (raw units: x 10 + 50), and three training
+    samples of each of four new classes."""
     rng = np.random.default_rng(0)
     centres = rng.normal(size=(9, 6)) * 3.0
-    Xp = np.vstack([centres[c] + rng.normal(size=(15, 6)) for c in range(5)]) * 10.0 + 50.0
-    yp = [f"p{c}" for c in range(5) for _ in range(15)]
+    Xp, yp = blobs(centres[:5], 15, rng, prefix="p")
     new = [(centres[c] + rng.normal(size=6)) * 10.0 + 50.0 for c in range(5, 9) for _ in range(3)]
     new_labels = [f"n{c}" for c in range(5, 9) for _ in range(3)]
-    return Xp, yp, new, new_labels
+    return Xp * 10.0 + 50.0, [str(v) for v in yp], new, new_labels
 
 
 def snapshot(learner):

@@ -125,102 +125,123 @@ def test_load_into_a_live_learner_swaps_only_on_success(tmp_path):
     assert fresh.model_version == learner.model_version  # a restart resumes the version
 
 
-def _damage_cases():
-    def truncate(d):
-        f, _ = _state_file(d)
-        data = f.read_bytes()
-        f.write_bytes(data[: len(data) // 2])
-
-    def flip(d):
-        f, _ = _state_file(d)
-        data = bytearray(f.read_bytes())
-        data[len(data) // 3] ^= 0x40
-        f.write_bytes(bytes(data))
-
-    def wrong_version(d):
-        m = json.loads((d / MANIFEST).read_text())
-        m["format_version"] = FORMAT_VERSION + 1
-        (d / MANIFEST).write_text(json.dumps(m))
-
-    def wrong_format(d):
-        m = json.loads((d / MANIFEST).read_text())
-        m["format"] = "something.else"
-        (d / MANIFEST).write_text(json.dumps(m))
-
-    def rewrite_state(d, edit_arrays, edit_members=True):
-        """Tamper consistently: rewrite the npz and re-sign it in the manifest."""
-        f, m = _state_file(d)
-        with np.load(f, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        edit_arrays(arrays)
-        buf = io.BytesIO()
-        np.savez(buf, **arrays)
-        data = buf.getvalue()
-        f.write_bytes(data)
-        m["sha256"] = hashlib.sha256(data).hexdigest()
-        m["state_bytes"] = len(data)
-        if edit_members:
-            m["members"] = {k: {"shape": list(v.shape), "dtype": v.dtype.str}
-                            for k, v in arrays.items()}
-        (d / MANIFEST).write_text(json.dumps(m))
-
-    def missing_member(d):
-        rewrite_state(d, lambda a: a.pop("task.A"))
-
-    def missing_from_npz_only(d):
-        rewrite_state(d, lambda a: a.pop("priors.alpha"), edit_members=False)
-
-    def inconsistent_shapes(d):
-        def edit(a):
-            a["task.A"] = a["task.A"][:, :1]
-        rewrite_state(d, edit)
-
-    def nan_values(d):
-        def edit(a):
-            a["priors.alpha"] = a["priors.alpha"].copy()
-            a["priors.alpha"][0, 0] = np.nan
-        rewrite_state(d, edit)
-
-    def bad_projection(d):
-        def edit(a):
-            a["standardizer.projection"] = a["standardizer.projection"][:, :2]
-        rewrite_state(d, edit)
-
-    def projection_dropped(d):
-        rewrite_state(d, lambda a: a.pop("standardizer.projection"))
-
-    def garbage_manifest(d):
-        (d / MANIFEST).write_bytes(b"\x00\xff not json")
-
-    def missing_state(d):
-        f, _ = _state_file(d)
-        os.unlink(f)
-
-    def path_traversal(d):
-        m = json.loads((d / MANIFEST).read_text())
-        m["state_file"] = "../elsewhere.npz"
-        (d / MANIFEST).write_text(json.dumps(m))
-
-    return {
-        "truncated": (truncate, "bytes"),
-        "flipped byte": (flip, "SHA-256"),
-        "wrong version": (wrong_version, "version"),
-        "wrong format": (wrong_format, "manifest"),
-        "missing member": (missing_member, "lacks"),
-        "member missing from npz": (missing_from_npz_only, "missing"),
-        "inconsistent shapes": (inconsistent_shapes, "shape"),
-        "non-finite": (nan_values, "non-finite"),
-        "bad metric projection": (bad_projection, "projection"),
-        "metric without its projection": (projection_dropped, "disagrees"),
-        "garbage manifest": (garbage_manifest, "JSON"),
-        "missing state file": (missing_state, "cannot read"),
-        "path traversal": (path_traversal, "invalid state file"),
-    }
+DAMAGES = {}
+"""Ways to damage a saved store, by name: (damage(directory), what the refusal must say)."""
 
 
-@pytest.mark.parametrize("case", list(_damage_cases()))
+def refused_with(message):
+    """Register a damage and the phrase the load's refusal must contain."""
+    def register(damage):
+        DAMAGES[damage.__name__] = (damage, message)
+        return damage
+    return register
+
+
+@refused_with("bytes")
+def truncated(d):
+    f, _ = _state_file(d)
+    data = f.read_bytes()
+    f.write_bytes(data[: len(data) // 2])
+
+
+@refused_with("SHA-256")
+def flipped_byte(d):
+    f, _ = _state_file(d)
+    data = bytearray(f.read_bytes())
+    data[len(data) // 3] ^= 0x40
+    f.write_bytes(bytes(data))
+
+
+@refused_with("version")
+def wrong_version(d):
+    m = json.loads((d / MANIFEST).read_text())
+    m["format_version"] = FORMAT_VERSION + 1
+    (d / MANIFEST).write_text(json.dumps(m))
+
+
+@refused_with("manifest")
+def wrong_format(d):
+    m = json.loads((d / MANIFEST).read_text())
+    m["format"] = "something.else"
+    (d / MANIFEST).write_text(json.dumps(m))
+
+
+def _rewrite_state(d, edit_arrays, edit_members=True):
+    """Tamper consistently: rewrite the npz and re-sign it in the manifest."""
+    f, m = _state_file(d)
+    with np.load(f, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    edit_arrays(arrays)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    data = buf.getvalue()
+    f.write_bytes(data)
+    m["sha256"] = hashlib.sha256(data).hexdigest()
+    m["state_bytes"] = len(data)
+    if edit_members:
+        m["members"] = {k: {"shape": list(v.shape), "dtype": v.dtype.str}
+                        for k, v in arrays.items()}
+    (d / MANIFEST).write_text(json.dumps(m))
+
+
+@refused_with("lacks")
+def missing_member(d):
+    _rewrite_state(d, lambda a: a.pop("task.A"))
+
+
+@refused_with("missing")
+def member_missing_from_npz(d):
+    _rewrite_state(d, lambda a: a.pop("priors.alpha"), edit_members=False)
+
+
+@refused_with("shape")
+def inconsistent_shapes(d):
+    def edit(a):
+        a["task.A"] = a["task.A"][:, :1]
+    _rewrite_state(d, edit)
+
+
+@refused_with("non-finite")
+def non_finite(d):
+    def edit(a):
+        a["priors.alpha"] = a["priors.alpha"].copy()
+        a["priors.alpha"][0, 0] = np.nan
+    _rewrite_state(d, edit)
+
+
+@refused_with("projection")
+def bad_metric_projection(d):
+    def edit(a):
+        a["standardizer.projection"] = a["standardizer.projection"][:, :2]
+    _rewrite_state(d, edit)
+
+
+@refused_with("disagrees")
+def metric_without_its_projection(d):
+    _rewrite_state(d, lambda a: a.pop("standardizer.projection"))
+
+
+@refused_with("JSON")
+def garbage_manifest(d):
+    (d / MANIFEST).write_bytes(b"\x00\xff not json")
+
+
+@refused_with("cannot read")
+def missing_state_file(d):
+    f, _ = _state_file(d)
+    os.unlink(f)
+
+
+@refused_with("invalid state file")
+def path_traversal(d):
+    m = json.loads((d / MANIFEST).read_text())
+    m["state_file"] = "../elsewhere.npz"
+    (d / MANIFEST).write_text(json.dumps(m))
+
+
+@pytest.mark.parametrize("case", list(DAMAGES))
 def test_damaged_files_are_refused(tmp_path, case):
-    damage, message = _damage_cases()[case]
+    damage, message = DAMAGES[case]
     learner, _probe = _learner(metric="within_class")
     save_learner(learner, tmp_path)
     damage(tmp_path)

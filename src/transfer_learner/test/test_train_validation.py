@@ -21,13 +21,11 @@ NAMES = [f"f{i}" for i in range(5)]
 
 
 @pytest.fixture
-def world():
-    """Four well-separated classes of 10 samples in 5-D, and a few task samples."""
+def world(blobs):
+    """Four well-separated classes of 10 samples in 5-D (raw units: x 3 + 20)."""
     rng = np.random.default_rng(7)
-    centres = rng.normal(size=(4, 5)) * 4.0
-    X = np.vstack([c + rng.normal(size=(10, 5)) for c in centres]) * 3.0 + 20.0
-    y = [f"p{c}" for c in range(4) for _ in range(10)]
-    return X, y
+    X, y = blobs(rng.normal(size=(4, 5)) * 4.0, 10, rng, prefix="p")
+    return X * 3.0 + 20.0, [str(v) for v in y]
 
 
 def working(world) -> TransferLearner:
