@@ -81,6 +81,22 @@ def test_lambda_zero_equals_plain_lssvm():
     assert np.all(bal.lam == 0.0)
 
 
+def test_fixed_lambda_without_class_weights_equals_the_shared_solve():
+    """A fixed λ (or a caller's solver) takes the per-class path even without class weights:
+    at the shared solve's own λ it gives the shared solve's model."""
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(20, 3))
+    Y = one_vs_all_targets(rng.integers(0, 3, 20), 3)
+    P = rng.normal(size=(20, 4))
+    cfg = MultiKTConfig(class_balance=False, top_k=None, min_prior_auc=None, min_prior_z=None)
+    shared = fit_multikt(Kernel("rbf", 0.5)(X), Y, P, 2.0, cfg)
+    fixed = fit_multikt(Kernel("rbf", 0.5)(X), Y, P, 2.0, cfg,
+                        fixed_lambda=shared.lambda_dense(4))
+    assert np.allclose(fixed.alpha, shared.alpha, atol=1e-10)
+    assert np.allclose(fixed.bias, shared.bias, atol=1e-10)
+    assert np.allclose(fixed.loo, shared.loo, atol=1e-10)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(3, 12), K=st.integers(1, 4),
        C=st.floats(0.1, 50.0))

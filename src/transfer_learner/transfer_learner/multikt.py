@@ -206,7 +206,9 @@ def fit_multikt(
     ``eligible`` (K,) excludes priors from any weight (e.g. those that failed their
     own LOO, see :meth:`PriorBank.eligible`). ``fixed_lambda`` (M, K) skips the
     selection and evaluates the models and LOO outputs at that λ. ``solver`` replaces
-    the library's λ search (the tests check it against an exact one).
+    the library's λ search (the tests check it against an exact one). Either takes the
+    per-class path even without class weights; otherwise that case is
+    :func:`fit_multikt_shared`.
 
     Sound for every n >= 1: a sample whose LOO is undefined (n = 1) is left out of the
     LOO loss, and a class with only positives or only negatives gets unit weights.
@@ -217,10 +219,9 @@ def fit_multikt(
         raise ShapeError(f"kernel matrix shape {omega.shape} does not match {n} samples")
     _check_problem(Y, P, eligible, fixed_lambda)
     C = positive_float(C, "C")
-    if not cfg.class_balance:
+    if not cfg.class_balance and fixed_lambda is None and solver is None:
         inv = np.asarray(np.linalg.inv(omega + np.eye(n) / C), dtype=np.float64)
-        return fit_multikt_shared(SharedSystem.from_inverse(inv, Y, P), Y, P, cfg, eligible,
-                                  fixed_lambda, solver)
+        return fit_multikt_shared(SharedSystem.from_inverse(inv, Y, P), Y, P, cfg, eligible)
     zeta = balance_weights(Y, cfg.class_balance)
     cand, usable = _candidates(P, Y, zeta, cfg, fixed_lambda, eligible)
     # Unusable candidates get a zero column: no effect on alpha, no gradient, λ stays 0.
@@ -243,8 +244,6 @@ def fit_multikt_shared(
     P: FloatArray,
     config: MultiKTConfig | None = None,
     eligible: NDArray[np.bool_] | None = None,
-    fixed_lambda: FloatArray | None = None,
-    solver: LambdaSolver | None = None,
 ) -> MultiKTSolution:
     """:func:`fit_multikt` without class weights, from the shared system's products.
 
@@ -257,18 +256,8 @@ def fit_multikt_shared(
     if cfg.class_balance:
         raise ConfigError("a shared system has no class weights: class_balance must be False")
     n, M = Y.shape
-    _check_problem(Y, P, eligible, fixed_lambda)
-    zeta = np.ones((M, n))
-    cand, usable = _candidates(P, Y, zeta, cfg, fixed_lambda, eligible)
-    if solver is not None:  # a caller's solver takes the per-class layout
-        keep = usable[:, None, :]
-        Pc = np.transpose(P[:, cand], (1, 0, 2)) * keep
-        MinvPc = np.transpose(system.MinvP[:, cand], (1, 0, 2)) * keep
-        rhs = np.concatenate([Y.T[:, :, None], Pc], axis=2)
-        v = np.broadcast_to(system.v, (M, n))
-        diag = np.broadcast_to(system.diag, (M, n))
-        return _solve(Y.T, zeta, cand, usable, v, diag, system.MinvY.T, MinvPc, rhs, cfg,
-                      fixed_lambda, solver)
+    _check_problem(Y, P, eligible, None)
+    cand, usable = preselect(P, Y, np.ones((M, n)), cfg.top_k, eligible)
     K = P.shape[1]
     v = system.v
     d = float(v.sum())
@@ -288,9 +277,7 @@ def fit_multikt_shared(
     # class may weight (at most M·top_k of a bank of any size).
     cols = np.flatnonzero(mask.any(axis=0))
     Ac, mask = A[:, cols], mask[:, cols]
-    if fixed_lambda is not None:
-        lam = np.asarray(fixed_lambda, dtype=np.float64)[:, cols] * mask
-    elif cfg.optimize_lambda and cols.size:
+    if cfg.optimize_lambda and cols.size:
         lam = subgradient_shared(r, S, Ac, mask, w, cfg.radius, cfg.max_iter)
     else:
         lam = np.zeros((M, cols.size))
