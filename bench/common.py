@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import cProfile
 import importlib.metadata
-import io
 import os
 import platform
-import pstats
 import subprocess
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -15,8 +12,6 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-
-from experiments.records import pct
 
 ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
@@ -62,26 +57,6 @@ def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, 
         for name, run in runs.items():
             out[name].append(run())
     return out
-
-
-def profile(fn: Callable[[], object], runs: int, top: int = 10) -> list[dict[str, Any]]:
-    """cProfile of ``runs`` calls of fn: the functions with the most own time, per call.
-
-    The profiler inflates every Python call, so the shares are what to read.
-    """
-    prof = cProfile.Profile()
-    prof.enable()
-    for _ in range(runs):
-        fn()
-    prof.disable()
-    raw: dict[Any, Any] = pstats.Stats(prof, stream=io.StringIO()).stats  # type: ignore[attr-defined]
-    total = sum(v[2] for v in raw.values())
-    rows = [{"function": f"`{fname.split('/src/')[-1].split('/site-packages/')[-1]}:{line}"
-                         f"({func})`", "calls": ncalls / runs, "own µs": 1e6 * tottime / runs,
-             "incl. µs": 1e6 * cumtime / runs, "own share": pct(ratio(tottime, total))}
-            for (fname, line, func), (_cc, ncalls, tottime, cumtime, _callers) in raw.items()
-            if "/bench/" not in fname]  # not the harness's own lambdas and loops
-    return sorted(rows, key=lambda r: -float(r["own µs"]))[:top]
 
 
 def cpu_seconds(pid: int) -> float:

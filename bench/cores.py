@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -27,10 +26,11 @@ from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
 from numpy.typing import NDArray
 from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PAC_RATE_HZ
 
-from bench.common import profile
+from bench.common import timed_each
 from experiments.records import Record, num
 
 GOAL_X_REALTIME = 50.0
+GOAL_MS = 1.0
 
 
 def simulator(rounds: int = 5, ticks: int = 5000, seed: int = 0) -> dict[str, Any]:
@@ -46,7 +46,6 @@ def simulator(rounds: int = 5, ticks: int = 5000, seed: int = 0) -> dict[str, An
         wall += time.perf_counter() - w0
     trial_s = DEFAULT_CONFIG.sliding_duration_s
     x, best = trial_s / statistics.median(per_trial), trial_s / min(per_trial)
-    x_wall = trial_s * rounds * len(library) / wall
     scheduler = ExplorationScheduler(library, seed=seed)
     for name in library.names():
         scheduler.request(name, 2)
@@ -62,13 +61,11 @@ def simulator(rounds: int = 5, ticks: int = 5000, seed: int = 0) -> dict[str, An
         {"What": "generate_trial (whole trial, 5 BioTacs, joints)",
          "Simulated": f"{num(trial_s)} s trial",
          "Cost": f"{num(1e3 * statistics.median(per_trial))} ms CPU (median round)",
-         "× real time": f"{num(x)}× (best round {num(best)}×, wall {num(x_wall)}×)"},
+         "× real time": f"{num(x)}× (best round {num(best)}×, "
+                        f"wall {num(trial_s * rounds * len(library) / wall)}×)"},
         {"What": "ExplorationScheduler.tick (100 Hz stream incl. trials)",
          "Simulated": "10 ms of stream", "Cost": f"{num(1e6 * tick_s)} µs CPU",
          "× real time": f"{num(0.01 / tick_s)}×"}]}
-
-
-GOAL_MS = 1.0
 
 
 def textbook_hjorth(window: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -87,20 +84,11 @@ def textbook_hjorth(window: NDArray[np.float64]) -> NDArray[np.float64]:
     return means
 
 
-def time_per_call(fn: Callable[[], object], reps: int) -> tuple[float, float, float]:
-    """(best wall, median wall, mean CPU) seconds per call, batches of 10 after a warm-up."""
-    fn()
-    times, batches, cpu0 = [], max(1, reps // 10), time.process_time()
-    for _ in range(batches):
-        t0 = time.perf_counter()
-        for _ in range(10):
-            fn()
-        times.append((time.perf_counter() - t0) / 10)
-    return min(times), statistics.median(times), (time.process_time() - cpu0) / (batches * 10)
-
-
 def descriptor(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
-    """ms per trial per finger for each configuration and finger count, with the floor."""
+    """ms per trial per finger for each configuration and finger count, with the floor.
+
+    Each row: a warm-up call, then batches of 10 calls (best and median wall batch, mean CPU).
+    """
     rng = np.random.default_rng(seed)
     rows: list[dict[str, Any]] = []
     for label, config in (("default", fd.DEFAULT_CONFIG), ("textbook Hjorth (floor)", None),
@@ -108,20 +96,23 @@ def descriptor(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, A
         for fingers in (1, 2):
             w = np.rint(rng.uniform(0, 4095, size=(frames, fingers, 44)))
 
-            def call(w: NDArray[np.float64] = w, config: fd.DescriptorConfig | None = config
-                     ) -> object:
-                return textbook_hjorth(w) if config is None else fd.compute_descriptor(w, config)
+            def ten(_: int, w: NDArray[np.float64] = w, c: fd.DescriptorConfig | None = config
+                    ) -> None:
+                for _ in range(10):
+                    textbook_hjorth(w) if c is None else fd.compute_descriptor(w, c)
 
-            best, median, cpu = (t / fingers * 1e3 for t in time_per_call(call, reps))
-            rows.append({"blocks": label, "fingers": fingers, "CPU": cpu,
-                         "best wall batch": best, "median wall batch": median})
+            ten(0)
+            batches, cpu0 = max(1, reps // 10), time.process_time()
+            walls = [t / 10 for t in timed_each(ten, range(batches))]
+            cpu = (time.process_time() - cpu0) / (batches * 10)
+            rows.append({"blocks": label, "fingers": fingers, "CPU": 1e3 * cpu / fingers,
+                         "best wall batch": 1e3 * min(walls) / fingers,
+                         "median wall batch": 1e3 * statistics.median(walls) / fingers})
     floor = {r["fingers"]: r["CPU"] for r in rows if r["blocks"].startswith("textbook")}
     for r in rows:
         r["CPU over the floor"] = f"{num(r['CPU'] / floor[r['fingers']])}×"
     worst = max((r for r in rows if r["blocks"] == "default"), key=lambda r: r["CPU"])
-    w1 = np.rint(rng.uniform(0, 4095, size=(frames, 1, 44)))
     return {"frames": frames, "trial_s": frames / FRAME_RATE_HZ, "reps": reps, "table": rows,
-            "profile": profile(lambda: fd.compute_descriptor(w1, fd.DEFAULT_CONFIG), 100, 8),
             "records": [Record(
                 "Descriptor core, 8 s trial", f"≤ {num(GOAL_MS)} ms per trial per finger",
                 f"{num(worst['CPU'])} ms CPU (best wall batch {num(worst['best wall batch'])} "

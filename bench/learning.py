@@ -1,6 +1,6 @@
 """Learner benchmarks: the shared data and stream, the paper's transfer step, prior training.
 
-Every contender runs on the same standardised simulated descriptors (`load`) and the
+Every contender runs on the same standardised simulated descriptors (`prepare`) and the
 same sample stream, and contenders are interleaved repetition by repetition so a busy
 machine slows them alike.
 """
@@ -23,7 +23,7 @@ from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, profile, quantiles, ratio
+from bench.common import interleaved, quantiles, ratio
 from experiments.records import Record, num, pct
 
 PRIOR_OBJECTS: tuple[str, ...] = (
@@ -32,142 +32,119 @@ PRIOR_OBJECTS: tuple[str, ...] = (
 NEW_OBJECTS: tuple[str, ...] = (
     "soft sponge", "memory sponge", "toothbrush", "floor brush", "rough star", "soap",
     "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler")
-
-
-@dataclass(frozen=True)
-class TrainTest:
-    """Training and test descriptors with their labels."""
-
-    X_train: NDArray[np.float64]
-    y_train: NDArray[np.str_]
-    X_test: NDArray[np.float64]
-    y_test: NDArray[np.str_]
-
-
-@dataclass(frozen=True)
-class BenchData:
-    """Prior and new-task splits (raw descriptors, not standardised)."""
-
-    prior: TrainTest
-    new: TrainTest
-    names: tuple[str, ...]
-    seconds_to_generate: float
-
-
-def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> TrainTest:
-    from experiments.datasets import simulated_descriptors
-
-    X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
-    y = np.asarray(labels, dtype=np.str_)
-    train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
-    return TrainTest(X[train], y[train], X[~train], y[~train])
-
-
-def load(seed: int = 0) -> BenchData:
-    """Simulated descriptors of the paper's 10 prior and 12 new objects, split as in its
-    protocol (docs/method.md §7): priors 30 training and 20 test trials each, new objects 10
-    and 20; the default descriptor (dimension 30); the same seed, the same data."""
-    from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
-
-    t0 = time.perf_counter()
-    return BenchData(_split(PRIOR_OBJECTS, 30, 20, seed), _split(NEW_OBJECTS, 10, 20, seed + 1),
-                     descriptor_names(DEFAULT_CONFIG), time.perf_counter() - t0)
-
-
 PAPER_TRANSFER_MS = 360.0
 GOAL_TRANSFER_MS = 5.0
 
 
 @dataclass(frozen=True)
-class Prepared:
-    """Standardised data, the 10 prior LS-SVMs and the task stream (t = 1..10)."""
+class Split:
+    """Training and test descriptors with their labels."""
 
-    data: BenchData
+    X: NDArray[np.float64]
+    y: NDArray[np.str_]
+    X_test: NDArray[np.float64]
+    y_test: NDArray[np.str_]
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """The data of every learner benchmark, the 10 prior LS-SVMs and the task stream."""
+
+    names: tuple[str, ...]
+    prior: Split
+    new: Split
+    """Raw descriptors (what the façade and the nodes are given)."""
+    zprior: Split
+    znew: Split
+    """Standardised on the prior training set (what the library's learners are given)."""
     bank: PriorBank
-    Zp: NDArray[np.float64]
-    Zp_test: NDArray[np.float64]
     stream: NDArray[np.int64]
-    """Row indices into Zn in arrival order: t = 1 (one per class), then t = 2, ..."""
-    Zn: NDArray[np.float64]
-    Zn_test: NDArray[np.float64]
+    """Rows of the new training set in arrival order: t = 1 (one per class), then t = 2, ..."""
     classes: tuple[str, ...]
     labels: list[str]
-    """The new training labels as str (what the learners are given)."""
+    seconds_to_generate: float
 
 
-def prepare(data: BenchData, seed: int = 0) -> Prepared:
-    """Standardise on the prior training set, train the priors (LOO grid), build the stream."""
-    std = Standardizer.fit(data.prior.X_train, labels=[str(v) for v in data.prior.y_train],
+def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> Split:
+    from experiments.datasets import simulated_descriptors
+
+    X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
+    y = np.asarray(labels, dtype=np.str_)
+    train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
+    return Split(X[train], y[train], X[~train], y[~train])
+
+
+def prepare(seed: int = 0) -> Prepared:
+    """Simulated descriptors of the paper's 10 prior and 12 new objects, split as in its
+    protocol (docs/method.md §7): priors 30 training and 20 test trials each, new objects 10
+    and 20; the default descriptor (dimension 30). Standardised on the prior training set,
+    the priors trained (LOO grid), the stream drawn; the same seed, the same data."""
+    from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+
+    t0 = time.perf_counter()
+    prior, new = _split(PRIOR_OBJECTS, 30, 20, seed), _split(NEW_OBJECTS, 10, 20, seed + 1)
+    seconds = time.perf_counter() - t0
+    std = Standardizer.fit(prior.X, labels=[str(v) for v in prior.y],
                            metric=LearnerConfig().metric)
-    Zp = std.transform(data.prior.X_train)
-    y = data.new.y_train
-    classes = tuple(dict.fromkeys(str(v) for v in y))
-    by_class = [np.flatnonzero(y == c) for c in classes]
+    zprior, znew = (Split(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
+                    for s in (prior, new))
+    classes = tuple(dict.fromkeys(str(v) for v in new.y))
+    by_class = [np.flatnonzero(new.y == c) for c in classes]
     rng = np.random.default_rng(seed)
     stream = np.concatenate([rng.permutation([ix[t] for ix in by_class])
                              for t in range(min(len(ix) for ix in by_class))])
-    return Prepared(data, PriorBank([LSSVMGridSearch().fit(Zp, data.prior.y_train).model_]),
-                    Zp, std.transform(data.prior.X_test), stream.astype(np.int64),
-                    std.transform(data.new.X_train), std.transform(data.new.X_test), classes,
-                    [str(v) for v in y])
+    return Prepared(descriptor_names(DEFAULT_CONFIG), prior, new, zprior, znew,
+                    PriorBank([LSSVMGridSearch().fit(zprior.X, prior.y).model_]),
+                    stream.astype(np.int64), classes, [str(v) for v in new.y], seconds)
 
 
-def describe(data: BenchData) -> dict[str, Any]:
+def describe(p: Prepared) -> dict[str, Any]:
     """The data's sizes, for the document."""
-    return {"seconds_to_generate": data.seconds_to_generate, "descriptor_dim": len(data.names),
-            **{f"{part}_{split}": int(getattr(getattr(data, part), f"X_{split}").shape[0])
-               for part in ("prior", "new") for split in ("train", "test")}}
-
-
-def make_sgd() -> Any:
-    """scikit-learn's online linear classifier in its passive-aggressive form (the peer)."""
-    from sklearn.linear_model import SGDClassifier
-
-    return SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0)
-
-
-def _transfer_once(p: Prepared) -> dict[str, float]:
-    """One transfer step: 12 first samples, Multi-KT, updates to t = 10; segment times (s)."""
-    M = len(p.classes)
-    c0, t0 = time.process_time(), time.perf_counter()
-    h = HybridLearner(p.bank)
-    for i in p.stream[:M]:
-        h.learn_one(p.Zn[i], p.labels[i])
-    t1 = time.perf_counter()
-    h.lambdas()  # Multi-KT now (it would otherwise run inside the next update)
-    t2 = time.perf_counter()
-    for i in p.stream[M:]:
-        h.learn_one(p.Zn[i], p.labels[i])
-    h.lambdas()  # the refit of the whole task, which the last samples made due
-    t3 = time.perf_counter()
-    return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1, "updates": t3 - t2,
-            "cpu": time.process_time() - c0}
+    return {"seconds_to_generate": p.seconds_to_generate, "descriptor_dim": len(p.names),
+            **{f"{part}_{split}": int(a.shape[0])
+               for part, s in (("prior", p.prior), ("new", p.new))
+               for split, a in (("train", s.X), ("test", s.X_test))}}
 
 
 def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     """The paper's transfer step (Multi-KT for 12 classes with 10 priors, then t = 2..10).
 
-    Library core (HybridLearner.learn_one) and the façade the node calls
+    Library core (HybridLearner.learn_one, timed by segment) and the façade the node calls
     (TransferLearner.add_sample: standardisation, validation, prediction before update).
     """
+    M, Z = len(p.classes), p.znew.X
     facade = TransferLearner(LearnerConfig())
-    facade.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train])
+    facade.train_priors(p.prior.X, [str(v) for v in p.prior.y])
+
+    def core() -> dict[str, float]:
+        c0, t0 = time.process_time(), time.perf_counter()
+        h = HybridLearner(p.bank)
+        for i in p.stream[:M]:
+            h.learn_one(Z[i], p.labels[i])
+        t1 = time.perf_counter()
+        h.lambdas()  # Multi-KT now (it would otherwise run inside the next update)
+        t2 = time.perf_counter()
+        for i in p.stream[M:]:
+            h.learn_one(Z[i], p.labels[i])
+        h.lambdas()  # the refit of the whole task, which the last samples made due
+        t3 = time.perf_counter()
+        return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1,
+                "updates": t3 - t2, "cpu": time.process_time() - c0}
 
     def via_facade() -> dict[str, float]:
         t0 = time.perf_counter()
         facade.reset_task("hybrid")
         for i in p.stream:
-            facade.add_sample(p.data.new.X_train[i], p.labels[i])
+            facade.add_sample(p.new.X[i], p.labels[i])
         return {"total": time.perf_counter() - t0}
 
-    res = interleaved({"core": lambda: _transfer_once(p), "facade": via_facade}, repeats)
+    res = interleaved({"core": core, "facade": via_facade}, repeats)
     seg = {k: 1e3 * float(np.median([s[k] for s in res["core"]])) for k in res["core"][0]}
     lib, fac = (quantiles([s["total"] for s in res[k]], 1e3) for k in ("core", "facade"))
-    speedup = ratio(PAPER_TRANSFER_MS, lib["median"])
-    paper = f"vs the paper's {num(PAPER_TRANSFER_MS)} ms"
+    speedup, paper = ratio(PAPER_TRANSFER_MS, lib["median"]), "vs the paper's 360 ms"
     return {
         "repeats": repeats, "samples": int(p.stream.shape[0]), "priors": p.bank.n_priors,
-        "classes": len(p.classes), "core_segments_median_ms": seg,
+        "classes": M, "core_segments_median_ms": seg,
         "table": [{"path": "library (HybridLearner.learn_one × 120)", "median": lib["median"],
                    "p10": lib["p10"], "p90": lib["p90"], paper: f"{num(speedup)}×"},
                   {"path": "library, process CPU time", "median": seg["cpu"], "p10": "",
@@ -175,7 +152,6 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
                   {"path": "façade (TransferLearner.add_sample × 120: standardise, predict, "
                    "learn)", "median": fac["median"], "p10": fac["p10"], "p90": fac["p90"],
                    paper: f"{num(ratio(PAPER_TRANSFER_MS, fac['median']))}×"}],
-        "profile": profile(lambda: _transfer_once(p), 20, 12),
         "records": [Record(
             "Transfer step (Multi-KT, 12 classes, 10 priors, to t = 10)",
             f"≤ {num(GOAL_TRANSFER_MS)} ms",
@@ -190,9 +166,9 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
     from sklearn.kernel_ridge import KernelRidge
     from sklearn.model_selection import GridSearchCV, StratifiedKFold
 
-    Z, y, Zt, yt = p.Zp, p.data.prior.y_train, p.Zp_test, p.data.prior.y_test
+    Z, y, Zt, yt = p.zprior.X, p.prior.y, p.zprior.X_test, p.prior.y_test
     gammas = (median_heuristic_gamma(Z) * np.asarray(DEFAULT_GAMMA_FACTORS)).tolist()
-    cs = np.asarray(DEFAULT_CS)
+    cs = list(DEFAULT_CS)
     classes = np.unique(y)
     Y = np.where(y[:, None] == classes[None, :], 1.0, -1.0)
     splits = list(StratifiedKFold(5, shuffle=True, random_state=0).split(Z, y))
@@ -207,44 +183,38 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
             return time.perf_counter() - t0, model
         return run
 
-    def krr() -> Any:
-        grid = {"gamma": gammas, "alpha": (1 / cs).tolist()}
-        return GridSearchCV(KernelRidge(kernel="rbf"), grid, scoring=argmax_accuracy, cv=splits,
-                            n_jobs=1, refit=True)
-
-    labels = {"lssvm_loo": "LSSVMGridSearch, exact LOO (default)",
-              "lssvm_kfold": "LSSVMGridSearch, stratified 5-fold",
-              "sklearn_kernelridge_gridsearchcv": "KernelRidge in GridSearchCV, same 5 folds"}
-    def lssvm(selection: Any) -> Callable[[], Any]:
-        return lambda: LSSVMGridSearch(gammas=gammas, cs=cs.tolist(), selection=selection)
-
-    times = interleaved({"lssvm_loo": fit(lssvm("loo"), y), "lssvm_kfold": fit(lssvm("kfold"), y),
-                         "sklearn_kernelridge_gridsearchcv": fit(krr, Y)}, repeats)
+    krr = GridSearchCV(KernelRidge(kernel="rbf"), {"gamma": gammas, "alpha": [1 / c for c in cs]},
+                       scoring=argmax_accuracy, cv=splits, n_jobs=1, refit=True)
+    contenders = {  # name: (label, fit)
+        "lssvm_loo": ("LSSVMGridSearch, exact LOO (default)", fit(lambda: LSSVMGridSearch(
+            gammas=gammas, cs=cs, selection="loo"), y)),
+        "lssvm_kfold": ("LSSVMGridSearch, stratified 5-fold", fit(lambda: LSSVMGridSearch(
+            gammas=gammas, cs=cs, selection="kfold"), y)),
+        "sklearn_kernelridge_gridsearchcv": ("KernelRidge in GridSearchCV, same 5 folds",
+                                             fit(lambda: krr, Y))}
+    times = interleaved({k: run for k, (_, run) in contenders.items()}, repeats)
     out: dict[str, Any] = {"samples": int(Z.shape[0]), "priors": len(classes), "repeats": repeats,
-                           "grid": {"cs": cs.tolist(), "points": len(gammas) * cs.size}}
-    for name, values in times.items():
-        m = values[-1][1]
+                           "grid": {"cs": cs, "points": len(gammas) * len(cs)}, "table": []}
+    peer_s = float(np.median([t for t, _ in times["sklearn_kernelridge_gridsearchcv"]]))
+    for name, (label, _) in contenders.items():
+        m = times[name][-1][1]
         if name.startswith("lssvm"):
             acc, chosen = float(np.mean(m.predict(Zt) == yt)), (m.gamma_, m.C_, m.score_)
         else:
             acc = float(np.mean(classes[np.argmax(m.predict(Zt), axis=1)] == yt))
             chosen = (m.best_params_["gamma"], 1.0 / m.best_params_["alpha"], m.best_score_)
-        out[name] = {"seconds": quantiles([t for t, _ in values]), "test_accuracy": acc,
-                     "chosen": chosen}
-    peer = out["sklearn_kernelridge_gridsearchcv"]
-    for x in (out[name] for name in labels):
-        x["speedup"] = ratio(peer["seconds"]["median"], x["seconds"]["median"])
-    out["table"] = [{"contender": label, "median s": x["seconds"]["median"],
-                     "p90 s": x["seconds"]["p90"], "speed": f"{num(x['speedup'])}×",
-                     "test accuracy": pct(x["test_accuracy"]),
-                     "selection accuracy": pct(x["chosen"][2]), "γ chosen": x["chosen"][0],
-                     "C chosen": x["chosen"][1]} for name, label in labels.items()
-                    for x in [out[name]]]
-    a = out["lssvm_loo"]
+        x = out[name] = {"seconds": quantiles([t for t, _ in times[name]]), "test_accuracy": acc,
+                         "chosen": chosen}
+        x["speedup"] = ratio(peer_s, x["seconds"]["median"])
+        out["table"].append({"contender": label, "median s": x["seconds"]["median"],
+                             "p90 s": x["seconds"]["p90"], "speed": f"{num(x['speedup'])}×",
+                             "test accuracy": pct(acc), "selection accuracy": pct(chosen[2]),
+                             "γ chosen": chosen[0], "C chosen": chosen[1]})
+    a, peer = out["lssvm_loo"], out["sklearn_kernelridge_gridsearchcv"]
     out["records"] = [Record(
         "Prior training + (γ, C) search, 10 priors × 30", "faster, ≥ accuracy",
         f"{num(a['seconds']['median'])} s, test accuracy {pct(a['test_accuracy'])}",
-        f"KernelRidge+GridSearchCV {num(peer['seconds']['median'])} s, "
-        f"{pct(peer['test_accuracy'])}", f"{num(a['speedup'])}× faster",
+        f"KernelRidge+GridSearchCV {num(peer_s)} s, {pct(peer['test_accuracy'])}",
+        f"{num(a['speedup'])}× faster",
         bool(a["speedup"] > 1.0 and a["test_accuracy"] >= peer["test_accuracy"])).row()]
     return out

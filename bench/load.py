@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
-from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, measure, reliable_qos
+from tactile_common.qos import EVENT_QOS
+
+from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, measure
 from experiments.records import Record, num, pct, verdict
 
 TIME_SCALE = 4.0
@@ -34,19 +37,14 @@ CONFIGS: tuple[tuple[str, str, dict[str, object], dict[str, object]], ...] = (
 BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
 
 
-def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object],
-                 explore: bool) -> dict[str, Any]:
+def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object]
+                 ) -> dict[str, Any]:
     """Feature node and learner, then (once they subscribe) the simulator."""
     procs = {"feature_node": g.node_proc("texture_features", "texture_features_node",
-                                         dict(node_params)),
-             "learner": g.node_proc("transfer_learner", "transfer_learner_node",
-                                    dict(node_params))}
-    g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 1
-                        and g.node.count_subscribers(DESCRIPTOR_TOPIC) >= 1, 60.0, "the nodes")
-    explores = {"explore_objects": ["rough ball", "spray", "soap", "apple"],
-                "trials_per_object": 1000} if explore else {}
-    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node",
-                                     {**SIM, **sim_extra, **explores})
+                                         node_params),
+             "learner": g.node_proc("transfer_learner", "transfer_learner_node", node_params)}
+    g.wait_subscribers({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
+    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node", {**SIM, **sim_extra})
     return procs
 
 
@@ -56,41 +54,39 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
 
     from tactile_interfaces.msg import TextureDescriptor
 
+    def on_clock(kept: list[int]) -> Callable[[Any], None]:
+        return lambda msg: kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
     rows: list[dict[str, Any]] = []
+    totals: dict[str, float] = {}
+    exploring = {"explore_objects": ["rough ball", "spray", "soap", "apple"],
+                 "trials_per_object": 1000}
     for key, label, sim_extra, node_params in CONFIGS:
         got: list[Any] = []
         clocks: list[int] = []
-
-        def on_clock(msg: Any, kept: list[int] = clocks) -> None:
-            kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
-
         with g.session():
-            g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC, got.append, reliable_qos(1000))
-            g.subscribe(Clock, "/clock", on_clock, 10)
-            procs = _start_graph(g, sim_extra, node_params, explore=True)
+            g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC, got.append, EVENT_QOS)
+            g.subscribe(Clock, "/clock", on_clock(clocks), 10)
+            procs = _start_graph(g, {**sim_extra, **exploring}, node_params)
             g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
             g.client.spin_for(2.0, 0.005)
             n0, k0 = len(got), len(clocks)
             cpu = g.cpu_window(procs, lambda: g.client.spin_for(window_s, 0.005))
         wall = cpu.pop("window_s")
         sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
-        rows.append({"config": key, "label": label, "window_s": wall, "cpu": cpu,
-                     "total": sum(cpu.values()), "clock_hz": (len(clocks) - k0) / wall,
-                     "sim_per_wall": sim_s / wall, "descriptors": len(got) - n0,
-                     "lost_frames": sum(d.missing_fraction > 0 for d in got[n0:])})
-    by = {r["config"]: r for r in rows}
-    return {"window_s": rows[0]["window_s"], "goal_cpu_share": GOAL_CPU_SHARE, "records": [Record(
-        f"Graph CPU at time_scale {num(TIME_SCALE)}, {by[k]['label']}",
-        f"< {pct(GOAL_CPU_SHARE)} of one core", pct(by[k]["total"]),
-        f"/clock every frame: {pct(rows[-1]['total'])}",
-        f"{num(by[k]['total'] / by['shipped']['total'])}× as shipped",
-        by[k]["total"] < GOAL_CPU_SHARE).row() for k in ("sim_time", "shipped")],
-        "table": [{"configuration": r["label"], "simulator": pct(r["cpu"]["simulator"]),
-                   "feature node": pct(r["cpu"]["feature_node"]),
-                   "learner": pct(r["cpu"]["learner"]), "total": f"**{pct(r['total'])}**",
-                   "/clock Hz received": r["clock_hz"], "sim s per wall s": r["sim_per_wall"],
-                   "descriptors (with lost frames)": f"{r['descriptors']} ({r['lost_frames']})"}
-                  for r in rows]}
+        totals[key] = sum(cpu.values())
+        rows.append({"configuration": label, "simulator": pct(cpu["simulator"]),
+                     "feature node": pct(cpu["feature_node"]), "learner": pct(cpu["learner"]),
+                     "total": f"**{pct(totals[key])}**",
+                     "/clock Hz received": (len(clocks) - k0) / wall,
+                     "sim s per wall s": sim_s / wall, "descriptors (with lost frames)":
+                     f"{len(got) - n0} ({sum(d.missing_fraction > 0 for d in got[n0:])})"})
+    return {"window_s": wall, "goal_cpu_share": GOAL_CPU_SHARE, "table": rows, "records": [
+        Record(f"Graph CPU at time_scale {num(TIME_SCALE)}, {label}",
+               f"< {pct(GOAL_CPU_SHARE)} of one core", pct(totals[key]),
+               f"/clock every frame: {pct(totals['clock_every_frame'])}",
+               f"{num(totals[key] / totals['shipped'])}× as shipped",
+               totals[key] < GOAL_CPU_SHARE).row() for key, label, *_ in CONFIGS[:2]]}
 
 
 def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, Any]:
@@ -124,13 +120,12 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
 
     with g.session():
         g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC,
-                    lambda m: got.__setitem__(int(m.trial_id), m), reliable_qos(1000))
-        procs = _start_graph(g, {}, {}, explore=False)
+                    lambda m: got.__setitem__(int(m.trial_id), m), EVENT_QOS)
+        procs = _start_graph(g, {}, {})
         procs["bag_recorder"] = g.node_proc("tactile_bags", "bag_recorder", {
             "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
-        g.client.spin_until(lambda: g.node.count_subscribers("/rh/tactile") >= 2
-                            and g.node.count_subscribers("/exploration/trial") >= 2, 60.0,
-                            "the feature node and the recorder")
+        g.wait_subscribers({"/rh/tactile": 2, "/exploration/trial": 2},
+                           "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             res, _ = g.explore("spray", 1, False)
             try:

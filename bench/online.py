@@ -21,7 +21,7 @@ from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
 
 from bench.common import interleaved, quantiles, ratio, timed_each
-from bench.learning import Prepared, make_sgd
+from bench.learning import Prepared
 from experiments.paper_hybrid import BatchMultiKT
 from experiments.records import Record, num, pct
 
@@ -31,39 +31,47 @@ GOAL_VS_SVC_REFIT = 10.0
 GOAL_WORST_MS_AT_1000 = 15.0
 """Worst add_sample (predict, then learn) of 100 once the task holds 1000 samples."""
 DRIFT_UPDATES = 1000
-UPDATES = {"hybrid": "HybridLearner.learn_one + ensure_fit (exact Multi-KT)",
-           "no_transfer_pa": "KernelPA.learn_one (RBF)",
-           "sklearn_sgd_partial_fit": "SGDClassifier(hinge, pa1).partial_fit"}
+Step = tuple[Any, Callable[[int], object]]
+"""A learner and one update of it with sample i."""
+
+
+def _steps(p: Prepared) -> dict[str, tuple[str, Callable[[], Step]]]:
+    """The three online updates compared: name -> (label, a fresh learner and its step)."""
+    from sklearn.linear_model import SGDClassifier
+
+    Z, classes = p.znew.X, np.asarray(p.classes)
+
+    def hybrid() -> Step:
+        h = HybridLearner(p.bank)
+
+        def step(i: int) -> None:
+            h.learn_one(Z[i], p.labels[i])
+            h.ensure_fit()  # the exact model of all samples so far, not only the system
+        return h, step
+
+    def pa() -> Step:
+        learner = KernelPA(p.bank.groups[0].kernel, Z.shape[1])
+        return learner, lambda i: learner.learn_one(Z[i], p.labels[i])
+
+    def sgd() -> Step:  # scikit-learn's online linear classifier in its passive-aggressive form
+        clf = SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0)
+        return clf, lambda i: clf.partial_fit(Z[i : i + 1], [p.labels[i]], classes=classes)
+
+    return {"hybrid": ("HybridLearner.learn_one + ensure_fit (exact Multi-KT)", hybrid),
+            "no_transfer_pa": ("KernelPA.learn_one (RBF)", pa),
+            "sklearn_sgd_partial_fit": ("SGDClassifier(hinge, pa1).partial_fit", sgd)}
 
 
 def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
-    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
+    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit, and
+    add_sample against refitting.
 
     Each repetition replays the stream from scratch; the first sample of every class
     (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
     following updates (t = 2..10, known classes) is timed on its own. The test accuracy
     is that of the last repetition's learners, which have learned the whole stream.
     """
-    M = len(p.classes)
-    classes = np.asarray(p.classes)
-
-    Step = tuple[Any, Callable[[int], object]]  # (the learner, one update of sample i)
-
-    def hybrid() -> Step:
-        h = HybridLearner(p.bank)
-
-        def step(i: int) -> None:
-            h.learn_one(p.Zn[i], p.labels[i])
-            h.ensure_fit()  # the exact model of all samples so far, not only the system
-        return h, step
-
-    def pa() -> Step:
-        learner = KernelPA(p.bank.groups[0].kernel, p.Zn.shape[1])
-        return learner, lambda i: learner.learn_one(p.Zn[i], p.labels[i])
-
-    def sgd() -> Step:
-        clf = make_sgd()
-        return clf, lambda i: clf.partial_fit(p.Zn[i : i + 1], [p.labels[i]], classes=classes)
+    M, steps = len(p.classes), _steps(p)
 
     def replay(make: Callable[[], Step]) -> Callable[[], tuple[list[float], Any]]:
         def once() -> tuple[list[float], Any]:
@@ -75,30 +83,26 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = interleaved({"hybrid": replay(hybrid), "no_transfer_pa": replay(pa),
-                           "sklearn_sgd_partial_fit": replay(sgd)}, repeats)
-    out: dict[str, Any] = {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
-                           "classes": M, "descriptor_dim": int(p.Zn.shape[1])}
+        res = interleaved({k: replay(make) for k, (_, make) in steps.items()}, repeats)
     us = {k: 1e6 * float(np.median([np.median(t) for t, _ in v])) for k, v in res.items()}
-    sgd_us = us["sklearn_sgd_partial_fit"]
-    rows = []
-    for key, label in UPDATES.items():
+    sgd_us, rows = us["sklearn_sgd_partial_fit"], []
+    for key, (label, _) in steps.items():
         pooled = quantiles([t for times, _ in res[key] for t in times], 1e6)
-        predicted = np.asarray(res[key][-1][1].predict(p.Zn_test))
+        predicted = np.asarray(res[key][-1][1].predict(p.znew.X_test))
         rows.append({"update": label, "median of repeat medians (µs)": us[key],
                      "p10": pooled["p10"], "p90": pooled["p90"], "p99": pooled["p99"],
                      "speed vs partial_fit": f"{num(ratio(sgd_us, us[key]))}×",
-                     "test accuracy after t = 10": pct(np.mean(predicted == p.data.new.y_test))})
-    out["table"] = rows
-    out["vs_refit"] = _vs_refit(p, max(3, repeats // 3))
-    out["records"] = out["vs_refit"].pop("records") + [Record(
-        label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
-        f"{num(us[key])} µs", f"partial_fit {num(sgd_us)} µs",
-        f"{num(ratio(sgd_us, us[key]))}× faster",
-        ratio(sgd_us, us[key]) >= GOAL_UPDATE_SPEEDUP).row()
-        for key, label in (("hybrid", "Online update, hybrid"),
-                           ("no_transfer_pa", "Online update, no-transfer PA"))]
-    return out
+                     "test accuracy after t = 10": pct(np.mean(predicted == p.new.y_test))})
+    vs_refit = _vs_refit(p, max(3, repeats // 3))
+    return {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
+            "classes": M, "descriptor_dim": int(p.znew.X.shape[1]), "table": rows,
+            "vs_refit": vs_refit, "records": vs_refit.pop("records") + [Record(
+                label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
+                f"{num(us[key])} µs", f"partial_fit {num(sgd_us)} µs",
+                f"{num(ratio(sgd_us, us[key]))}× faster",
+                ratio(sgd_us, us[key]) >= GOAL_UPDATE_SPEEDUP).row()
+                for key, label in (("hybrid", "Online update, hybrid"),
+                                   ("no_transfer_pa", "Online update, no-transfer PA"))]}
 
 
 class SVCRefit:
@@ -130,31 +134,26 @@ def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
     all samples so far, interleaved; medians over all calls of all repetitions.
     """
     cfg = HybridLearner(p.bank).config
-
+    makers: dict[str, tuple[str, Callable[[], Any]]] = {
+        "exact": ("exact online Multi-KT (HybridLearner, shipped)", lambda: HybridLearner(p.bank)),
+        "batch_refit": ("Multi-KT re-solved on all samples (the earlier default)",
+                        lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
+        "svc_refit": ("scikit-learn SVC refit on all samples", SVCRefit)}
     def run(make: Callable[[], Any]) -> Callable[[], list[float]]:
-        return lambda: list(_learn_ms(make(), p.Zn, p.labels, p.stream))
+        return lambda: list(_learn_ms(make(), p.znew.X, p.labels, p.stream))
 
-    res = interleaved({"exact": run(lambda: HybridLearner(p.bank)),
-                       "batch_refit": run(lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
-                       "svc_refit": run(SVCRefit)}, repeats)
+    res = interleaved({k: run(make) for k, (_, make) in makers.items()}, repeats)
     q = {k: quantiles([t for times in v for t in times]) for k, v in res.items()}
     med = {k: v["median"] for k, v in q.items()}
     speedup, n = ratio(med["svc_refit"], med["exact"]), int(p.stream.shape[0])
-    return {
-        "samples": n, "repeats": repeats, "table": [
-            {"add_sample (predict, then learn)": label, "median": q[k]["median"],
-             "p90": q[k]["p90"], "p99": q[k]["p99"]}
-            for k, label in (("exact", "exact online Multi-KT (HybridLearner, shipped)"),
-                             ("batch_refit", "Multi-KT re-solved on all samples "
-                              "(the earlier default)"),
-                             ("svc_refit", "scikit-learn SVC refit on all samples"))],
-        "records": [Record(
+    return {"samples": n, "repeats": repeats, "table": [
+        {"add_sample (predict, then learn)": label, "median": q[k]["median"], "p90": q[k]["p90"],
+         "p99": q[k]["p99"]} for k, (label, _) in makers.items()], "records": [Record(
             f"add_sample at the paper's task size (n = 1..{n}, {len(p.classes)} classes)",
             f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",
             f"{num(med['exact'])} ms median", f"SVC refit {num(med['svc_refit'])} ms, batch "
             f"Multi-KT {num(med['batch_refit'])} ms", f"{num(speedup)}× faster",
-            speedup >= GOAL_VS_SVC_REFIT).row()],
-    }
+            speedup >= GOAL_VS_SVC_REFIT).row()]}
 
 
 def _learn_ms(learner: Any, X: NDArray[np.float64], labels: list[str], indices: Iterable[int],
@@ -163,12 +162,6 @@ def _learn_ms(learner: Any, X: NDArray[np.float64], labels: list[str], indices: 
     add_sample makes unless ``predict`` is False."""
     return 1e3 * np.asarray(timed_each(lambda i: learner.learn_one(
         X[i % len(labels)], labels[i % len(labels)], return_prediction=predict), indices))
-
-
-def _classify_ms(h: HybridLearner, x: NDArray[np.float64], repeats: int = 50) -> float:
-    """Median ms of one descriptor's scores for every class."""
-    return 1e3 * float(np.median(timed_each(lambda _: h.decision_function(x[None, :]),
-                                            range(repeats))))
 
 
 def _drift(h: HybridLearner) -> dict[str, float]:
@@ -220,7 +213,7 @@ def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[
     window, big = 100, max(sizes)
     total = max(big, DRIFT_UPDATES) + 1 + window
     idx = np.resize(p.stream, total)
-    X = p.Zn[idx] + 0.05 * rng.standard_normal((total, p.Zn.shape[1]))
+    X = p.znew.X[idx] + 0.05 * rng.standard_normal((total, p.znew.X.shape[1]))
     labels = [p.labels[i] for i in idx]
     rows, worst, batch_ms = [], float("nan"), float("nan")
     for n in sizes:
@@ -241,8 +234,8 @@ def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[
     h.partial_fit(X[:DRIFT_UPDATES], labels[:DRIFT_UPDATES])
     drift = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
     largest = max(v for k, v in drift.items() if k not in ("updates", "refactors"))
-    classify = [{"n": str(n), "classify (ms)": _classify_ms(_padded(h, n, rng), X[0])}
-                for n in (100, 1000, 10_000)]
+    classify = [{"n": str(n), "classify (ms)": 1e3 * float(np.median(timed_each(
+        _padded(h, n, rng).decision_function, [X[:1]] * 50)))} for n in (100, 1000, 10_000)]
     return {"window": window, "table": rows, "drift": drift, "classify": classify, "records": [
         Record(f"add_sample at n = {big} task samples, worst of {window}",
                f"≤ {num(GOAL_WORST_MS_AT_1000)} ms", f"{num(worst)} ms",

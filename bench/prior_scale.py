@@ -25,8 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from transfer_learner.learner import LearnerConfig
 from transfer_learner.lssvm import EigenSystem, LSSVMModel, loo_auc, loo_outputs
-from transfer_learner.multikt import MultiKTConfig
-from transfer_learner.online import HybridConfig, HybridLearner
+from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 
 from bench.common import ratio, rss_mb
@@ -37,19 +36,13 @@ SIZES: tuple[int, ...] = (10, 100, 1_000, 10_000, 100_000)
 GOAL_SECONDS_100K = 1.0
 EXHAUSTIVE_BUDGET_S = 20.0
 """Exhaustive selection at a size is skipped once the previous size took longer than this."""
-CONFIGS: dict[str, HybridConfig] = {
-    "default": LearnerConfig().hybrid,
-    "paper": HybridConfig(multikt=MultiKTConfig(class_balance=False))}
-"""The shipped learner (λ radius 0.25) and the paper's λ ball (radius 1), both without class
-weights (the exact learner shares one system between the classes)."""
 
 
 def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -> LSSVMModel:
     """One LS-SVM group of ``n_priors`` priors: the 10 real ones first, then random problems."""
     real = p.bank.groups[0]
-    y = p.data.prior.y_train
-    classes = np.unique(y)
-    onehot = y[:, None] == classes[None, :]
+    classes = np.unique(p.prior.y)
+    onehot = p.prior.y[:, None] == classes[None, :]
     rng = np.random.default_rng(seed)
     system = EigenSystem(real.kernel(real.support))
     n, K = real.support.shape[0], n_priors
@@ -74,81 +67,66 @@ def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -
     return LSSVMModel(real.kernel, real.C, real.support, alpha, bias, tuple(names), auc, z)
 
 
-def _first(model: LSSVMModel, k: int) -> PriorBank:
-    """The bank of the first k priors of the big group (array views, no copies)."""
-    auc, z = model.loo_auc, model.loo_auc_z
-    return PriorBank([LSSVMModel(
-        model.kernel, model.C, model.support, model.alpha[:, :k], model.bias[:k],
-        model.classes[:k], None if auc is None else auc[:k], None if z is None else z[:k])])
-
-
-def _select(p: Prepared, bank: PriorBank, stream: NDArray[np.int64], top_k: int | None,
-            base: HybridConfig = CONFIGS["default"]) -> tuple[HybridLearner, float]:
-    """Multi-KT over the bank on the first sample of each new class; (learner, seconds)."""
-    cfg = replace(base, multikt=replace(base.multikt, top_k=top_k))
-    t0 = time.perf_counter()
-    h = HybridLearner(bank, cfg)
-    for i in stream[: len(p.classes)]:
-        h.learn_one(p.Zn[i], p.labels[i])
-    h.lambdas()
-    return h, time.perf_counter() - t0
-
-
 def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
                 sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
     """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive, over
     ``task_draws`` choices of the first sample per class.
 
+    Selection is the shipped hybrid's Multi-KT on the first sample of each new class.
     Returns the results and the largest synthetic prior group (for the ROS memory test).
     """
     rss0, t0 = rss_mb(), time.perf_counter()
     big = synthesise(p, max(sizes))
     synth_s, rss_big = time.perf_counter() - t0, rss_mb()
-    rng, y = np.random.default_rng(1), p.data.new.y_train
+    rng, y, base = np.random.default_rng(1), p.new.y, LearnerConfig().hybrid
     streams = [np.asarray(rng.permutation([int(rng.choice(np.flatnonzero(y == c)))
                                            for c in p.classes]), dtype=np.int64)
                for _ in range(task_draws)]
-    mk = MultiKTConfig()
 
-    def accuracy(h: HybridLearner) -> float:
-        return float(np.mean(np.asarray(h.predict(p.Zn_test)) == p.data.new.y_test))
+    def select(bank: PriorBank, stream: NDArray[np.int64], top_k: int | None
+               ) -> tuple[float, float]:
+        """(seconds, test accuracy right after) of the selection on ``stream``."""
+        t = time.perf_counter()
+        h = HybridLearner(bank, replace(base, multikt=replace(base.multikt, top_k=top_k)))
+        for i in stream:
+            h.learn_one(p.znew.X[i], p.labels[i])
+        h.lambdas()
+        seconds = time.perf_counter() - t
+        return seconds, float(np.mean(np.asarray(h.predict(p.znew.X_test)) == p.new.y_test))
 
     rows: list[dict[str, Any]] = []
     gaps: list[float] = []
     exhaustive_ms: float | str = 0.0
     for k in sizes:
-        bank = _first(big, k)
-        g, ok = bank.groups[0], bank.eligible(mk.min_prior_auc, mk.min_prior_z)
+        g = LSSVMModel(  # the first k priors of the big group (array views, no copies)
+            big.kernel, big.C, big.support, big.alpha[:, :k], big.bias[:k], big.classes[:k],
+            None if big.loo_auc is None else big.loo_auc[:k],
+            None if big.loo_auc_z is None else big.loo_auc_z[:k])
+        bank = PriorBank([g])
+        ok = bank.eligible(base.multikt.min_prior_auc, base.multikt.min_prior_z)
         floor, times = [], []
         for _ in range(timing_repeats):
             t = time.perf_counter()
-            bank.decision_function(p.Zn[streams[0]])
+            bank.decision_function(p.znew.X[streams[0]])
             floor.append(time.perf_counter() - t)
-            times.append(_select(p, bank, streams[0], 50)[1])
+            times.append(select(bank, streams[0], 50)[0])
         select_ms, floor_ms = 1e3 * float(np.median(times)), 1e3 * float(np.median(floor))
-        exhaustive = isinstance(exhaustive_ms, float) and exhaustive_ms < 1e3 * EXHAUSTIVE_BUDGET_S
-        top: dict[str, float] = {}
-        full: dict[str, float] = {}  # exhaustive, while within the budget
-        for name, base in CONFIGS.items():
-            top[name] = float(np.mean([accuracy(_select(p, bank, s, 50, base)[0])
-                                       for s in streams]))
-            if exhaustive:
-                every = [_select(p, bank, s, None, base) for s in streams]
-                full[name] = float(np.mean([accuracy(h) for h, _ in every]))
-                if name == "default":
-                    exhaustive_ms = 1e3 * float(np.median([dt for _, dt in every]))
-                    gaps.append(top[name] - full[name])
-        exhaustive_ms = exhaustive_ms if exhaustive else "not run"
+        top = float(np.mean([select(bank, s, 50)[1] for s in streams]))
+        full: float | None = None  # exhaustive, while within the budget
+        if isinstance(exhaustive_ms, float) and exhaustive_ms < 1e3 * EXHAUSTIVE_BUDGET_S:
+            every = [select(bank, s, None) for s in streams]
+            full = float(np.mean([acc for _, acc in every]))
+            exhaustive_ms = 1e3 * float(np.median([dt for dt, _ in every]))
+            gaps.append(top - full)
+        else:
+            exhaustive_ms = "not run"
         bank_mb = (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20
         rows.append({"priors": f"{k:,}", "eligible": f"{k if ok is None else int(ok.sum()):,}",
                      "bank MB": bank_mb, "select ms (top-50)": select_ms,
                      "floor: evaluate all ms": floor_ms,
                      "over floor": f"{num(ratio(select_ms, floor_ms))}×",
-                     "exhaustive ms": exhaustive_ms,
-                     "accuracy top-50": pct(top["default"]),
-                     "accuracy exhaustive": pct(full.get("default")),
-                     "paper's: top-50": pct(top["paper"]),
-                     "paper's: exhaustive": pct(full.get("paper"))})
+                     "exhaustive ms": exhaustive_ms, "accuracy top-50": pct(top),
+                     "accuracy exhaustive": pct(full)})
     k = sizes[-1]
     return {
         "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "

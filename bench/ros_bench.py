@@ -5,12 +5,12 @@ on a private ROS_DOMAIN_ID in 90-99, discovery limited to this machine; the benc
 hosts one `tactile_common.client.SyncClient`; CPU and memory come from /proc. Every wait
 is bounded. The floors are trivial nodes (``python -m bench.ros_bench MODE``): ``trigger``
 a Trigger service on the learner's executor type (round trip and memory floor), ``sink``
-a do-nothing sensor-QoS subscriber, ``pub`` a full-size BiotacAll at 100 Hz.
+a do-nothing sensor-QoS subscriber, ``pub`` a BiotacAll at 100 Hz, published as CDR bytes
+by the simulator's encoder.
 """
 
 from __future__ import annotations
 
-import array
 import contextlib
 import os
 import signal
@@ -36,27 +36,6 @@ if TYPE_CHECKING:
 
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 TRIGGER_SERVICE = "/bench/trigger"
-
-
-def _param(name: str, value: object) -> list[str]:
-    if isinstance(value, list):
-        text = "[" + ", ".join(f"'{v}'" for v in value) + "]"
-    else:
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-    return ["-p", f"{name}:={text}"]
-
-
-def stamp_ns(msg: Any) -> int:
-    """A message's header stamp in nanoseconds."""
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-
-
-def reliable_qos(depth: int) -> Any:
-    """A RELIABLE keep-last profile (events, descriptors, the probe of the sensor stream)."""
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    make: Any = QoSProfile
-    return make(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @dataclass
@@ -92,8 +71,11 @@ class Graph:
 
     def node_proc(self, package: str, exe: str, params: dict[str, object],
                   *extra: str) -> subprocess.Popen[bytes]:
-        """Start an installed node executable with parameters."""
-        args = [a for k, v in params.items() for a in _param(k, v)]
+        """Start an installed node executable with parameters (lists of strings, bools)."""
+        def text(v: object) -> str:
+            return ("[" + ", ".join(f"'{x}'" for x in v) + "]" if isinstance(v, list)
+                    else str(v).lower() if isinstance(v, bool) else str(v))
+        args = [a for k, v in params.items() for a in ("-p", f"{k}:={text(v)}")]
         return self.start([executable(package, exe), "--ros-args", *args, *extra], exe)
 
     def helper(self, *args: str) -> subprocess.Popen[bytes]:
@@ -187,16 +169,18 @@ class Graph:
         return {"window_s": wall,
                 **{k: (cpu_seconds(p.pid) - c0[k]) / wall for k, p in procs.items()}}
 
-
-def pick_domain() -> int:
-    """A ROS_DOMAIN_ID in 90-99 (varies with the process id, to dodge a concurrent run)."""
-    return 90 + os.getpid() % 10
+    def wait_subscribers(self, counts: dict[str, int], what: str, publishers: bool = False
+                         ) -> None:
+        """Spin until each topic has at least its count of subscribers (or publishers)."""
+        count = self.node.count_publishers if publishers else self.node.count_subscribers
+        self.client.spin_until(lambda: all(count(t) >= n for t, n in counts.items()), 60.0, what)
 
 
 def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, Any]:
-    """Run each part on one graph; one that fails is recorded with its error, the rest still
-    run; the parts' records are collected in order."""
-    out: dict[str, Any] = {"domain_id": pick_domain()}
+    """Run each part on one graph, on a domain that varies with the process id (to dodge a
+    concurrent run); one that fails is recorded with its error, the rest still run; the
+    parts' records are collected in order."""
+    out: dict[str, Any] = {"domain_id": 90 + os.getpid() % 10}
     with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
         g = Graph(out["domain_id"], Path(tmp))
         try:
@@ -235,8 +219,10 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
 
 def _floor_node(mode: str) -> Any:
     """One of the trivial floor nodes (see the module's docstring)."""
+    import numpy as np
     import rclpy
     from std_srvs.srv import Trigger
+    from tactile_common.messages import biotac_all_to_cdr
 
     from tactile_interfaces.msg import BiotacAll
 
@@ -250,18 +236,11 @@ def _floor_node(mode: str) -> Any:
         node.create_subscription(BiotacAll, "/rh/tactile", lambda _msg: None, SENSOR_STREAM_QOS)
     else:
         pub = node.create_publisher(BiotacAll, "/bench/tactile", SENSOR_STREAM_QOS)
-        t0, epoch, sent = time.monotonic(), time.time_ns(), [0]
+        t0, epoch, sent, frame = time.monotonic(), time.time_ns(), [0], np.zeros((5, 44), np.int16)
 
         def tick() -> None:  # catches up after a late wake-up, as the simulator does
             while sent[0] < int((time.monotonic() - t0) * 100.0):
-                msg = BiotacAll()
-                stamp = epoch + sent[0] * 10_000_000
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-                msg.header.frame_id = "rh_distal"
-                for tactile in msg.tactiles:
-                    tactile.pac = array.array("h", bytes(44))
-                    tactile.electrodes = array.array("h", bytes(38))
-                pub.publish(msg)
+                pub.publish(biotac_all_to_cdr(epoch + sent[0] * 10_000_000, frame, "rh_distal"))
                 sent[0] += 1
         node.create_timer(0.01, tick)
     return node

@@ -1,8 +1,7 @@
 """The learner node's service round trips and memory, beside a Trigger node as the floor.
 
-classify and Trigger calls are interleaved in blocks of 25 so both see the same load; the
-library's own classify in this process splits a round trip into learning and ROS. Given
-the large synthetic prior group of the prior_scale section, the node also loads it
+classify and Trigger calls are interleaved in blocks of 25 so both see the same load.
+Given the large synthetic prior group of the prior_scale section, the node also loads it
 through load_models and is measured again.
 """
 
@@ -20,17 +19,12 @@ from transfer_learner.codec import decode, encode
 from transfer_learner.learner import TransferLearner
 from transfer_learner.store import save_state
 
-from bench.common import quantiles, ratio, rss_mb, timed_each
+from bench.common import quantiles, ratio, rss_mb
 from bench.learning import Prepared
 from bench.ros_bench import TRIGGER_SERVICE, Graph
 from experiments.records import Record, num
 
-
-def _trained(p: Prepared) -> TransferLearner:
-    learner = TransferLearner()
-    learner.train_priors(p.data.prior.X_train, [str(v) for v in p.data.prior.y_train],
-                         names=p.data.names)
-    return learner
+LEARNER = "/transfer_learner/"
 
 
 def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]:
@@ -40,7 +34,9 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
     group, so its support, kernel and C are the group's; its prior arrays are replaced
     by the group's and the state goes through the store's decoder (validated).
     """
-    arrays, meta = encode(_trained(p).snapshot())
+    learner = TransferLearner()
+    learner.train_priors(p.prior.X, [str(v) for v in p.prior.y], names=p.names)
+    arrays, meta = encode(learner.snapshot())
     if not (np.allclose(arrays["priors.support"], model.support)
             and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
             and np.isclose(meta["priors"]["C"], model.C)):
@@ -57,35 +53,21 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
             / 2**20}
 
 
-def _task_stream(g: Graph, p: Prepared) -> list[float]:
-    """A new hybrid task, then the task stream through add_sample: ms per call."""
-    from tactile_interfaces.srv import AddSample, ResetTask
-
-    g.call(ResetTask, "/transfer_learner/reset_task", method="hybrid")
-    return g.timed_calls(AddSample, "/transfer_learner/add_sample", [AddSample.Request(
-        values=p.data.new.X_train[i].tolist(), names=list(p.data.names), label=p.labels[i])
-        for i in p.stream])
-
-
-def _library_classify_ms(p: Prepared) -> dict[str, float]:
-    """TransferLearner.classify in this process, after the same task stream (ms per call)."""
-    learner = _trained(p)
-    learner.reset_task("hybrid")
-    for i in p.stream:
-        learner.add_sample(p.data.new.X_train[i], p.labels[i], p.data.names)
-    X = p.data.new.X_test
-    return quantiles(timed_each(lambda i: learner.classify(X[i % X.shape[0]], p.data.names),
-                                range(200)), 1e3)
-
-
 def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
     """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many priors."""
     from std_srvs.srv import Trigger
 
-    from tactile_interfaces.srv import Classify, LoadModels, TrainPriors
+    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask, TrainPriors
 
-    X = p.data.new.X_test
-    creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.data.names))
+    def task_stream() -> list[float]:
+        """A new hybrid task, then the task stream through add_sample: ms per call."""
+        g.call(ResetTask, LEARNER + "reset_task", method="hybrid")
+        return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
+            values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
+            for i in p.stream])
+
+    X, n = p.new.X_test, len(p.prior.y)
+    creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
             for i in range(calls)]
     treq = [Trigger.Request() for _ in range(calls)]
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
@@ -94,21 +76,18 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
         learner = g.node_proc("transfer_learner", "transfer_learner_node", {})
         trigger = g.helper("trigger")
         table = DescriptorTable(
-            values=p.data.prior.X_train, names=p.data.names, blocks=p.data.names,
-            labels=tuple(str(v) for v in p.data.prior.y_train),
-            trial_ids=np.arange(len(p.data.prior.y_train)),
-            fingers=("ff,mf",) * len(p.data.prior.y_train),
-            missing_fraction=np.zeros(len(p.data.prior.y_train)),
-            sources=("bench",) * len(p.data.prior.y_train))
-        g.call(TrainPriors, "/transfer_learner/train_priors",
+            values=p.prior.X, names=p.names, blocks=p.names,
+            labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
+            fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
+        g.call(TrainPriors, LEARNER + "train_priors",
                descriptor_file=str(table.save(g.workdir / "priors.npz")))
-        add_ms = quantiles(_task_stream(g, p))
-        g.timed_calls(Classify, "/transfer_learner/classify", creq[:20])  # warm-up
+        add_ms = quantiles(task_stream())
+        g.timed_calls(Classify, LEARNER + "classify", creq[:20])  # warm-up
         g.timed_calls(Trigger, TRIGGER_SERVICE, treq[:20])
         cls_t: list[float] = []
         trg_t: list[float] = []
         for start in range(0, calls, 25):
-            cls_t += g.timed_calls(Classify, "/transfer_learner/classify", creq[start : start + 25])
+            cls_t += g.timed_calls(Classify, LEARNER + "classify", creq[start : start + 25])
             trg_t += g.timed_calls(Trigger, TRIGGER_SERVICE, treq[start : start + 25])
         c = out["classify_ms"] = quantiles(cls_t)
         t = out["trigger_floor_ms"] = quantiles(trg_t)
@@ -118,33 +97,28 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
             directory = g.workdir / "big-model"
             mp = out["many_priors"] = save_big_learner(p, big, directory)
             t0 = time.perf_counter()
-            g.call(LoadModels, "/transfer_learner/load_models", timeout_s=120.0,
-                   directory=str(directory))
+            g.call(LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory))
             mp["load_models_s"] = time.perf_counter() - t0
-            adds = _task_stream(g, p)
+            adds = task_stream()
             mp["add_sample_ms"] = quantiles(adds)
             mp["first_repeat_add_sample_ms"] = adds[len(p.classes)]
-            mp["classify_ms"] = quantiles(g.timed_calls(Classify, "/transfer_learner/classify",
+            mp["classify_ms"] = quantiles(g.timed_calls(Classify, LEARNER + "classify",
                                                         creq[:100]))
             mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
-    out["classify_over_floor_p50"] = ratio(c["median"], t["median"])
-    out["classify_over_floor_p99"] = ratio(c["p99"], t["p99"])
+    p50, p99 = ratio(c["median"], t["median"]), ratio(c["p99"], t["p99"])
+    out["classify_over_floor_p50"], out["classify_over_floor_p99"] = p50, p99
     out["table"] = [{"call": label, "p50": q["median"], "p90": q["p90"], "p99": q["p99"]}
                     for label, q in (("classify", c), ("Trigger (floor, same executor type)", t),
-                                     ("add_sample (the 120-sample task stream)", add_ms),
-                                     ("TransferLearner.classify in-process (no ROS)",
-                                      _library_classify_ms(p)))]
+                                     ("add_sample (the 120-sample task stream)", add_ms))]
     mine, bare = out["rss_mb"]["learner_10_priors"], out["rss_mb"]["floor_trigger_node"]
     out["records"] = [
         Record("classify service round trip", "–",
                f"p50 {num(c['median'])} ms, p99 {num(c['p99'])} ms",
                f"Trigger p50 {num(t['median'])} ms, p99 {num(t['p99'])} ms",
-               f"{num(out['classify_over_floor_p50'])}× (p50), "
-               f"{num(out['classify_over_floor_p99'])}× (p99)").row(),
+               f"{num(p50)}× (p50), {num(p99)}× (p99)").row(),
         Record("Learner node memory, 10 priors", "–", f"{num(mine)} MB",
                f"bare rclpy node (Trigger) {num(bare)} MB", f"{num(mine / bare)}×").row()]
     if big is not None:
-        mp = out["many_priors"]
         out["records"].append(Record(
             f"Learner node memory, {mp['priors']:,} priors (loaded via load_models)", "–",
             f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",

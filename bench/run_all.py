@@ -42,7 +42,11 @@ def _json_safe(value: Any) -> Any:
 
 
 def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
-    """Run the chosen sections in order; each result carries its run (errors recorded)."""
+    """Run the chosen sections in order; each result carries its run (errors recorded).
+
+    The learner sections share one prepared data set, made when the first needs it; the
+    ROS section measures the learner node with the big prior group of prior_scale if run.
+    """
     from bench import cores, learning, load, online, prior_scale, ros_bench
 
     results: dict[str, Any] = {}
@@ -50,8 +54,8 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
 
     def prepared() -> learning.Prepared:
         if "prepared" not in state:
-            state["prepared"] = learning.prepare(learning.load(0))
-            results["data"] = learning.describe(state["prepared"].data)
+            state["prepared"] = learning.prepare()
+            results["data"] = learning.describe(state["prepared"])
         prep: learning.Prepared = state["prepared"]
         return prep
 
