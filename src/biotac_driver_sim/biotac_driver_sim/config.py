@@ -31,35 +31,45 @@ _SCALAR_LIMITS: Final[dict[str, tuple[float, float]]] = {
 }
 
 
+def check_number(name: str, value: object, low: float, high: float) -> float:
+    """``value`` as a float if it is a finite number (not a bool) in [low, high]; else a
+    ConfigError naming ``name`` and the range (the simulator's settings all check so)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or not low <= value <= high:
+        raise ConfigError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
 @dataclass(frozen=True)
 class SynthesisConfig:
-    """How trials are generated.
-
-    ``sliding_duration_s`` is the trial window the features see (the paper: 3 s).
-    ``hand_seed`` picks the physical set of five BioTacs (their resting baselines and
-    electrode gains), fixed for a hand like real sensors; per-trial drift comes from the
-    trial's own random generator. ``noise_scale``, ``drift_scale`` and ``pac_gain`` scale
-    the sensor noise, the drift and the texture-vibration gain (1 = nominal).
-    """
+    """How trials are generated (validated on construction)."""
 
     sliding_duration_s: float = 3.0
+    """The trial window the features see (the paper: 3 s)."""
     speed_range_m_s: tuple[float, float] = (0.018, 0.026)
+    """Sliding speed on the stroke's plateau, drawn per trial."""
     sliding_force_range_n: tuple[float, float] = (0.4, 0.7)
+    """Normal force of the sliding fingers, drawn per trial."""
     holding_force_range_n: tuple[float, float] = (0.8, 1.8)
+    """Grip force of the holding fingers, drawn per trial."""
     stroke_length_range_m: tuple[float, float] = (0.008, 0.016)
+    """Length of the back-and-forth stroke path, drawn per trial."""
     n_sliding: int = 2
+    """How many fingers slide (the others hold the object)."""
     noise_scale: float = 1.0
+    """Scale of the sensor noise (1 = nominal)."""
     drift_scale: float = 1.0
+    """Scale of the per-trial drift, which comes from the trial's own generator."""
     pac_gain: float = 1.0
+    """Scale of the texture-vibration gain."""
     hand_seed: int = 0
+    """The physical set of five BioTacs (resting baselines, electrode gains), fixed for a
+    hand like real sensors."""
 
     def __post_init__(self) -> None:
         for name, (low, high) in _SCALAR_LIMITS.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ConfigError(f"{name} must be a number, got {value!r}")
-            if not math.isfinite(value) or not low <= value <= high:
-                raise ConfigError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+            check_number(name, getattr(self, name), low, high)
         for name, (low, high) in _RANGE_LIMITS.items():
             value = getattr(self, name)
             if (

@@ -49,7 +49,7 @@ from biotac_driver_sim.kinematics import (
 )
 from biotac_driver_sim.objects import ObjectSpec
 from biotac_driver_sim.sensor import Drift, HandSensors, add_noise, pac_bandpass, quantise
-from biotac_driver_sim.texture import sample_texture
+from biotac_driver_sim.texture import PathTexture, sample_texture
 from biotac_driver_sim.thermal import contact_factor, thermal_deltas
 from biotac_driver_sim.vibration import (
     PRESSURE_COUNTS_PER_N,
@@ -244,6 +244,38 @@ class _Signals:
     n_pre: int
 
 
+def surface_pickup(
+    obj: ObjectSpec,
+    rng: np.random.Generator,
+    position_m: NDArray[np.float64],
+    velocity_m_s: NDArray[np.float64],
+    speed_m_s: float,
+    force_n: float,
+    direction_cos: float,
+    radii_mm: tuple[float, float],
+    resonance_hz: float,
+) -> tuple[PathTexture, NDArray[np.float64]]:
+    """The surface under a sliding fingertip and the vibration it picks up (texture
+    vibration plus stick-slip ringing, counts before any PAC gain); both protocols use it."""
+    compliance = obj.compliance_mm_per_n
+    texture = sample_texture(
+        obj.surface,
+        position_m * 1000.0,
+        rng,
+        direction_cos=direction_cos,
+        contact_radius_mm=0.5 * (radii_mm[0] + radii_mm[1]),
+        compliance_mm_per_n=compliance,
+        dx_mm=speed_m_s * 1000.0 / (2.0 * PAC_RATE_HZ),
+    )
+    vib = texture_vibration(texture.fine_um, velocity_m_s, force_n, compliance)
+    slips = ring(
+        slip_impulses(rng, velocity_m_s, PAC_RATE_HZ, force_n, obj.friction, compliance),
+        resonance_hz,
+        PAC_RATE_HZ,
+    )
+    return texture, vib + slips
+
+
 def _contact_signals(
     obj: ObjectSpec,
     params: TrialParameters,
@@ -277,26 +309,15 @@ def _contact_signals(
         position[f, n_pre:] = x
         shear[f] = skin_shear(position[f] * 1000.0)
         radii = contact_radii_mm(obj.geometry, compliance, float(force[f]))
-        texture = sample_texture(
-            obj.surface,
-            position[f] * 1000.0,
-            rng,
-            direction_cos=float(params.slide_direction_cos[f]),
-            contact_radius_mm=0.5 * (radii[0] + radii[1]),
-            compliance_mm_per_n=compliance,
-            dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
+        texture, pickup = surface_pickup(
+            obj, rng, position[f], velocity, speed, float(force[f]),
+            float(params.slide_direction_cos[f]), radii, float(hand.slip_resonance_hz[f]),
         )
         texture_force = stiffness * texture.coarse_um * 1e-3 + path_force_change_n(
             obj.geometry, compliance, float(params.contact_angle_rad[f]), position[f] * 1000.0
         )
         force_t[f] += texture_force
-        vib = texture_vibration(texture.fine_um, velocity, float(force[f]), compliance)
-        slips = ring(
-            slip_impulses(rng, velocity, PAC_RATE_HZ, float(force[f]), obj.friction, compliance),
-            float(hand.slip_resonance_hz[f]),
-            PAC_RATE_HZ,
-        )
-        surface_pac = config.pac_gain * (vib + slips)
+        surface_pac = config.pac_gain * pickup
         vibration_sum += surface_pac
         raw_pac[f] += surface_pac + PRESSURE_COUNTS_PER_N * texture_force
     friction_force = sum(obj.friction.kinetic * force[f] * shear[f] for f in sliding)
