@@ -16,7 +16,7 @@ from transfer_learner.errors import (
     ShapeError,
     SizeLimitError,
 )
-from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.learner import LearnerConfig, PriorSearch, TransferLearner
 from transfer_learner.online import HybridLearner, KernelPA
 
 from transfer_learner import learner as learner_module
@@ -238,12 +238,12 @@ def test_prepared_priors_refused_when_samples_changed(data):
     Xp, yp, _, _ = data
     learner = TransferLearner()
     learner.add_prior_samples(Xp, yp)
-    prepared = learner.prepare_priors(gammas=[0.01], cs=[1.0])
+    prepared = learner.prepare_priors(search=PriorSearch([0.01], [1.0]))
     assert learner.phase == "collecting_priors"  # preparing changes nothing
     learner.add_prior_samples(Xp[:1], yp[:1])
     with pytest.raises(PhaseError, match="changed"):
         learner.commit_priors(prepared)
-    fresh = learner.prepare_priors(gammas=[0.01], cs=[1.0])
+    fresh = learner.prepare_priors(search=PriorSearch([0.01], [1.0]))
     learner.commit_priors(fresh)
     assert learner.prior_result.n_samples == 76
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from transfer_learner.errors import ConfigError, ModelFileError, UnusableModelError
-from transfer_learner.learner import TransferLearner
+from transfer_learner.learner import PriorSearch, TransferLearner
 from transfer_learner.lssvm import (
     C_RANGE,
     DEFAULT_GAMMA_FACTORS,
@@ -191,4 +191,4 @@ def test_noise_priors_can_be_prepared_for_experiments_but_stay_finite(world) -> 
     assert prepared.result.selection_accuracy <= 0.27
     assert learner.phase == "collecting_priors"
     with pytest.raises(ConfigError, match="outside"):
-        learner.prepare_priors(X, shuffled, cs=[5e-324], require_skill=False)
+        learner.prepare_priors(X, shuffled, search=PriorSearch(cs=[5e-324]), require_skill=False)

@@ -31,15 +31,10 @@ from transfer_learner.errors import (
     UnusableModelError,
 )
 from transfer_learner.hybrid import HybridLearner
-from transfer_learner.lssvm import (
-    SELECTIONS,
-    LSSVMModel,
-    Progress,
-    Selection,
-)
+from transfer_learner.lssvm import LSSVMModel, Progress
 from transfer_learner.novelty import unknown_score
 from transfer_learner.pa import KernelPA
-from transfer_learner.prior_training import check_skill, checked_grids, fit_priors
+from transfer_learner.prior_training import PriorSearch, check_skill, fit_priors
 from transfer_learner.priors import PriorBank
 from transfer_learner.results import AddSampleResult, Classification, PreparedPriors
 from transfer_learner.settings import (
@@ -61,7 +56,7 @@ from transfer_learner.validation import (
     check_label,
 )
 
-__all__ = ["AddSampleResult", "Classification", "LearnerConfig", "PreparedPriors",
+__all__ = ["AddSampleResult", "Classification", "LearnerConfig", "PreparedPriors", "PriorSearch",
            "PriorTrainingResult", "TransferLearner"]
 
 Phase = Literal["collecting_priors", "priors_trained", "task"]
@@ -218,16 +213,15 @@ class TransferLearner:
         self,
         X: ArrayLike | None = None,
         labels: Sequence[str] | None = None,
-        gammas: Sequence[float] | None = None,
-        cs: Sequence[float] | None = None,
-        selection: str | None = None,
         names: Sequence[str] | None = None,
+        search: PriorSearch | None = None,
         *,
         require_skill: bool = True,
         progress: Progress | None = None,
     ) -> PreparedPriors:
         """Train prior models without installing them (no state change).
 
+        ``search`` holds the (gamma, C) grids and the selection rule (None: the defaults).
         ``progress`` follows the (gamma, C) search (LSSVMGridSearch.fit); an exception it
         raises (a cancel) ends the training with nothing changed.
 
@@ -238,11 +232,7 @@ class TransferLearner:
         """
         if (X is None) != (labels is None):
             raise ShapeError("give both X and labels, or neither")
-        chosen = selection if selection else self.config.selection
-        if chosen not in SELECTIONS:
-            raise ConfigError(f"selection must be one of {SELECTIONS}, got {chosen!r}")
-        sel: Selection = chosen
-        grids = checked_grids(gammas, cs)
+        search = search or PriorSearch()
         base_version = self._version
         if X is None:
             Xa = self._prior_X
@@ -268,8 +258,9 @@ class TransferLearner:
             labs = as_labels(labels, Xa.shape[0])
             self._check_label_lengths(labs)
             kept = self._check_names(names, Xa.shape[1], adopt=True)
-        standardizer, model, result = fit_priors(Xa, labs, self.config.metric, sel, grids,
-                                                 progress)
+        standardizer, model, result = fit_priors(
+            Xa, labs, self.config.metric, search.rule(self.config.selection),
+            search, progress)
         prepared = PreparedPriors(
             result, standardizer, model, Xa, tuple(labs), kept, X is None, base_version
         )
@@ -329,7 +320,8 @@ class TransferLearner:
         names: Sequence[str] | None = None,
     ) -> PriorTrainingResult:
         """Fit the prior LS-SVMs ((γ, C) by LOO or k-fold) and install them."""
-        return self.commit_priors(self.prepare_priors(X, labels, gammas, cs, selection, names))
+        search = PriorSearch(gammas, cs, selection)
+        return self.commit_priors(self.prepare_priors(X, labels, names, search))
 
     # -- task --------------------------------------------------------------------------
     def reset_task(self, method: str | None = None) -> None:

@@ -55,7 +55,7 @@ from tactile_interfaces.srv import (
     TrainPriors,
 )
 from transfer_learner.errors import LearnerError
-from transfer_learner.learner import LearnerConfig, TransferLearner
+from transfer_learner.learner import LearnerConfig, PriorSearch, TransferLearner
 from transfer_learner.learner_actions import ACTION_THREADS, LearnerActions, fill_training
 from transfer_learner.lssvm import Progress
 from transfer_learner.results import Classification
@@ -220,9 +220,8 @@ class TransferLearnerNode(Node):
                 except TextureFeaturesError as exc:
                     raise LearnerError(f"descriptor_file: {exc}") from None
                 X, labels, names = table.values, list(table.labels), list(table.names)
-            prepared = self._learner.prepare_priors(
-                X, labels, list(req.gammas) or None, list(req.cs) or None,
-                req.selection or None, names, progress=progress)
+            search = PriorSearch(list(req.gammas), list(req.cs), req.selection)
+            prepared = self._learner.prepare_priors(X, labels, names, search, progress=progress)
             with self._lock:
                 result = self._learner.commit_priors(prepared)
                 pending = self._commit()

@@ -8,11 +8,19 @@ return, and adds the store's load-back check.
 # ruff: noqa: RUF002 -- maths notation (Greek)
 
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
-from transfer_learner.errors import ClassCountError, SizeLimitError, UnusableModelError
+from transfer_learner.errors import (
+    ClassCountError,
+    ConfigError,
+    SizeLimitError,
+    UnusableModelError,
+)
 from transfer_learner.lssvm import (
+    SELECTIONS,
     LSSVMGridSearch,
     LSSVMModel,
     Progress,
@@ -47,8 +55,37 @@ def checked_grids(gammas: Sequence[float] | None, cs: Sequence[float] | None
     return out[0], out[1]
 
 
+@dataclass(frozen=True)
+class PriorSearch:
+    """How one prior training chooses (γ, C): the grids and the selection rule, checked here.
+
+    A grid None or empty means the grid search's own default; ``selection`` None or "" the
+    learner's configured rule. Built from a request, so a bad grid is refused before any
+    sample is looked at.
+    """
+
+    gammas: Sequence[float] | None = None
+    """Candidate RBF kernel parameters (on standardised descriptors)."""
+    cs: Sequence[float] | None = None
+    """Candidate regularisations C."""
+    selection: str | None = None
+    """"loo" (leave-one-out) or "kfold"."""
+
+    def __post_init__(self) -> None:
+        if self.selection and self.selection not in SELECTIONS:
+            raise ConfigError(f"selection must be one of {SELECTIONS}, got {self.selection!r}")
+        gammas, cs = checked_grids(self.gammas, self.cs)
+        object.__setattr__(self, "gammas", gammas)
+        object.__setattr__(self, "cs", cs)
+        object.__setattr__(self, "selection", self.selection or None)
+
+    def rule(self, default: Selection) -> Selection:
+        """The selection rule, ``default`` where the request named none."""
+        return cast(Selection, self.selection or default)  # one of SELECTIONS: checked above
+
+
 def fit_priors(X: FloatArray, labels: Sequence[str], metric: Metric, selection: Selection,
-               grids: tuple[Grid, Grid], progress: Progress | None = None
+               request: PriorSearch, progress: Progress | None = None
                ) -> tuple[Standardizer, LSSVMModel, PriorTrainingResult]:
     """Standardise on the prior samples and search (γ, C) by LOO or k-fold, then refit."""
     n_classes = len(set(labels))
@@ -58,7 +95,7 @@ def fit_priors(X: FloatArray, labels: Sequence[str], metric: Metric, selection: 
         raise ClassCountError(f"{X.shape[0]} samples are too few for {KFOLD_FOLDS}-fold CV")
     standardizer = Standardizer.fit(X, labels=list(labels), metric=metric)
     search = LSSVMGridSearch(
-        gammas=grids[0], cs=grids[1], selection=selection,
+        gammas=request.gammas, cs=request.cs, selection=selection,
         n_folds=KFOLD_FOLDS, random_state=KFOLD_SEED,
     ).fit(standardizer.transform(X), np.asarray(labels, dtype=np.str_), progress)
     result = PriorTrainingResult(
