@@ -22,12 +22,11 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from transfer_learner.kernels import Kernel
-from transfer_learner.multikt import MultiKTConfig, fit_multikt, task_regularisation
+from transfer_learner.multikt import MultiKTConfig, fit_multikt
 from transfer_learner.online_base import (
     MULTICLASS_MODES,
     MulticlassMode,
-    OnlineLearner,
+    PriorTaskLearner,
     check_choice,
     resize,
 )
@@ -63,26 +62,18 @@ class PaperConfig:
             positive_float(self.C, "C")
 
 
-class PaperHybrid(OnlineLearner):
+class PaperHybrid(PriorTaskLearner):
     """The paper's online transfer learner: Multi-KT start, then PA-I on x' = (φ(x), sσ(x)).
 
     Multi-KT runs (lazily, when the model is next needed) on the first samples of
     the task while every sample so far opened its own class; the first repeated
     label ends that phase, after which each sample is a PA step and a new label opens
-    a class whose model is Multi-KT on all samples so far.
+    a class whose model is Multi-KT on all samples so far. The kernel is the priors'.
     """
 
-    def __init__(
-        self,
-        priors: PriorBank,
-        config: PaperConfig | None = None,
-        kernel: Kernel | None = None,
-    ) -> None:
+    def __init__(self, priors: PriorBank, config: PaperConfig | None = None) -> None:
         self.config = config or PaperConfig()
-        self.priors = priors
-        base = priors.groups[0]
-        super().__init__(kernel or base.kernel, priors.n_features, self.config.eta)
-        self.C = task_regularisation(self.config.C, priors)
+        super().__init__(priors, self.config.multikt, self.config.C, eta=self.config.eta)
         self._active: IntArray = np.zeros(0, dtype=np.int64)
         self._sub: PriorBank | None = None
         self._G = np.zeros((self._cap, 0))
@@ -162,9 +153,7 @@ class PaperHybrid(OnlineLearner):
         Y = -np.ones((n, len(cls_idx)))
         for j, c in enumerate(cls_idx):
             Y[self._y[:n] == c, j] = 1.0
-        mk = self.config.multikt
-        eligible = self.priors.eligible(mk.min_prior_auc, mk.min_prior_z)
-        sol = fit_multikt(self.kernel(Xs), Y, P, self.C, mk, eligible)
+        sol = fit_multikt(self.kernel(Xs), Y, P, self.C, self.config.multikt, self._eligible)
         union = np.unique(sol.candidates[sol.usable])
         active = union if reset else np.union1d(self._active, union)
         if reset:
@@ -227,14 +216,9 @@ class PaperHybrid(OnlineLearner):
     def decision_function(self, X: FloatArray) -> FloatArray:
         """``f_c(x)`` for every row and class, shape (m, n_classes)."""
         self._ensure_init()
-        n, M = self._n, len(self._classes)
-        out = np.zeros((X.shape[0], M))
-        if M == 0:
-            return out
-        if n:
-            out += self.kernel(X, self._X[:n]) @ self._A[:n, :M]
-        out += self._b[:M]
-        if self._sub is not None:
+        M = len(self._classes)
+        out = self._expansion(X) + self._b[:M]
+        if M and self._sub is not None:
             G = self._sub.decision_function(X)
             out += G @ self._L[:M].T + np.clip(G, -1.0, 1.0) @ self._U[:M].T
         return out
@@ -289,7 +273,7 @@ class PaperHybrid(OnlineLearner):
         return pred
 
 
-class BatchMultiKT(OnlineLearner):
+class BatchMultiKT(PriorTaskLearner):
     """Multi-KT re-solved from scratch on all samples so far whenever it is read (O(n³)).
 
     The experiments' batch references with class weights (``refit_each_sample``: the paper's
@@ -299,11 +283,8 @@ class BatchMultiKT(OnlineLearner):
     """
 
     def __init__(self, priors: PriorBank, multikt: MultiKTConfig, C: float | None = None) -> None:
-        self.priors = priors
         self.multikt = multikt
-        super().__init__(priors.groups[0].kernel, priors.n_features)
-        self.C = task_regularisation(C, priors)
-        self._eligible = priors.eligible(multikt.min_prior_auc, multikt.min_prior_z)
+        super().__init__(priors, multikt, C)
         self._bias = np.zeros(0)
         self._lam = np.zeros((0, priors.n_priors))
         self._stale = False
@@ -311,10 +292,9 @@ class BatchMultiKT(OnlineLearner):
     def decision_function(self, X: FloatArray) -> FloatArray:
         """``f_c(x)`` for every row and class, shape (m, n_classes)."""
         self._refit()
-        n, M = self._n, len(self._classes)
-        if M == 0:
+        if not self._classes:
             return np.zeros((X.shape[0], 0))
-        out: FloatArray = (self.kernel(X, self._X[:n]) @ self._A[:n, :M] + self._bias
+        out: FloatArray = (self._expansion(X) + self._bias
                            + self.priors.decision_function(X) @ self._lam.T)
         return out
 

@@ -40,9 +40,8 @@ from transfer_learner.multikt import (
     MultiKTConfig,
     SharedSystem,
     fit_multikt_shared,
-    task_regularisation,
 )
-from transfer_learner.online_base import OnlineLearner, resize
+from transfer_learner.online_base import PriorTaskLearner, resize
 from transfer_learner.priors import PriorBank
 from transfer_learner.validation import FloatArray, IntArray, positive_float
 
@@ -80,7 +79,7 @@ class HybridConfig:
                 "multikt.class_balance must be False (class weights need one system per class)")
 
 
-class HybridLearner(OnlineLearner):
+class HybridLearner(PriorTaskLearner):
     """Transfer task learner: the exact Multi-KT model of all samples so far (module docstring).
 
     ``learn_one`` keeps the system current in O(n²); the λ search runs when the model is
@@ -98,11 +97,7 @@ class HybridLearner(OnlineLearner):
         kernel: Kernel | None = None,
     ) -> None:
         self.config = config or HybridConfig()
-        self.priors = priors
-        super().__init__(kernel or priors.groups[0].kernel, priors.n_features)
-        self.C = task_regularisation(self.config.C, priors)
-        mk = self.config.multikt
-        self._eligible = priors.eligible(mk.min_prior_auc, mk.min_prior_z)
+        super().__init__(priors, self.config.multikt, self.config.C, kernel)
         K = priors.n_priors
         self._K = K
         self._P = np.zeros((self._cap, K))
@@ -171,13 +166,9 @@ class HybridLearner(OnlineLearner):
     def decision_function(self, X: FloatArray) -> FloatArray:
         """``f_c(x)`` for every row and class, shape (m, n_classes)."""
         self.ensure_fit()
-        n, M = self._n, len(self._classes)
-        out = np.zeros((X.shape[0], M))
-        if M == 0:
-            return out
-        out += self.kernel(X, self._X[:n]) @ self._A[:n, :M]
-        out += self._b[:M]
-        if self._sub is not None:
+        M = len(self._classes)
+        out = self._expansion(X) + self._b[:M]
+        if M and self._sub is not None:
             out += self._sub.decision_function(X) @ self._lam[:M][:, self._active].T
         return out
 

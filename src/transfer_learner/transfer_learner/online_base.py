@@ -22,6 +22,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from transfer_learner.errors import ConfigError, ShapeError
 from transfer_learner.kernels import Kernel
+from transfer_learner.multikt import MultiKTConfig, task_regularisation
+from transfer_learner.priors import PriorBank
 from transfer_learner.validation import FloatArray, as_matrix, check_label
 
 MulticlassMode = Literal["ova", "crammer"]
@@ -136,6 +138,14 @@ class OnlineLearner:
         n = self._n
         return self.kernel.row(x, self._X[:n], xsq, self._xsq[:n])
 
+    def _expansion(self, X: FloatArray) -> FloatArray:
+        """``Σ_i A_ic k(x_i, x)`` for every row x of X and class c, shape (m, n_classes)."""
+        n, M = self._n, len(self._classes)
+        if n == 0:
+            return np.zeros((X.shape[0], M))
+        out: FloatArray = self.kernel(X, self._X[:n]) @ self._A[:n, :M]
+        return out
+
     # -- PA step ----------------------------------------------------------------------
     def _pa_coefficients(
         self, fm: FloatArray, c: int, norm2: float, mode: MulticlassMode, skip: int = -1
@@ -191,6 +201,23 @@ class OnlineLearner:
         for row, lab in zip(Xa, labs, strict=True):
             self.learn_one(row, lab)
         return self
+
+
+class PriorTaskLearner(OnlineLearner):
+    """A task learner that transfers from a prior bank (the shipped and the paper's hybrids).
+
+    The priors fix its defaults: their kernel (unless ``kernel`` is given), the task's C
+    (``C`` None: the priors', :func:`~transfer_learner.multikt.task_regularisation`), and
+    which priors Multi-KT may weight at all (``multikt``'s negative-transfer guard, as
+    :meth:`~transfer_learner.priors.PriorBank.eligible`).
+    """
+
+    def __init__(self, priors: PriorBank, multikt: MultiKTConfig, C: float | None = None,
+                 kernel: Kernel | None = None, eta: float = 1.0) -> None:
+        super().__init__(kernel or priors.groups[0].kernel, priors.n_features, eta)
+        self.priors = priors
+        self.C = task_regularisation(C, priors)
+        self._eligible = priors.eligible(multikt.min_prior_auc, multikt.min_prior_z)
 
 
 def resize(arr: NDArray[Any], shape: tuple[int, ...]) -> NDArray[Any]:

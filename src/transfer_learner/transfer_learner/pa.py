@@ -30,11 +30,7 @@ class KernelPA(OnlineLearner):
 
     def decision_function(self, X: FloatArray) -> FloatArray:
         """Scores (m, n_classes); zeros before any sample."""
-        n, M = self._n, len(self._classes)
-        if n == 0:
-            return np.zeros((X.shape[0], M))
-        out: FloatArray = self.kernel(X, self._X[:n]) @ self._A[:n, :M]
-        return out
+        return self._expansion(X)
 
     def _replay(self, c: int) -> None:
         """Negative updates of a new class c from all stored samples, in their order."""
