@@ -17,6 +17,15 @@ PAPER_MARKERS: dict[str, tuple[float, float]] = {"fig3a": (0.97, 1.00), "fig3b":
 """The paper's hybrid accuracy (t = 1, t = 10) on its own robot data, for orientation."""
 
 
+def _save(fig: Any, path: Path) -> Path:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def curve_figure(result: Mapping[str, Any], path: Path, variants: Sequence[str] = ()) -> Path:
     """Accuracy against t: hybrid and no-transfer with ±1 std bands, variants as lines."""
     t = np.asarray(result["t"], dtype=np.float64)
@@ -52,11 +61,7 @@ def curve_figure(result: Mapping[str, Any], path: Path, variants: Sequence[str] 
     ax.set_ylim(max(0.0, min(0.5, lo - 0.05)), 1.005)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower right", ncol=2)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def confusion_figure(result: Mapping[str, Any], path: Path) -> Path:
@@ -84,8 +89,41 @@ def confusion_figure(result: Mapping[str, Any], path: Path) -> Path:
     ax.set_ylabel("actual object")
     ax.set_title(f"{result['name']}: EM clustering, held-out trials; *dissimilar* = "
                  f"{', '.join(result['dissimilar'])}", fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
+
+
+def live_offline_figure(result: Mapping[str, Any], path: Path) -> Path:
+    """real-live: per trial the live descriptor's largest difference from the offline one
+    (exact zeros drawn at the axis floor, missing trials as red marks on top), and the live
+    and offline learning curves."""
+    per_trial = result["descriptor_diff_per_trial"]
+    ids = np.asarray([int(k) for k in per_trial])
+    diffs = np.asarray([np.nan if v is None else v for v in per_trial.values()], dtype=float)
+    floor = 1e-18
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.2), dpi=110)
+    ax.semilogy(ids, np.where(np.isnan(diffs), np.nan, np.maximum(diffs, floor)), ".",
+                ms=3, color="tab:blue", label="live vs offline, max |difference|")
+    lost = ids[np.isnan(diffs)]
+    if lost.size:
+        ax.plot(lost, np.full(lost.size, 1e-6), "|", color="tab:red", ms=10,
+                label=f"no live descriptor ({lost.size})")
+    ax.axhline(1e-9, color="k", ls="--", lw=1, label="tolerance 1e-9")
+    ax.set_ylim(floor / 2, 1e-5)
+    ax.set_xlabel("trial (npz index)")
+    ax.set_ylabel(f"max |live - offline| (0 drawn at {floor:g})")
+    ax.set_title(f"{result['trials_complete']}/{result['trials_total']} trials equal; "
+                 f"largest difference {result['descriptor_max_abs_diff']}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    t = np.asarray(result["t"])
+    for key, color in (("hybrid", "tab:blue"), ("no_transfer", "tab:red")):
+        bx.plot(t, result[key]["mean"], "o-", color=color, lw=2, label=f"{key}, live")
+        bx.plot(t, result[f"offline_{key}"]["mean"], "x--", color="k", ms=7, lw=1,
+                label=f"{key}, offline")
+    bx.set_xlabel("t (training trials per new texture)")
+    bx.set_ylabel("accuracy on the new test trials")
+    bx.set_xticks(t)
+    bx.grid(alpha=0.3)
+    bx.set_title(f"{result['protocol']['reps']} reps; service repetition matches the "
+                 f"library: {result['service_repetition_matches_library']}", fontsize=9)
+    bx.legend(fontsize=7, loc="lower right")
+    return _save(fig, path)

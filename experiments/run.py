@@ -2,7 +2,8 @@
 
 NAME is one of fig3a, fig3b, fig3c, fig4, real, real-5priors, real-negative, sim-vs-real
 (the simulator's flat slide against the real data, see experiments/sim_vs_real.py),
-real-open-set, sim-open-set (the unknown flag, experiments/open_set.py) or ``all``
+real-open-set, sim-open-set (the unknown flag, experiments/open_set.py), real-live (the
+real recordings replayed through the live nodes, experiments/real_live.py) or ``all``
 (every run, fig4 first so fig3c reuses its dissimilar set). Each run writes
 ``<out>/<name>.json`` and ``<out>/<name>.png``. BLAS is limited to one thread: the
 learner's many small matrix products run several times faster that way on few cores.
@@ -35,6 +36,8 @@ from experiments.suite import (
 SIM_VS_REAL = "sim-vs-real"
 """experiments.sim_vs_real, imported only when asked for (it needs the simulator's flat-slide
 protocol, which an older installed workspace lacks)."""
+REAL_LIVE = "real-live"
+"""experiments.real_live: ROS nodes in processes of their own, so not part of ``all``."""
 OPEN_SET = open_set.NAMES
 """experiments.open_set: the unknown score on textures the task was never taught."""
 PLOTTED_VARIANTS: tuple[str, ...] = ("paper", "paper_sigma_zeros_s0.1", "refit_each_sample",
@@ -107,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Run the paper's experiments and the real-data runs; write "
                     "<out>/<name>.json/.png.",
     )
-    parser.add_argument("name", choices=[*EXPERIMENTS, SIM_VS_REAL, *OPEN_SET, "all"])
+    parser.add_argument("name", choices=[*EXPERIMENTS, SIM_VS_REAL, REAL_LIVE, *OPEN_SET, "all"])
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="output directory (default results/)")
     parser.add_argument("--reps", type=int, default=None,
@@ -129,6 +132,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         from experiments import sim_vs_real
 
         return sim_vs_real.main(["--out", str(args.out), "--seed", str(args.seed)])
+    if args.name == REAL_LIVE:
+        from experiments import real_live
+
+        return real_live.main(["--out", str(args.out), "--seed", str(args.seed),
+                               *(["--reps", str(args.reps)] if args.reps else []),
+                               *(["--quiet"] if args.quiet else [])])
     if args.name in OPEN_SET:
         try:
             open_set.run(args.name, args.out, args.seed, args.reps, args.trials,

@@ -100,7 +100,7 @@ class RecordedTrial:
     stamps_ns: npt.NDArray[np.int64]
 
 
-def _parse_numbers(text: str, what: str) -> list[int]:
+def parse_numbers(text: str, what: str) -> list[int]:
     """``1,3-5`` -> [1, 3, 4, 5]; a RecordingError names the bad part."""
     numbers: list[int] = []
     for part in (p.strip() for p in text.split(",")):
@@ -347,9 +347,9 @@ def _parser() -> argparse.ArgumentParser:
 def _load(args: argparse.Namespace) -> list[RecordedTrial]:
     suffixes = {p.suffix.lower() for p in args.inputs}
     if suffixes == {".npz"} and len(args.inputs) == 1:
-        materials = None if args.materials is None else _parse_numbers(
+        materials = None if args.materials is None else parse_numbers(
             args.materials, "--materials")
-        numbers = None if args.trials is None else _parse_numbers(args.trials, "--trials")
+        numbers = None if args.trials is None else parse_numbers(args.trials, "--trials")
         return npz_trials(args.inputs[0], materials, numbers)
     if suffixes == {".csv"}:
         if args.materials is not None or args.trials is not None:

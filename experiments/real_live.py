@@ -1,0 +1,441 @@
+"""real-live: the real BioTac recordings through the live feature and learner nodes.
+
+Every other real-data run computes its descriptors offline, from the npz. This one plays
+the recordings as a robot would deliver them and checks that the live graph computes and
+learns exactly what the library does:
+
+1. ``tactile_bags.recording_to_bag`` writes the chosen trials (default all 1000) as a bag
+   (finger slot ``ff``, trial events labelled, no /clock) in a temporary directory under
+   ``--out``, deleted at the end (it is ours; the dataset is only read).
+2. Fresh ``texture_features_node`` and ``transfer_learner_node`` processes
+   (``topic_learning:=none``: the learner learns only what the services give it) run on a
+   private ROS domain; the installed ``bag_replay`` plays the bag at ``--rate``; the
+   descriptors the feature node publishes are collected by trial id.
+3. Live against offline: per trial the largest absolute difference between the live
+   descriptor and the library's descriptor of the same npz trial; a trial is complete when
+   its live descriptor came with its label and differs by at most ``EQUAL_TOL`` (a frame
+   lost on the way changes the descriptor far more). The node's ``missing_fraction`` is
+   reported, not tested: it also counts the gaps in the recording's own timestamps.
+4. Repetition 0 of the real-data protocol through the learner node's services:
+   ``train_priors`` from the live descriptors of the prior materials (written as a
+   descriptor table), then per method ``reset_task``, ``add_sample`` in the protocol's
+   order and ``classify`` of every new test trial after each round. It matches the library
+   when the accuracy after every round equals the protocol's on the same split and every
+   classify score equals the in-process façade's (``TransferLearner``) within ``SCORE_TOL``.
+5. The protocol (``experiments.suite.run_curves``, the ``real`` run's draws) in the library
+   on the live descriptors and on the offline ones, all repetitions.
+
+Writes ``<out>/real-live.json`` and ``<out>/real-live.png`` (per-trial live-vs-offline
+difference; live and offline curves).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tactile_bags.bags import BagError
+from tactile_bags.recording_to_bag import (
+    BagOptions,
+    RecordedTrial,
+    npz_trials,
+    parse_numbers,
+    write_recording_bag,
+)
+from tactile_common.recordings import RecordingError
+from texture_features.dataset import RealDataset
+from texture_features.descriptors import DEFAULT_CONFIG, DescriptorExtractor
+from texture_features.table import DescriptorTable
+from threadpoolctl import threadpool_limits
+from transfer_learner.learner import TransferLearner
+
+from experiments.datasets import DescriptorSet, real_dataset_path
+from experiments.errors import ExperimentError, ProtocolError
+from experiments.protocol import Protocol, Split, draw_split
+from experiments.suite import CurveSpec, RunContext, real_choose, rep_streams, run_curves
+
+NAME = "real-live"
+FINGER = "ff"
+DEFAULT_RATE = 4.0
+"""Replay speed factor: 400 frames/s into the feature node, which a 2-core machine running
+the graph holds without losing a frame (docs/results.md gives the measured run)."""
+GAP_S = 0.2
+"""Time without frames between two converted trials (the feature node needs none)."""
+EQUAL_TOL = 1e-9
+SCORE_TOL = 1e-9
+METHODS = ("hybrid", "no_transfer")
+STARTUP_S = 60.0
+CALL_S = 60.0
+TRAIN_S = 600.0
+RETRIES = 2
+"""Passes after the first that replay the trials a loaded machine lost frames of."""
+SETTLE_S = 10.0
+"""After the player has exited, how long the collector still waits for descriptors."""
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LiveOptions:
+    """What to convert and how fast to play it."""
+
+    rate: float = DEFAULT_RATE
+    storage: str = "sqlite3"
+    materials: tuple[int, ...] | None = None
+    """1-based material indices (None: all)."""
+    trials: tuple[int, ...] | None = None
+    """Trial numbers within each material (None: all)."""
+
+    def __post_init__(self) -> None:
+        if not 0 < self.rate <= 100:
+            raise ProtocolError(f"rate must be in (0, 100], got {self.rate:g}")
+
+
+@dataclass(frozen=True)
+class LiveTrial:
+    """One descriptor as the feature node published it."""
+
+    values: FloatArray
+    label: str
+    missing_fraction: float
+
+
+def _domain() -> int:
+    """A ROS_DOMAIN_ID of its own (101-130: the tests use 1-100, the benchmarks 90-99)."""
+    return 101 + os.getpid() % 30
+
+
+@contextmanager
+def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[str, str]]]:
+    """The feature and learner node processes and a client collecting descriptors by trial
+    id; yields (client, collected, environment of the node processes)."""
+    import rclpy
+    from rclpy.context import Context
+    from tactile_bringup.bringup import executable
+    from tactile_bringup.supervisor import ProcessSpec, Supervisor
+    from tactile_common.client import SyncClient
+    from tactile_common.qos import EVENT_QOS
+
+    from tactile_interfaces.msg import TextureDescriptor
+
+    domain = _domain()
+    env = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_LOG_DIR": str(workdir / "ros_log"), "PYTHONUNBUFFERED": "1"}
+    specs = [
+        ProcessSpec("texture_features_node",
+                    (executable("texture_features", "texture_features_node"),), env),
+        ProcessSpec("transfer_learner_node",
+                    (executable("transfer_learner", "transfer_learner_node"), "--ros-args",
+                     "-p", "topic_learning:=none"), env),
+    ]
+    collected: dict[int, LiveTrial] = {}
+
+    def on_descriptor(msg: Any) -> None:
+        collected[int(msg.trial_id)] = LiveTrial(
+            np.asarray(msg.values, dtype=np.float64), str(msg.label),
+            float(msg.missing_fraction))
+
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        with Supervisor(specs):
+            client = SyncClient("real_live_client", context)
+            try:
+                client.node.create_subscription(
+                    TextureDescriptor, "/texture_features/descriptors", on_descriptor,
+                    EVENT_QOS)
+                client.spin_until(
+                    lambda: client.node.count_publishers("/texture_features/descriptors") > 0,
+                    STARTUP_S, "the feature node's descriptor topic")
+                yield client, collected, {**os.environ, **env}
+            finally:
+                client.close()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def play(bag: Path, rate: float, env: dict[str, str], client: Any,
+         collected: dict[int, LiveTrial], expected: set[int], workdir: Path) -> float:
+    """Play the bag with the installed bag_replay while collecting; returns the seconds."""
+    from tactile_bringup.bringup import executable
+
+    log = workdir / "bag_replay.log"
+    t0 = time.monotonic()
+    with open(log, "wb") as out:
+        proc = subprocess.Popen(
+            [executable("tactile_bags", "bag_replay"), str(bag), "--rate", f"{rate:g}",
+             "--no-clock", "--start-delay", "3"], env=env, stdout=out, stderr=subprocess.STDOUT)
+        try:
+            while proc.poll() is None:
+                client.spin_for(0.5)
+            settle = time.monotonic() + SETTLE_S
+            while not expected <= collected.keys() and time.monotonic() < settle:
+                client.spin_for(0.2)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    if proc.returncode != 0:
+        raise ExperimentError(f"bag_replay exited with {proc.returncode}; see {log}")
+    return time.monotonic() - t0
+
+
+def _call(client: Any, srv: Any, name: str, timeout_s: float, attempts: int,
+          **fields: Any) -> Any:
+    """One service call; a refused request is an error naming the service."""
+    handle = client.client(srv, name)
+    client.wait_for_service(handle, STARTUP_S)
+    response, _ = client.call_service(handle, srv.Request(**fields), timeout_s, attempts)
+    if not response.success:
+        raise ExperimentError(f"{name} refused: {response.message}")
+    return response
+
+
+def service_repetition(client: Any, data: DescriptorSet, split: Split, workdir: Path,
+                       library: dict[str, FloatArray]) -> dict[str, Any]:
+    """Repetition 0 through the learner node's services, against the library."""
+    from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
+
+    extractor = DescriptorExtractor(DEFAULT_CONFIG)
+    n = split.prior_train.size
+    table = DescriptorTable(
+        values=data.X[split.prior_train], names=extractor.names, blocks=extractor.blocks,
+        labels=split.prior_train_labels, trial_ids=split.prior_train.astype(np.int64),
+        fingers=(FINGER,) * n, missing_fraction=np.zeros(n), sources=("live",) * n)
+    path = table.save(workdir / "live_prior_descriptors.npz")
+    names = list(data.names)
+    trained = _call(client, TrainPriors, "/transfer_learner/train_priors", TRAIN_S, 1,
+                    descriptor_file=str(path))
+    facade = TransferLearner()
+    facade.train_priors(data.X[split.prior_train], list(split.prior_train_labels), names=names)
+    out: dict[str, Any] = {"priors": list(trained.priors), "gamma": trained.gamma,
+                           "C": trained.c}
+    worst = 0.0
+    truth = np.asarray(split.new_test_labels)
+    for method in METHODS:
+        _call(client, ResetTask, "/transfer_learner/reset_task", CALL_S, 1, method=method)
+        facade.reset_task(method)
+        acc = np.zeros(len(split.rounds))
+        for t, rnd in enumerate(split.rounds):
+            for row, label in rnd:
+                values = data.X[row].tolist()
+                _call(client, AddSample, "/transfer_learner/add_sample", CALL_S, 1,
+                      values=values, names=names, label=label)
+                facade.add_sample(data.X[row], label, names, predict=False)
+            predicted = []
+            for row in split.new_test:
+                got = _call(client, Classify, "/transfer_learner/classify", CALL_S, 3,
+                            values=data.X[row].tolist(), names=names)
+                mine = facade.classify(data.X[row], names)
+                order = [list(mine.classes).index(c) for c in got.classes]
+                worst = max(worst, float(np.abs(np.asarray(got.scores)
+                                                - np.asarray(mine.scores)[order]).max()))
+                predicted.append(got.label)
+            acc[t] = float(np.mean(np.asarray(predicted) == truth))
+        out[method] = [float(v) for v in acc]
+        out[f"{method}_equals_library"] = bool(np.array_equal(acc, library[method]))
+    out["max_score_diff_vs_facade"] = worst
+    out["matches"] = bool(worst <= SCORE_TOL
+                          and all(out[f"{m}_equals_library"] for m in METHODS))
+    return out
+
+
+def _live_set(offline: DescriptorSet, ids: Sequence[int], live: dict[int, LiveTrial],
+              complete: Sequence[int]) -> tuple[DescriptorSet, DescriptorSet]:
+    """The live and offline descriptor sets over the complete trials, rows in trial order."""
+    rows = [ids.index(i) for i in complete]
+    X = np.vstack([live[i].values for i in complete]) if complete else offline.X[:0]
+    labels = tuple(offline.labels[r] for r in rows)
+    return (DescriptorSet(X, labels, offline.names, "live"),
+            DescriptorSet(offline.X[rows], labels, offline.names, offline.source))
+
+
+def replay_all(trials: Sequence[RecordedTrial], offline: DescriptorSet, opts: LiveOptions,
+               workdir: Path, graph: tuple[Any, dict[int, LiveTrial], dict[str, str]],
+               progress: bool) -> tuple[list[dict[str, Any]], FloatArray, list[int]]:
+    """Convert and play the trials, then again (up to ``RETRIES`` times) those that came
+    incomplete, each pass in a bag of its own stamped after the previous one; returns the
+    passes, the per-trial difference and the ids of the complete trials."""
+    client, live, env = graph
+    ids = [t.trial_id for t in trials]
+    row = {i: k for k, i in enumerate(ids)}
+    diffs = np.full(len(ids), np.inf)
+    passes: list[dict[str, Any]] = []
+    pending, start_ns = list(trials), None
+    for attempt in range(1 + RETRIES):
+        bag = workdir / f"pass{attempt}.bag"
+        t0 = time.perf_counter()
+        summary = write_recording_bag(bag, pending, BagOptions(
+            FINGER, opts.storage, gap_s=GAP_S, start_ns=start_ns))
+        convert_s = time.perf_counter() - t0
+        bag_s = (summary.last_ns - summary.first_ns) / 1e9
+        if progress:
+            print(f"{NAME}: pass {attempt}: {len(pending)} trials, {bag_s:.0f} s of bag time "
+                  f"at rate {opts.rate:g} (about {bag_s / opts.rate / 60:.1f} min)",
+                  file=sys.stderr)
+        wanted = {t.trial_id for t in pending}
+        for i in wanted:
+            live.pop(i, None)
+        play_s = play(bag, opts.rate, env, client, live, wanted, workdir)
+        shutil.rmtree(bag)
+        for i in wanted:
+            got, k = live.get(i), row[i]
+            if (got is not None and got.values.shape == offline.X[k].shape
+                    and got.label == offline.labels[k]):
+                diffs[k] = float(np.abs(got.values - offline.X[k]).max())
+        pending = [t for t in pending if not diffs[row[t.trial_id]] <= EQUAL_TOL]
+        passes.append({"trials": len(wanted), "incomplete_after": len(pending),
+                       "bag_seconds": bag_s, "convert_seconds": convert_s,
+                       "play_seconds": play_s})
+        if not pending:
+            break
+        start_ns = summary.last_ns + 1_000_000_000
+    complete = [i for k, i in enumerate(ids) if diffs[k] <= EQUAL_TOL]
+    return passes, diffs, complete
+
+
+def run(out: Path, seed: int = 0, reps: int | None = None, protocol: Protocol | None = None,
+        options: LiveOptions | None = None, progress: bool = True) -> dict[str, Any]:
+    """The whole run (see the module docstring); returns the result written to JSON."""
+    opts = options or LiveOptions()
+    protocol = protocol or Protocol()
+    spec = CurveSpec(NAME, "real", 10, 50, (),
+                     description="real BioTac data replayed through the live feature and "
+                                 "learner nodes; the real run's draws")
+    reps = spec.default_reps if reps is None else reps
+    if reps < 1:
+        raise ProtocolError(f"reps must be >= 1, got {reps}")
+    t_start = time.perf_counter()
+    dataset_path = real_dataset_path()
+    trials = npz_trials(dataset_path, opts.materials, opts.trials)
+    ids = [t.trial_id for t in trials]
+    dataset = RealDataset.load(dataset_path)
+    offline = DescriptorSet(np.vstack([dataset.window(i).descriptor(DEFAULT_CONFIG)
+                                       for i in ids]),
+                            tuple(t.label for t in trials),
+                            DescriptorExtractor(DEFAULT_CONFIG).names, str(dataset_path))
+    ctx = RunContext(out=out, seed=seed, protocol=protocol, cache_dir=None, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".real-live.", dir=out) as tmp:
+        workdir = Path(tmp)
+        with live_graph(workdir) as (client, live, env):
+            passes, diffs, complete = replay_all(trials, offline, opts, workdir,
+                                                 (client, live, env), progress)
+            live_set, offline_set = _live_set(offline, ids, live, complete)
+            choose = real_choose(live_set, spec.n_priors)
+            streams = rep_streams(seed, spec.dataset, 0)
+            priors, new = choose(streams)
+            split = draw_split(live_set, priors, new, protocol, streams[1])
+            with threadpool_limits(limits=1):
+                live_result = run_curves(spec, ctx, reps, live_set, choose, {})
+                offline_result = run_curves(spec, ctx, reps, offline_set,
+                                            real_choose(offline_set, spec.n_priors), {})
+                first = run_curves(spec, replace(ctx, progress=False), 1, live_set, choose, {})
+                library0 = {m: np.asarray(first[m]["mean"]) for m in METHODS}
+                services = service_repetition(client, live_set, split, workdir, library0)
+    curves_diff = max(float(np.abs(np.asarray(live_result[m]["mean"])
+                                   - np.asarray(offline_result[m]["mean"])).max())
+                      for m in METHODS)
+    finite = diffs[np.isfinite(diffs)]
+    result: dict[str, Any] = {
+        "name": NAME,
+        "protocol": {**live_result["protocol"], "replay": {
+            **asdict(opts), "finger": FINGER, "gap_s": GAP_S, "retries": RETRIES}},
+        "passes": passes,
+        "t": live_result["t"],
+        "hybrid": live_result["hybrid"],
+        "no_transfer": live_result["no_transfer"],
+        "offline_hybrid": offline_result["hybrid"],
+        "offline_no_transfer": offline_result["no_transfer"],
+        "live_curves_equal_offline": curves_diff == 0.0,
+        "curves_max_abs_diff": curves_diff,
+        "descriptor_max_abs_diff": float(finite.max()) if finite.size else None,
+        "descriptor_diff_per_trial": {str(i): (float(d) if np.isfinite(d) else None)
+                                      for i, d in zip(ids, diffs, strict=True)},
+        "trials_complete": len(complete),
+        "trials_complete_first_pass": len(ids) - passes[0]["incomplete_after"],
+        "trials_total": len(ids),
+        "trials_missing": [i for i in ids if i not in live],
+        "live_missing_fraction_max": max((t.missing_fraction for t in live.values()),
+                                         default=None),
+        "service_repetition": services,
+        "service_repetition_matches_library": services["matches"],
+        "textures": live_result["textures"],
+        "goals": [
+            {"goal": f"every trial's live descriptor equals the offline one (<= {EQUAL_TOL:g})",
+             "value": len(complete) / len(ids), "met": len(complete) == len(ids)},
+            {"goal": "live curves equal the offline curves", "value": curves_diff,
+             "met": curves_diff == 0.0},
+            {"goal": "the service repetition equals the library", "value": services["matches"],
+             "met": services["matches"]}],
+        "seconds": time.perf_counter() - t_start,
+    }
+    return result
+
+
+def write(result: dict[str, Any], out: Path) -> tuple[Path, Path]:
+    """``<out>/real-live.json`` (atomically) and its figure."""
+    from experiments.plots import live_offline_figure
+
+    js = out / f"{NAME}.json"
+    tmp = js.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
+    tmp.replace(js)
+    return js, live_offline_figure(result, out / f"{NAME}.png")
+
+
+def _numbers(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(parse_numbers(text, "selection"))
+    except RecordingError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m experiments.real_live [--out DIR] [--reps N] [--seed S] [--rate R]``."""
+    parser = argparse.ArgumentParser(prog="python -m experiments.real_live",
+                                     description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--reps", type=int, default=None, help="repetitions (default 50)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rate", type=float, default=DEFAULT_RATE,
+                        help=f"replay speed factor (default {DEFAULT_RATE:g})")
+    parser.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3")
+    parser.add_argument("--materials", type=_numbers, help="material indices, e.g. 1-4")
+    parser.add_argument("--trials", type=_numbers, help="trial numbers, e.g. 1-5")
+    parser.add_argument("--protocol", type=int, nargs=4, metavar=("PT", "PE", "NT", "NE"),
+                        help="trials per prior material (train, test) and per new one")
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(argv)
+    try:
+        options = LiveOptions(args.rate, args.storage, args.materials, args.trials)
+        result = run(args.out, args.seed, args.reps,
+                     Protocol(*args.protocol) if args.protocol else None, options,
+                     progress=not args.quiet)
+    except (ExperimentError, RecordingError, BagError, OSError, TimeoutError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    js, png = write(result, args.out)
+    if not args.quiet:
+        print(f"{NAME}: {result['trials_complete']}/{result['trials_total']} trials complete, "
+              f"descriptor max |diff| {result['descriptor_max_abs_diff']}, service repetition "
+              f"matches: {result['service_repetition_matches_library']}; "
+              f"{result['seconds']:.0f} s -> {js}, {png}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
