@@ -52,3 +52,22 @@ def test_template_fields_name_values_by_their_path() -> None:
     assert fields["simulator_core_busy_cpu_share_learner"] == "1.5 %"
     assert fields["simulator_core_table"] == table([{"What": "generate_trial", "Cost": "7.56"}])
     assert fields["not_measured"] == "–"
+
+
+def test_every_template_field_is_a_value_of_the_last_results() -> None:
+    """After `make bench`: the template names only values the results hold (results/ is not
+    in git, so a fresh clone has none to check)."""
+    import json
+    from string import Template
+
+    import pytest
+
+    path = report.ROOT / "results" / "bench.json"
+    if not path.is_file():
+        pytest.skip("no results/bench.json: run `make bench` first")
+    results = json.loads(path.read_text())
+    fields = report._Fields()
+    report._flatten("", results, fields)
+    names = {m.group("named") or m.group("braced")
+             for m in Template.pattern.finditer(report.TEMPLATE.read_text())} - {None}
+    assert names - {"summary", "runs"} <= set(fields), sorted(names - set(fields))
