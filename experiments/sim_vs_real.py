@@ -101,6 +101,8 @@ DRAG_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (4.0, 8.0, 16.0, 32.0)
 RELAXED_FRACTION_GRID: Final[tuple[float, ...]] = (0.1, 0.2, 0.35, 0.55)
 RELAXATION_TIME_GRID_S: Final[tuple[float, ...]] = (1.0, 2.0, 4.0, 8.0)
 CONTACT_GAIN_GRID: Final[tuple[float, ...]] = (0.0, 0.03, 0.1, 0.3)
+STAGE_SHARE_GRID: Final[tuple[float, ...]] = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
+"""Shares of the force fluctuation that the stage imposes whatever the material."""
 _SPECTRAL: Final[tuple[int, ...]] = (1, 2, 3, 4)
 """Rows of TRIAL_STATISTICS the band-pass and drag bandwidth are chosen on (mean
 frequency and the three band fractions)."""
@@ -111,6 +113,23 @@ _CONTACT: Final[tuple[int, ...]] = (5, 6, 7, 8)
 def _clip(name: str, value: float) -> float:
     low, high = PHYSICAL_RANGES[name]
     return float(np.clip(value, low, high))
+
+
+def _friction_scale(library: ObjectLibrary, materials: Sequence[str]) -> float:
+    """Median ``µk·(1 + stick_slip)`` of ``materials``: the friction term at a typical one."""
+    return float(np.median([library[m].friction.kinetic * (1.0 + library[m].friction.stick_slip)
+                            for m in materials]))
+
+
+def with_stage_share(
+    sensor: FlatSlideSensor, share: float, level: float, friction_scale: float
+) -> FlatSlideSensor:
+    """The drag constants giving relative force fluctuation ``level`` on a material of
+    typical friction, ``share`` of it from the stage (independent of the material)."""
+    return sensor.replace(
+        stage_fluctuation=_clip("stage_fluctuation", share * level),
+        drag_fluctuation=_clip("drag_fluctuation", (1.0 - share) * level / friction_scale),
+    )
 
 
 def calibrate(
@@ -125,12 +144,15 @@ def calibrate(
     """Fit the sensor constants to the real statistics of ``materials`` only.
 
     Moment matching, a few rounds: gains by the ratio of real to simulated medians (PDC
-    gain on the PDC delta, drag fluctuation on the PAC RMS, PAC noise on the 100-1100 Hz
-    power fraction, each electrode's fluid response on its median |delta|), shapes by a
-    small grid (PAC high-pass corner x drag bandwidth on the spectral statistics, force
-    relaxation on the contact statistics, electrode drop gain on the per-electrode
-    medians); each grid point is scored by the sum of ((sim median - real median) / real
-    IQR)². The trials are drawn once (common random numbers) and only the sensor model
+    gain on the PDC delta, PAC noise on the 100-1100 Hz power fraction, each electrode's
+    fluid response on its median |delta|), shapes by a small grid (PAC high-pass corner x
+    drag bandwidth on the spectral statistics, force relaxation on the contact statistics,
+    electrode drop gain on the per-electrode medians); each grid point is scored by the sum
+    of ((sim median - real median) / real IQR)². The force fluctuation behind PAC is split
+    into a friction part and a stage part by a grid over the stage's share, its level set
+    by the ratio of PAC RMS medians at each share, the share scored on the pooled PAC RMS
+    quartiles (no material labels: how widely PAC RMS spreads over all the trials). The
+    trials are drawn once (common random numbers) and only the sensor model
     re-runs. Returns the constants and the final cost over all statistics.
     """
     wanted = set(materials)
@@ -161,6 +183,24 @@ def calibrate(
     def electrode_cost(sim: Sequence[TrialStats]) -> float:
         return float(np.mean(((_electrode_medians(sim) - real_ele) / (ele_iqr + 1.0)) ** 2))
 
+    friction_scale = _friction_scale(library, materials)
+    pac_target = np.array([target[0][k] for k in ("real_q25", "real_median", "real_q75")])
+    pac_iqr = max(float(pac_target[2] - pac_target[0]), 1e-6)
+
+    def stage_split(sensor: FlatSlideSensor) -> FlatSlideSensor:
+        level = sensor.drag_fluctuation * friction_scale + sensor.stage_fluctuation
+        best, best_cost = sensor, math.inf
+        for share in STAGE_SHARE_GRID:
+            cand = with_stage_share(sensor, share, level, friction_scale)
+            got = medians(simulate(cand))[0]
+            cand = with_stage_share(sensor, share, level * target[0]["real_median"] / got,
+                                    friction_scale)
+            q = np.percentile([t.pac_rms for t in simulate(cand)], [25, 50, 75])
+            c = float(np.sum(((q - pac_target) / pac_iqr) ** 2))
+            if c < best_cost:
+                best, best_cost = cand, c
+        return best
+
     sensor, final = start, math.inf
     for _ in range(rounds):
         sim = simulate(sensor)
@@ -174,8 +214,6 @@ def calibrate(
         )
         sensor = sensor.replace(
             pdc_gain=_clip("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
-            drag_fluctuation=_clip("drag_fluctuation", sensor.drag_fluctuation
-                                   * target[0]["real_median"] / got[0]),
             pac_noise_counts=_clip("pac_noise_counts", sensor.pac_noise_counts * math.sqrt(
                 target[4]["real_median"] / max(got[4], 1e-6))),
             electrode_fluid_counts_per_n=tuple(
@@ -186,6 +224,7 @@ def calibrate(
              for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
             key=lambda c: cost(simulate(c), _SPECTRAL),
         )
+        sensor = stage_split(sensor)
         sensor = min(
             (sensor.replace(relaxed_fraction=r, relaxation_time_s=tau)
              for r in RELAXED_FRACTION_GRID for tau in RELAXATION_TIME_GRID_S),

@@ -40,7 +40,7 @@ from tactile_common.layout import (
     TDC,
 )
 
-from biotac_driver_sim.config import SynthesisConfig
+from biotac_driver_sim.config import SynthesisConfig, check_number
 from biotac_driver_sim.contact import (
     contact_radii_mm,
     contact_stiffness_n_per_mm,
@@ -59,15 +59,10 @@ from biotac_driver_sim.synthesis import (
     TrialParameters,
     generate_trial,
     start_drift,
+    surface_pickup,
 )
-from biotac_driver_sim.texture import sample_texture
 from biotac_driver_sim.thermal import contact_factor, thermal_deltas
-from biotac_driver_sim.vibration import (
-    PRESSURE_COUNTS_PER_N,
-    ring,
-    slip_impulses,
-    texture_vibration,
-)
+from biotac_driver_sim.vibration import PRESSURE_COUNTS_PER_N
 
 SLIDING_FINGER: Final[str] = "ff"
 """The one finger that touches the sample (the dataset has one BioTac)."""
@@ -96,48 +91,45 @@ class FlatSlideSensor:
 
     Each has a physical range (``PHYSICAL_RANGES``) checked on construction, so a
     calibration cannot drift into values no BioTac has.
-
-    - ``pac_band_hz``: corners of the PAC band-pass (the data sheet: 10-1040 Hz).
-    - ``pac_noise_counts``: white noise of PAC (ADC and amplifier), counts RMS.
-    - ``drag_counts_per_n``: PAC counts per newton of friction-force change (the stage
-      drags the skin; the fluid sees part of the tangential load).
-    - ``drag_fluctuation``: relative RMS fluctuation of the friction force while sliding.
-    - ``drag_bandwidth_hz``: content of that fluctuation (stage and finger compliance).
-    - ``vibration_gain``: scale of the texture vibration and stick-slip pickup.
-    - ``pdc_gain``: scale of the PDC force response (1 = the in-hand 643 counts/N slope).
-    - ``electrode_contact_gain``: scale of the in-hand electrode drop under the patch.
-    - ``electrode_fluid_counts_per_n``: per-electrode change per newton from the fluid the
-      press pushes around the core (the sign is lost in the dataset's offsets).
-    - ``electrode_noise_counts``, ``pdc_noise_counts``: white noise, counts RMS.
-    - ``relaxed_fraction``, ``relaxation_time_s``: the contact force relaxes from its
-      touch-down value towards this fraction with this time constant.
     """
 
     pac_band_hz: tuple[float, float] = (10.0, 1040.0)
+    """Corners of the PAC band-pass (the data sheet: 10-1040 Hz)."""
     pac_noise_counts: float = 2.0
+    """White noise of PAC (ADC and amplifier), counts RMS."""
     drag_counts_per_n: float = 20000.0
+    """PAC counts per newton of force change while sliding (the fluid sees part of it)."""
     drag_fluctuation: float = 0.2
+    """Relative RMS fluctuation of the friction force per unit ``µk·(1 + stick_slip)``."""
+    stage_fluctuation: float = 0.0
+    """Relative RMS fluctuation of the contact force that the rig's own motion (stage drive
+    and guide) imposes whatever the material: the PAC level common to all materials."""
     drag_bandwidth_hz: float = 10.0
+    """Content of both fluctuations (stage and finger compliance)."""
     vibration_gain: float = 1.0
+    """Scale of the texture vibration and stick-slip pickup."""
     pdc_gain: float = 1.0
+    """Scale of the PDC force response (1 = the in-hand 643 counts/N slope)."""
     electrode_contact_gain: float = 1.0
+    """Scale of the in-hand electrode drop under the patch."""
     electrode_fluid_counts_per_n: tuple[float, ...] = (0.0,) * N_ELECTRODES
+    """Per-electrode change per newton from the fluid the press pushes around the core (the
+    sign is lost in the dataset's offsets)."""
     electrode_noise_counts: float = 3.0
+    """White noise of each electrode, counts RMS."""
     pdc_noise_counts: float = 1.5
+    """White noise of PDC, counts RMS."""
     relaxed_fraction: float = 0.35
+    """Fraction of the touch-down force the contact relaxes towards (fixed indentation)."""
     relaxation_time_s: float = 3.0
+    """Time constant of that relaxation."""
 
     def __post_init__(self) -> None:
         for name, (low, high) in PHYSICAL_RANGES.items():
             value = getattr(self, name)
             values = value if isinstance(value, tuple) else (value,)
             for v in values:
-                if isinstance(v, bool) or not isinstance(v, int | float):
-                    raise ConfigError(f"flat-slide sensor {name} must be numeric, got {value!r}")
-                if not (math.isfinite(v) and low <= v <= high):
-                    raise ConfigError(
-                        f"flat-slide sensor {name} must be in [{low:g}, {high:g}], got {value!r}"
-                    )
+                check_number(f"flat-slide sensor {name}", v, low, high)
         if len(self.pac_band_hz) != 2 or self.pac_band_hz[0] >= self.pac_band_hz[1]:
             raise ConfigError(f"pac_band_hz must be (low, high), got {self.pac_band_hz!r}")
         if len(self.electrode_fluid_counts_per_n) != N_ELECTRODES:
@@ -156,6 +148,7 @@ PHYSICAL_RANGES: Final[dict[str, tuple[float, float]]] = {
     "pac_noise_counts": (0.5, 30.0),
     "drag_counts_per_n": (0.0, 63000.0),
     "drag_fluctuation": (0.0, 1.0),
+    "stage_fluctuation": (0.0, 1.0),
     "drag_bandwidth_hz": (0.5, 50.0),
     "vibration_gain": (0.05, 20.0),
     "pdc_gain": (0.1, 3.0),
@@ -173,16 +166,17 @@ fraction of a count to tens of counts, relaxation between not at all and to 5 %.
 
 FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     pac_band_hz=(10.0, 1040.0),
-    pac_noise_counts=6.0,
+    pac_noise_counts=12.2,
     drag_counts_per_n=20000.0,
-    drag_fluctuation=0.746,
+    drag_fluctuation=0.0928,
+    stage_fluctuation=0.597,
     drag_bandwidth_hz=4.0,
     vibration_gain=1.0,
-    pdc_gain=1.41,
+    pdc_gain=1.44,
     electrode_contact_gain=0.03,
     electrode_fluid_counts_per_n=(
-        606.0, 18.4, 42.8, 93.5, 66.5, 65.2, 16.2, 2.44, 2.37, 2.06,
-        910.0, 44.8, 67.5, 163.0, 130.0, 106.0, 16.8, 88.9, 109.0,
+        610.0, 11.2, 43.9, 94.2, 65.1, 66.8, 9.17, 0.2, 0.18, 0.124,
+        908.0, 44.6, 68.3, 163.0, 135.0, 104.0, 8.74, 86.4, 115.0,
     ),
     electrode_noise_counts=3.0,
     pdc_noise_counts=1.5,
@@ -190,9 +184,11 @@ FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     relaxation_time_s=2.0,
 )
 """The calibrated constants: ``python -m experiments.sim_vs_real --fit`` (seed 0, three
-rounds, 6 trials of each odd-numbered real material; cost 0.82), rounded to three digits.
-The fields the fit does not move keep their defaults (drag coupling, vibration gain,
-electrode and PDC noise)."""
+rounds from the previous constants, 6 trials of each odd-numbered real material; cost
+0.234), rounded to three digits. The fields the fit does not move keep their defaults
+(drag coupling, vibration gain, electrode and PDC noise). The stage's share of the force
+fluctuation came out at 0.9 of the grid: most of the PAC level is common to all
+materials, as in the recordings."""
 
 
 @dataclass(frozen=True)
@@ -254,17 +250,9 @@ def draw_flat_slide(
     position_m = np.cumsum(velocity) / PAC_RATE_HZ
     compliance = obj.compliance_mm_per_n
     radii = contact_radii_mm(obj.geometry, compliance, force0)
-    texture = sample_texture(
-        obj.surface, position_m * 1000.0, rng,
-        direction_cos=math.cos(orientation),
-        contact_radius_mm=0.5 * (radii[0] + radii[1]),
-        compliance_mm_per_n=compliance,
-        dx_mm=speed * 1000.0 / (2.0 * PAC_RATE_HZ),
-    )
-    vib = texture_vibration(texture.fine_um, velocity, force0, compliance)
-    slips = ring(
-        slip_impulses(rng, velocity, PAC_RATE_HZ, force0, obj.friction, compliance),
-        float(hand.slip_resonance_hz[f]), PAC_RATE_HZ,
+    texture, pickup = surface_pickup(
+        obj, rng, position_m, velocity, speed, force0, math.cos(orientation), radii,
+        float(hand.slip_resonance_hz[f]),
     )
     drag_white = rng.standard_normal(n_all)
     noise_white = rng.standard_normal((n_frames, N_FINGERS, N_COLUMNS))
@@ -275,7 +263,7 @@ def draw_flat_slide(
         speed_m_s=speed, orientation_rad=orientation, location_mm=location,
         delta_t_k=delta_t, drift=drift, time_s=t, velocity_m_s=velocity,
         stroke_length_m=float(position_m[-1] - position_m[n_pre]), radii_mm=radii,
-        surface_pac=vib + slips,
+        surface_pac=pickup,
         texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
         drag_white=drag_white, noise_white=noise_white, joints=joints,
     )
@@ -304,9 +292,11 @@ def sense_flat_slide(
         -tt / sensor.relaxation_time_s
     )
     force_t = draw.force0_n * relax
+    # force fluctuation while sliding: friction's (material-dependent) and the stage's own
     drag = (
-        obj.friction.kinetic * force_t * (draw.velocity_m_s / draw.speed_m_s)
-        * sensor.drag_fluctuation * (1.0 + obj.friction.stick_slip)
+        force_t * (draw.velocity_m_s / draw.speed_m_s)
+        * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
+           + sensor.stage_fluctuation)
         * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )
     raw_pac = (

@@ -19,7 +19,7 @@ from biotac_driver_sim.objects import library_from_mapping, materials_library, s
 from biotac_driver_sim.sensor import HandSensors
 from biotac_driver_sim.stream import ExplorationScheduler
 from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
-from tactile_common.layout import ELECTRODES, FINGERS, PDC
+from tactile_common.layout import ELECTRODES, FINGERS, PAC, PDC
 
 from biotac_driver_sim import flat_slide
 
@@ -131,3 +131,25 @@ def test_calibration_stays_in_physical_ranges():
         FlatSlideSensor(electrode_fluid_counts_per_n=(1.0, 2.0))
     trial = generate_flat_slide_trial(materials_library()["Metal"], np.random.default_rng(0))
     assert trial.frames[:, 0, ELECTRODES].min() >= 0
+
+
+def _pac_rms(name: str, sensor: FlatSlideSensor, n: int = 4) -> float:
+    """Median over ``n`` trials of the touching finger's PAC RMS about its resting level."""
+    hand = HandSensors.from_seed(DEFAULT_CONFIG.hand_seed)
+    f = FINGERS.index("ff")
+    out = []
+    for seed in range(n):
+        trial = generate_flat_slide_trial(materials_library()[name],
+                                          np.random.default_rng(seed), sensor=sensor)
+        rest = hand.resting[f, PAC] + trial.parameters.drift.offset[f, PAC]
+        out.append(float(np.sqrt(np.mean((trial.frames[:, f, PAC] - rest) ** 2))))
+    return float(np.median(out))
+
+
+def test_pac_level_is_mostly_common_to_all_materials():
+    """The real PAC RMS barely follows the material (100-140 counts for 17 of the 20),
+    so the rig's own force fluctuation carries most of it: the grippiest material (Eva)
+    and the most slippery (Metal) stay within 1.5x of each other, not 3x."""
+    assert FLAT_SLIDE_SENSOR.stage_fluctuation > FLAT_SLIDE_SENSOR.drag_fluctuation
+    ratio = _pac_rms("Eva", FLAT_SLIDE_SENSOR) / _pac_rms("Metal", FLAT_SLIDE_SENSOR)
+    assert 1.0 / 1.5 < ratio < 1.5
