@@ -35,6 +35,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -43,6 +44,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -123,6 +125,7 @@ def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[
     id; yields (client, collected, environment of the node processes)."""
     import rclpy
     from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
     from tactile_bringup.bringup import executable
     from tactile_bringup.supervisor import ProcessSpec, Supervisor
     from tactile_common.client import SyncClient
@@ -149,7 +152,10 @@ def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     context = Context()
-    rclpy.init(context=context, domain_id=domain)
+    # rclpy's own SIGINT handler would only shut the context down and leave this run
+    # spinning; without it Ctrl-C raises here and every context manager cleans up.
+    rclpy.init(context=context, domain_id=domain,
+               signal_handler_options=SignalHandlerOptions.NO)
     try:
         with Supervisor(specs):
             client = SyncClient("real_live_client", context)
@@ -420,6 +426,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="trials per prior material (train, test) and per new one")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args(argv)
+
+    def _interrupt(_signum: int, _frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _interrupt)  # stop as Ctrl-C does: nodes, player, bag
     try:
         options = LiveOptions(args.rate, args.storage, args.materials, args.trials)
         result = run(args.out, args.seed, args.reps,
@@ -428,6 +439,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ExperimentError, RecordingError, BagError, OSError, TimeoutError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"{NAME}: interrupted; the nodes and the player are stopped, nothing written",
+              file=sys.stderr)
+        return 130
     js, png = write(result, args.out)
     if not args.quiet:
         print(f"{NAME}: {result['trials_complete']}/{result['trials_total']} trials complete, "
