@@ -99,16 +99,21 @@ def live_offline_figure(result: Mapping[str, Any], path: Path) -> Path:
     per_trial = result["descriptor_diff_per_trial"]
     ids = np.asarray([int(k) for k in per_trial])
     diffs = np.asarray([np.nan if v is None else v for v in per_trial.values()], dtype=float)
-    floor = 1e-18
+    floor, top, tol = 1e-18, 1e-3, 1e-9
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.0, 4.2), dpi=110)
-    ax.semilogy(ids, np.where(np.isnan(diffs), np.nan, np.maximum(diffs, floor)), ".",
-                ms=3, color="tab:blue", label="live vs offline, max |difference|")
+    ok = ~np.isnan(diffs) & (diffs <= tol)
+    ax.semilogy(ids[ok], np.maximum(diffs[ok], floor), ".", ms=3, color="tab:blue",
+                label="live vs offline, max |difference|")
+    off = ~np.isnan(diffs) & ~ok
+    if off.any():
+        ax.plot(ids[off], np.minimum(diffs[off], top), "x", color="tab:red", ms=6,
+                label=f"above the tolerance ({int(off.sum())}; drawn at most {top:g})")
     lost = ids[np.isnan(diffs)]
     if lost.size:
-        ax.plot(lost, np.full(lost.size, 1e-6), "|", color="tab:red", ms=10,
+        ax.plot(lost, np.full(lost.size, top), "|", color="tab:red", ms=10,
                 label=f"no live descriptor ({lost.size})")
-    ax.axhline(1e-9, color="k", ls="--", lw=1, label="tolerance 1e-9")
-    ax.set_ylim(floor / 2, 1e-5)
+    ax.axhline(tol, color="k", ls="--", lw=1, label=f"tolerance {tol:g}")
+    ax.set_ylim(floor / 2, 2 * top)
     ax.set_xlabel("trial (npz index)")
     ax.set_ylabel(f"max |live - offline| (0 drawn at {floor:g})")
     ax.set_title(f"{result['trials_complete']}/{result['trials_total']} trials equal; "

@@ -85,6 +85,7 @@ TRAIN_S = 600.0
 RETRIES = 2
 """Passes after the first that replay the trials a loaded machine lost frames of."""
 SETTLE_S = 10.0
+PLAY_MARGIN_S = 120.0
 """After the player has exited, how long the collector still waits for descriptors."""
 FloatArray = NDArray[np.float64]
 
@@ -114,15 +115,33 @@ class LiveTrial:
     missing_fraction: float
 
 
-def _domain() -> int:
-    """A ROS_DOMAIN_ID of its own (101-130: the tests use 1-100, the benchmarks 90-99)."""
-    return 101 + os.getpid() % 30
+DOMAIN_ID = 101
+"""The run's own ROS_DOMAIN_ID: the highest of the ids ROS 2 calls safe on Linux (0-101; the
+DDS ports of higher ones fall in the ephemeral range), apart from the tests' 1-100."""
+
+
+@dataclass(frozen=True)
+class LiveGraph:
+    """The node processes, the client node and what it has collected."""
+
+    client: Any
+    collected: dict[int, LiveTrial]
+    env: dict[str, str]
+    """Environment of the graph's processes (private domain, localhost discovery)."""
+    nodes: Any
+    """The tactile_bringup Supervisor of the feature and learner nodes."""
+
+    def check_alive(self) -> None:
+        """ExperimentError naming a node process that has exited."""
+        dead = {k: v for k, v in self.nodes.poll().items() if v is not None}
+        if dead:
+            raise ExperimentError(f"node process(es) exited: {dead} (logs in ROS_LOG_DIR)")
 
 
 @contextmanager
-def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[str, str]]]:
-    """The feature and learner node processes and a client collecting descriptors by trial
-    id; yields (client, collected, environment of the node processes)."""
+def live_graph(workdir: Path) -> Iterator[LiveGraph]:
+    """Start the feature and learner node processes and a client collecting their
+    descriptors by trial id; stop them all on leaving."""
     import rclpy
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
@@ -133,7 +152,7 @@ def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[
 
     from tactile_interfaces.msg import TextureDescriptor
 
-    domain = _domain()
+    domain = DOMAIN_ID
     env = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
            "ROS_LOG_DIR": str(workdir / "ros_log"), "PYTHONUNBUFFERED": "1"}
     specs = [
@@ -157,7 +176,7 @@ def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[
     rclpy.init(context=context, domain_id=domain,
                signal_handler_options=SignalHandlerOptions.NO)
     try:
-        with Supervisor(specs):
+        with Supervisor(specs) as nodes:
             client = SyncClient("real_live_client", context)
             try:
                 client.node.create_subscription(
@@ -166,36 +185,45 @@ def live_graph(workdir: Path) -> Iterator[tuple[Any, dict[int, LiveTrial], dict[
                 client.spin_until(
                     lambda: client.node.count_publishers("/texture_features/descriptors") > 0,
                     STARTUP_S, "the feature node's descriptor topic")
-                yield client, collected, {**os.environ, **env}
+                yield LiveGraph(client, collected, {**os.environ, **env}, nodes)
             finally:
                 client.close()
     finally:
         rclpy.try_shutdown(context=context)
 
 
-def play(bag: Path, rate: float, env: dict[str, str], client: Any,
-         collected: dict[int, LiveTrial], expected: set[int], workdir: Path) -> float:
-    """Play the bag with the installed bag_replay while collecting; returns the seconds."""
+def play(bag: Path, bag_s: float, rate: float, graph: LiveGraph, expected: set[int],
+         workdir: Path) -> float:
+    """Play the bag with the installed bag_replay while collecting; returns the seconds.
+
+    The player gets the bag's duration at ``rate`` plus ``PLAY_MARGIN_S``; a node that
+    exits or a player that fails or overruns ends the run with its log's last lines."""
     from tactile_bringup.bringup import executable
 
     log = workdir / "bag_replay.log"
     t0 = time.monotonic()
+    deadline = t0 + bag_s / rate + PLAY_MARGIN_S
     with open(log, "wb") as out:
         proc = subprocess.Popen(
             [executable("tactile_bags", "bag_replay"), str(bag), "--rate", f"{rate:g}",
-             "--no-clock", "--start-delay", "3"], env=env, stdout=out, stderr=subprocess.STDOUT)
+             "--no-clock", "--start-delay", "3"], env=graph.env, stdout=out,
+            stderr=subprocess.STDOUT)
         try:
-            while proc.poll() is None:
-                client.spin_for(0.5)
+            while proc.poll() is None and time.monotonic() < deadline:
+                graph.client.spin_for(0.5)
+                graph.check_alive()
             settle = time.monotonic() + SETTLE_S
-            while not expected <= collected.keys() and time.monotonic() < settle:
-                client.spin_for(0.2)
+            while not expected <= graph.collected.keys() and time.monotonic() < settle:
+                graph.client.spin_for(0.2)
         finally:
             if proc.poll() is None:
                 proc.kill()
                 proc.wait()
     if proc.returncode != 0:
-        raise ExperimentError(f"bag_replay exited with {proc.returncode}; see {log}")
+        tail = " | ".join(log.read_text(errors="replace").strip().splitlines()[-5:])
+        raise ExperimentError(
+            f"bag_replay {'overran its deadline' if proc.returncode < 0 else 'failed'} "
+            f"(exit {proc.returncode}): {tail or 'no output'}")
     return time.monotonic() - t0
 
 
@@ -210,16 +238,19 @@ def _call(client: Any, srv: Any, name: str, timeout_s: float, attempts: int,
     return response
 
 
-def service_repetition(client: Any, data: DescriptorSet, split: Split, workdir: Path,
+def service_repetition(client: Any, data: DescriptorSet, trial_ids: Sequence[int],
+                       split: Split, workdir: Path,
                        library: dict[str, FloatArray]) -> dict[str, Any]:
-    """Repetition 0 through the learner node's services, against the library."""
+    """Repetition 0 through the learner node's services, against the library
+    (``trial_ids``: the npz index of each row of ``data``)."""
     from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
 
     extractor = DescriptorExtractor(DEFAULT_CONFIG)
     n = split.prior_train.size
     table = DescriptorTable(
         values=data.X[split.prior_train], names=extractor.names, blocks=extractor.blocks,
-        labels=split.prior_train_labels, trial_ids=split.prior_train.astype(np.int64),
+        labels=split.prior_train_labels,
+        trial_ids=np.asarray(trial_ids, dtype=np.int64)[split.prior_train],
         fingers=(FINGER,) * n, missing_fraction=np.zeros(n), sources=("live",) * n)
     path = table.save(workdir / "live_prior_descriptors.npz")
     names = list(data.names)
@@ -270,12 +301,12 @@ def _live_set(offline: DescriptorSet, ids: Sequence[int], live: dict[int, LiveTr
 
 
 def replay_all(trials: Sequence[RecordedTrial], offline: DescriptorSet, opts: LiveOptions,
-               workdir: Path, graph: tuple[Any, dict[int, LiveTrial], dict[str, str]],
+               workdir: Path, graph: LiveGraph,
                progress: bool) -> tuple[list[dict[str, Any]], FloatArray, list[int]]:
     """Convert and play the trials, then again (up to ``RETRIES`` times) those that came
     incomplete, each pass in a bag of its own stamped after the previous one; returns the
     passes, the per-trial difference and the ids of the complete trials."""
-    client, live, env = graph
+    live = graph.collected
     ids = [t.trial_id for t in trials]
     row = {i: k for k, i in enumerate(ids)}
     diffs = np.full(len(ids), np.inf)
@@ -295,7 +326,7 @@ def replay_all(trials: Sequence[RecordedTrial], offline: DescriptorSet, opts: Li
         wanted = {t.trial_id for t in pending}
         for i in wanted:
             live.pop(i, None)
-        play_s = play(bag, opts.rate, env, client, live, wanted, workdir)
+        play_s = play(bag, bag_s, opts.rate, graph, wanted, workdir)
         shutil.rmtree(bag)
         for i in wanted:
             got, k = live.get(i), row[i]
@@ -313,6 +344,22 @@ def replay_all(trials: Sequence[RecordedTrial], offline: DescriptorSet, opts: Li
     return passes, diffs, complete
 
 
+def check_enough(labels: Sequence[str], protocol: Protocol, lost: Sequence[int] = ()) -> None:
+    """ProtocolError unless the trials give at least 4 materials (2 prior, 2 new) and every
+    material the protocol's trials; ``lost``, the trials that never came complete, is named."""
+    counts: dict[str, int] = {}
+    for label in labels:
+        counts[label] = counts.get(label, 0) + 1
+    short = {k: v for k, v in counts.items() if v < protocol.pool_size}
+    why = (f"; trials never complete: {list(lost)[:20]}{' ...' if len(lost) > 20 else ''}"
+           if lost else "")
+    if len(counts) < 4:
+        raise ProtocolError(f"the protocol needs at least 4 materials, got {len(counts)}{why}")
+    if short:
+        raise ProtocolError(f"the protocol needs {protocol.pool_size} trials per material; "
+                            f"{short} have fewer (choose --trials or --protocol){why}")
+
+
 def run(out: Path, seed: int = 0, reps: int | None = None, protocol: Protocol | None = None,
         options: LiveOptions | None = None, progress: bool = True) -> dict[str, Any]:
     """The whole run (see the module docstring); returns the result written to JSON."""
@@ -328,6 +375,7 @@ def run(out: Path, seed: int = 0, reps: int | None = None, protocol: Protocol | 
     dataset_path = real_dataset_path()
     trials = npz_trials(dataset_path, opts.materials, opts.trials)
     ids = [t.trial_id for t in trials]
+    check_enough([t.label for t in trials], protocol)
     dataset = RealDataset.load(dataset_path)
     offline = DescriptorSet(np.vstack([dataset.window(i).descriptor(DEFAULT_CONFIG)
                                        for i in ids]),
@@ -337,21 +385,23 @@ def run(out: Path, seed: int = 0, reps: int | None = None, protocol: Protocol | 
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".real-live.", dir=out) as tmp:
         workdir = Path(tmp)
-        with live_graph(workdir) as (client, live, env):
-            passes, diffs, complete = replay_all(trials, offline, opts, workdir,
-                                                 (client, live, env), progress)
+        with live_graph(workdir) as graph, threadpool_limits(limits=1):
+            passes, diffs, complete = replay_all(trials, offline, opts, workdir, graph,
+                                                 progress)
+            live = graph.collected
             live_set, offline_set = _live_set(offline, ids, live, complete)
+            check_enough(live_set.labels, protocol, [i for i in ids if i not in complete])
             choose = real_choose(live_set, spec.n_priors)
             streams = rep_streams(seed, spec.dataset, 0)
             priors, new = choose(streams)
             split = draw_split(live_set, priors, new, protocol, streams[1])
-            with threadpool_limits(limits=1):
-                live_result = run_curves(spec, ctx, reps, live_set, choose, {})
-                offline_result = run_curves(spec, ctx, reps, offline_set,
-                                            real_choose(offline_set, spec.n_priors), {})
-                first = run_curves(spec, replace(ctx, progress=False), 1, live_set, choose, {})
-                library0 = {m: np.asarray(first[m]["mean"]) for m in METHODS}
-                services = service_repetition(client, live_set, split, workdir, library0)
+            first = run_curves(spec, replace(ctx, progress=False), 1, live_set, choose, {})
+            services = service_repetition(graph.client, live_set, complete, split, workdir,
+                                          {m: np.asarray(first[m]["mean"]) for m in METHODS})
+    with threadpool_limits(limits=1):
+        live_result = run_curves(spec, ctx, reps, live_set, choose, {})
+        offline_result = run_curves(spec, ctx, reps, offline_set,
+                                    real_choose(offline_set, spec.n_priors), {})
     curves_diff = max(float(np.abs(np.asarray(live_result[m]["mean"])
                                    - np.asarray(offline_result[m]["mean"])).max())
                       for m in METHODS)
@@ -430,7 +480,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     def _interrupt(_signum: int, _frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, _interrupt)  # stop as Ctrl-C does: nodes, player, bag
+    previous = signal.signal(signal.SIGTERM, _interrupt)  # stop as Ctrl-C does
     try:
         options = LiveOptions(args.rate, args.storage, args.materials, args.trials)
         result = run(args.out, args.seed, args.reps,
@@ -443,6 +493,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{NAME}: interrupted; the nodes and the player are stopped, nothing written",
               file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     js, png = write(result, args.out)
     if not args.quiet:
         print(f"{NAME}: {result['trials_complete']}/{result['trials_total']} trials complete, "

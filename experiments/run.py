@@ -16,6 +16,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import astuple
 from pathlib import Path
 from typing import Any
 
@@ -136,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from experiments import real_live
 
         return real_live.main(["--out", str(args.out), "--seed", str(args.seed),
-                               *(["--reps", str(args.reps)] if args.reps else []),
+                               *(["--reps", str(args.reps)] if args.reps is not None else []),
+                               "--protocol", *map(str, astuple(args.trials)),
                                *(["--quiet"] if args.quiet else [])])
     if args.name in OPEN_SET:
         try:

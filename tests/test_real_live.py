@@ -57,3 +57,17 @@ def test_a_bad_selection_is_a_usage_error(tmp_path, capsys):
     assert exc.value.code == 2
     assert "a range rising" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@needs_dataset
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--materials", "1-3"], "at least 4 materials"),
+    (["--materials", "1-4", "--trials", "1-5"], "50 trials per material"),
+])
+def test_a_selection_too_small_for_the_protocol_is_refused_before_replaying(
+        tmp_path, capsys, argv, message):
+    from experiments.real_live import main
+
+    assert main(["--out", str(tmp_path / "out"), *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -191,4 +191,4 @@ def test_noise_priors_can_be_prepared_for_experiments_but_stay_finite(world) -> 
     assert prepared.result.selection_accuracy <= 0.27
     assert learner.phase == "collecting_priors"
     with pytest.raises(ConfigError, match="outside"):
-        learner.prepare_priors(X, shuffled, search=PriorSearch(cs=[5e-324]), require_skill=False)
+        PriorSearch(cs=[5e-324])  # a grid the search refuses never reaches prepare_priors

@@ -213,9 +213,9 @@ class TransferLearner:
         self,
         X: ArrayLike | None = None,
         labels: Sequence[str] | None = None,
+        *,
         names: Sequence[str] | None = None,
         search: PriorSearch | None = None,
-        *,
         require_skill: bool = True,
         progress: Progress | None = None,
     ) -> PreparedPriors:
@@ -321,7 +321,7 @@ class TransferLearner:
     ) -> PriorTrainingResult:
         """Fit the prior LS-SVMs ((γ, C) by LOO or k-fold) and install them."""
         search = PriorSearch(gammas, cs, selection)
-        return self.commit_priors(self.prepare_priors(X, labels, names, search))
+        return self.commit_priors(self.prepare_priors(X, labels, names=names, search=search))
 
     # -- task --------------------------------------------------------------------------
     def reset_task(self, method: str | None = None) -> None:

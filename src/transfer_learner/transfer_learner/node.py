@@ -213,6 +213,7 @@ class TransferLearnerNode(Node):
             # One table in memory at a time. The file is read and the priors trained
             # outside the lock: classify and get_status stay responsive. load reads only
             # a bounded regular file, so a FIFO or a device cannot block this thread.
+            search = PriorSearch(list(req.gammas), list(req.cs), req.selection)
             X = labels = names = None
             if req.descriptor_file:
                 try:
@@ -220,8 +221,8 @@ class TransferLearnerNode(Node):
                 except TextureFeaturesError as exc:
                     raise LearnerError(f"descriptor_file: {exc}") from None
                 X, labels, names = table.values, list(table.labels), list(table.names)
-            search = PriorSearch(list(req.gammas), list(req.cs), req.selection)
-            prepared = self._learner.prepare_priors(X, labels, names, search, progress=progress)
+            prepared = self._learner.prepare_priors(X, labels, names=names, search=search,
+                                                    progress=progress)
             with self._lock:
                 result = self._learner.commit_priors(prepared)
                 pending = self._commit()
