@@ -90,6 +90,47 @@ def statistics_table(
     return rows
 
 
+WITHIN_MATERIAL_STATISTICS: Final[tuple[tuple[str, str], ...]] = (
+    ("within-material CV of PAC RMS", "pac_rms"),
+)
+"""Trial-to-trial spread inside one material: (name, TrialStats field); one value per
+material, the coefficient of variation (std / mean) of the field over its trials. Part of
+the goal table (the touch-down force spread is fitted on it)."""
+REPORTED_SPREADS: Final[tuple[tuple[str, str], ...]] = (
+    ("within-material CV of PDC contact delta", "pdc_delta"),
+)
+"""Spreads reported beside the table but not calibrated: one force spread cannot match
+both PAC's and PDC's (see docs/simulator.md)."""
+
+
+def within_material_cv(stats: Sequence[TrialStats], key: str) -> list[float]:
+    """Per material (in order of first appearance) the coefficient of variation of
+    ``key`` over its trials; materials with fewer than two trials are left out."""
+    by_label: dict[str, list[float]] = {}
+    for t in stats:
+        by_label.setdefault(t.label, []).append(float(getattr(t, key)))
+    return [float(np.std(v, ddof=1) / np.mean(v)) for v in by_label.values()
+            if len(v) > 1 and np.mean(v) > 0]
+
+
+def within_material_table(
+    real: Sequence[TrialStats], sim: Sequence[TrialStats],
+    which: Sequence[tuple[str, str]] = WITHIN_MATERIAL_STATISTICS,
+) -> list[dict[str, Any]]:
+    """Rows like :func:`statistics_table`'s, over materials instead of trials: the real
+    quartiles of the per-material spread against the simulated ones."""
+    rows = []
+    for name, key in which:
+        r25, r50, r75 = quartiles(within_material_cv(real, key))
+        s25, s50, s75 = quartiles(within_material_cv(sim, key))
+        rows.append({
+            "name": name, "real_q25": r25, "real_median": r50, "real_q75": r75,
+            "sim_q25": s25, "sim_median": s50, "sim_q75": s75,
+            "inside_iqr": bool(r25 <= s50 <= r75),
+        })
+    return rows
+
+
 def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
     out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
     return out
@@ -239,6 +280,39 @@ def calibrate(
     return sensor, final
 
 
+FORCE_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2)
+"""Relative standard deviations of the touch-down force the protocol fit tries."""
+SPREAD_FIT_PER_MATERIAL: Final[int] = 20
+
+
+def calibrate_force_spread(
+    real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
+    per_material: int = SPREAD_FIT_PER_MATERIAL, seed: int = 0,
+    sensor: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+) -> tuple[float, list[tuple[float, float]]]:
+    """The touch-down force spread whose within-material PAC RMS spread (median over
+    ``materials`` of the coefficient of variation) is nearest the real one.
+
+    A protocol constant, fitted like the sensor's on the calibration half only: each grid
+    value re-draws the same trials (same seed, so only the force differs). Returns the
+    chosen spread and (spread, simulated median CV) per grid value.
+    """
+    wanted = set(materials)
+    target = float(np.median(within_material_cv([t for t in real if t.label in wanted],
+                                                "pac_rms")))
+    scores = []
+    for spread in FORCE_SPREAD_GRID:
+        rng = np.random.default_rng(seed)
+        sim = [trial_offsets(sense_flat_slide(
+            draw_flat_slide(library[m], rng, force_spread=spread), sensor=sensor))[0]
+            for m in materials for _ in range(per_material)]
+        scores.append((spread, float(np.median(within_material_cv(sim, "pac_rms")))))
+        print(f"force spread {spread:.3f}: within-material CV of PAC RMS "
+              f"{scores[-1][1]:.3f} (real {target:.3f})", file=sys.stderr)
+    best = min(scores, key=lambda s: abs(s[1] - target))[0]
+    return best, scores
+
+
 # ---- learning on simulated and real materials ---------------------------------------------
 LEARNING_VARIANTS: Final[tuple[str, ...]] = ("paper",)
 LEARNING_REPS: Final[int] = 20
@@ -323,7 +397,8 @@ def run(
             stats, frames = trial_offsets(trial)
             sim.append(stats)
             sim_raw.append(frames[0])
-    rows = statistics_table(real_held, sim)
+    rows = statistics_table(real_held, sim) + within_material_table(real_held, sim)
+    reported = within_material_table(real_held, sim, REPORTED_SPREADS)
     out.mkdir(parents=True, exist_ok=True)
     figures = [
         _trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
@@ -341,6 +416,7 @@ def run(
         "seed": seed,
         "protocol": {
             "contact_force_n": flat_slide.CONTACT_FORCE_N,
+            "contact_force_spread": flat_slide.CONTACT_FORCE_SPREAD,
             "slide_speed_m_s": flat_slide.SLIDE_SPEED_M_S,
             "durations_s": list(flat_slide.DURATIONS_S),
             "finger": flat_slide.SLIDING_FINGER,
@@ -348,6 +424,7 @@ def run(
         "sensor": dataclasses.asdict(FLAT_SLIDE_SENSOR),
         "statistics": rows,
         "inside_iqr": sum(r["inside_iqr"] for r in rows),
+        "reported_spreads": reported,
         "learning": learning,
         "figures": [p.name for p in figures],
         "seconds": time.perf_counter() - t0,
@@ -401,13 +478,21 @@ def _trace_figure(
 def _statistics_figure(
     path: Path, real: Sequence[TrialStats], sim: Sequence[TrialStats]
 ) -> Path:
-    """Per statistic, the real and simulated distributions over the held-out trials."""
+    """Per statistic, the real and simulated distributions over the held-out trials (per
+material for the within-material spreads)."""
     plt = _pyplot()
-    fig, axes = plt.subplots(3, 3, figsize=(12, 9))
-    for ax, (name, value) in zip(axes.ravel(), TRIAL_STATISTICS, strict=True):
-        ax.boxplot([[value(t) for t in real], [value(t) for t in sim]], showfliers=False)
+    spreads = (*WITHIN_MATERIAL_STATISTICS, *REPORTED_SPREADS)
+    fig, axes = plt.subplots(3, 4, figsize=(15, 9))
+    panels = [(name, [value(t) for t in real], [value(t) for t in sim])
+              for name, value in TRIAL_STATISTICS]
+    panels += [(f"{name} (per material)", within_material_cv(real, key),
+                within_material_cv(sim, key)) for name, key in spreads]
+    for ax, (name, r, s) in zip(axes.ravel(), panels, strict=False):
+        ax.boxplot([r, s], showfliers=False)
         ax.set_xticks([1, 2], ["real", "sim"])
         ax.set_title(name, fontsize=9)
+    for ax in axes.ravel()[len(panels):]:
+        ax.set_axis_off()
     fig.suptitle("held-out materials: real (box = IQR) and simulated flat slide")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -438,6 +523,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
     parser.add_argument("--fit", action="store_true",
                         help="fit the sensor constants on the calibration half and print them")
+    parser.add_argument("--fit-spread", action="store_true",
+                        help="fit only the touch-down force spread on the calibration half")
     parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
     parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS,
                         help="draws of the real-data learning protocol (0: skip it)")
@@ -445,19 +532,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
-        if args.fit:
+        if args.fit or args.fit_spread:
             library = materials_library()
             fit, _ = split(library)
             real, _, _ = real_trials(args.data)
-            sensor, cost = calibrate(real, library, fit, seed=args.seed, rounds=args.rounds)
-            print(f"# cost {cost:.3f} on {', '.join(fit)}")
-            print(repr(sensor))
+            sensor = FLAT_SLIDE_SENSOR
+            if args.fit:
+                sensor, cost = calibrate(real, library, fit, seed=args.seed,
+                                         rounds=args.rounds)
+                print(f"# cost {cost:.3f} on {', '.join(fit)}")
+                print(repr(sensor))
+            spread, _ = calibrate_force_spread(real, library, fit, seed=args.seed,
+                                               sensor=sensor)
+            print(f"CONTACT_FORCE_SPREAD = {spread}")
             return 0
         result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps)
     except FileNotFoundError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2
     print_table(result["statistics"])
+    print("not calibrated:")
+    print_table(result["reported_spreads"])
     if result["learning"]:
         for name, gap in result["learning"]["largest_gap"].items():
             print(f"learning, {name}: real {_fmt(result['learning']['curves']['real'][name])}")

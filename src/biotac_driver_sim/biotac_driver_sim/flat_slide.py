@@ -69,8 +69,11 @@ SLIDING_FINGER: Final[str] = "ff"
 CONTACT_FORCE_N: Final[float] = 0.15
 """Nominal normal force at touch-down: a light press (the dataset's README gives none;
 its PDC offsets of a few tens of counts mean well under the in-hand 0.4-0.7 N)."""
-CONTACT_FORCE_SPREAD: Final[float] = 0.2
-"""Relative standard deviation of the touch-down force from trial to trial."""
+CONTACT_FORCE_SPREAD: Final[float] = 0.025
+"""Relative standard deviation of the touch-down force from trial to trial, fitted on the
+within-material spread of PAC RMS of the calibration half (``python -m
+experiments.sim_vs_real --fit-spread``: grid 0-0.2, 20 trials per odd-numbered material,
+seed 0; simulated median CV 0.093 against the real 0.093)."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -225,17 +228,23 @@ def draw_flat_slide(
     rng: np.random.Generator,
     config: SynthesisConfig = DEFAULT_CONFIG,
     resting: NDArray[np.float64] | None = None,
+    *,
+    force_spread: float = CONTACT_FORCE_SPREAD,
 ) -> FlatSlideDraw:
-    """Draw a trial's exploration and run the surface physics (no sensor constants)."""
+    """Draw a trial's exploration and run the surface physics (no sensor constants).
+
+    ``force_spread`` is the relative standard deviation of the touch-down force (a
+    calibration tries others on the same random numbers)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+    check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
     hand = HandSensors.from_seed(config.hand_seed)
     f = FINGERS.index(SLIDING_FINGER)
     duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
     n_frames = round(duration * FRAME_RATE_HZ)
     n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
     n_all = n_pre + n_frames * N_PAC
-    force0 = CONTACT_FORCE_N * float(np.clip(rng.normal(1.0, CONTACT_FORCE_SPREAD), 0.4, 1.8))
+    force0 = CONTACT_FORCE_N * float(np.clip(1.0 + force_spread * rng.standard_normal(), 0.4, 1.8))
     speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
     orientation = float(rng.uniform(0.0, math.pi))
     location = np.array([rng.uniform(*CONTACT_ALONG_MM),

@@ -153,3 +153,13 @@ def test_pac_level_is_mostly_common_to_all_materials():
     assert FLAT_SLIDE_SENSOR.stage_fluctuation > FLAT_SLIDE_SENSOR.drag_fluctuation
     ratio = _pac_rms("Eva", FLAT_SLIDE_SENSOR) / _pac_rms("Metal", FLAT_SLIDE_SENSOR)
     assert 1.0 / 1.5 < ratio < 1.5
+
+
+def test_touch_down_force_spread_is_the_fitted_one_and_checked():
+    library = materials_library()
+    forces = [flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(s)).force0_n
+              for s in range(40)]
+    assert np.std(forces) / np.mean(forces) == pytest.approx(flat_slide.CONTACT_FORCE_SPREAD,
+                                                             rel=0.5)
+    with pytest.raises(ConfigError, match="force_spread"):
+        flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), force_spread=-0.1)
