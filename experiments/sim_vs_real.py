@@ -31,8 +31,6 @@ from typing import Any, Final
 
 import numpy as np
 from biotac_driver_sim.flat_slide import (
-    FLAT_SLIDE_SENSOR,
-    PHYSICAL_RANGES,
     FlatSlideDraw,
     FlatSlideSensor,
     draw_flat_slide,
@@ -46,21 +44,22 @@ from texture_features.trial import TrialWindow
 from threadpoolctl import threadpool_limits
 
 from biotac_driver_sim import flat_slide
-from experiments.compare_real import (
-    DEFAULT_DATA,
-    TRIAL_STATISTICS,
-    TrialStats,
-    real_trials,
-    trial_offsets,
-)
+from experiments import compare_real
+from experiments.compare_real import DEFAULT_DATA, TRIAL_STATISTICS, TrialStats, real_trials
 from experiments.datasets import DescriptorSet
 from experiments.protocol import Protocol
 from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
 
 NAME: Final[str] = "sim-vs-real"
+"""The run's name: it writes ``<out>/sim-vs-real.json`` and its figures, and names the
+learning comparison ``sim-vs-real-learning``."""
 DEFAULT_PER_MATERIAL: Final[int] = 20
+"""Simulated flat-slide trials per material in the comparison (the real data has 50 per
+material; 20 give stable medians in a few minutes)."""
 FIT_PER_MATERIAL: Final[int] = 6
+"""Simulated trials per calibration material at each step of the sensor fit (``--fit``)."""
 TRACE_MATERIAL: Final[str] = "Cork"
+"""The material whose real and simulated traces the figure shows side by side."""
 
 
 def split(library: ObjectLibrary) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -152,7 +151,7 @@ _CONTACT: Final[tuple[int, ...]] = (5, 6, 7, 8)
 
 
 def _clip(name: str, value: float) -> float:
-    low, high = PHYSICAL_RANGES[name]
+    low, high = flat_slide.PHYSICAL_RANGES[name]
     return float(np.clip(value, low, high))
 
 
@@ -180,7 +179,7 @@ def calibrate(
     per_material: int = FIT_PER_MATERIAL,
     seed: int = 0,
     rounds: int = 3,
-    start: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+    start: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
 ) -> tuple[FlatSlideSensor, float]:
     """Fit the sensor constants to the real statistics of ``materials`` only.
 
@@ -207,7 +206,7 @@ def calibrate(
     ]
 
     def simulate(sensor: FlatSlideSensor) -> list[TrialStats]:
-        return [trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
+        return [compare_real.trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
 
     def medians(sim: Sequence[TrialStats]) -> list[float]:
         return [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
@@ -288,7 +287,7 @@ SPREAD_FIT_PER_MATERIAL: Final[int] = 20
 def calibrate_force_spread(
     real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
     per_material: int = SPREAD_FIT_PER_MATERIAL, seed: int = 0,
-    sensor: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+    sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
 ) -> tuple[float, list[tuple[float, float]]]:
     """The touch-down force spread whose within-material PAC RMS spread (median over
     ``materials`` of the coefficient of variation) is nearest the real one.
@@ -303,7 +302,7 @@ def calibrate_force_spread(
     scores = []
     for spread in FORCE_SPREAD_GRID:
         rng = np.random.default_rng(seed)
-        sim = [trial_offsets(sense_flat_slide(
+        sim = [compare_real.trial_offsets(sense_flat_slide(
             draw_flat_slide(library[m], rng, force_spread=spread), sensor=sensor))[0]
             for m in materials for _ in range(per_material)]
         scores.append((spread, float(np.median(within_material_cv(sim, "pac_rms")))))
@@ -328,7 +327,7 @@ def simulated_materials_set(
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
         for i in range(per_material):
             trial = sense_flat_slide(draw_flat_slide(library[name], rng))
-            offsets = trial_offsets(trial)[1][0]
+            offsets = compare_real.trial_offsets(trial)[1][0]
             window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,
                                  fingers=trial.sliding_fingers, source="simulator")
             rows.append(window.descriptor(DEFAULT_CONFIG))
@@ -394,7 +393,7 @@ def run(
     for name in held_out:
         for _ in range(per_material):
             trial = sense_flat_slide(draw_flat_slide(library[name], rng))
-            stats, frames = trial_offsets(trial)
+            stats, frames = compare_real.trial_offsets(trial)
             sim.append(stats)
             sim_raw.append(frames[0])
     rows = statistics_table(real_held, sim) + within_material_table(real_held, sim)
@@ -421,7 +420,7 @@ def run(
             "durations_s": list(flat_slide.DURATIONS_S),
             "finger": flat_slide.SLIDING_FINGER,
         },
-        "sensor": dataclasses.asdict(FLAT_SLIDE_SENSOR),
+        "sensor": dataclasses.asdict(flat_slide.FLAT_SLIDE_SENSOR),
         "statistics": rows,
         "inside_iqr": sum(r["inside_iqr"] for r in rows),
         "reported_spreads": reported,
@@ -536,7 +535,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             library = materials_library()
             fit, _ = split(library)
             real, _, _ = real_trials(args.data)
-            sensor = FLAT_SLIDE_SENSOR
+            sensor = flat_slide.FLAT_SLIDE_SENSOR
             if args.fit:
                 sensor, cost = calibrate(real, library, fit, seed=args.seed,
                                          rounds=args.rounds)
