@@ -111,12 +111,16 @@ def test_clock_is_published_at_its_bounded_rate_not_once_per_frame(start_node, c
     client.spin_until(lambda: len(clocks) >= 3 and len(frames) >= 3, 30.0, "/clock")
     client.spin_for(0.5)
     n0, f0, t0 = len(clocks), len(frames), time.monotonic()
-    client.spin_for(2.0)
+    client.spin_for(3.0)
     elapsed = time.monotonic() - t0
-    rate = (len(clocks) - n0) / elapsed
+    stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
+    # The rate the node publishes at, from the clock stamps (sim time runs 4x wall time):
+    # counting receipts would also count the messages a client that was late to spin
+    # receives in one burst at the window's start (up to its queue depth).
+    window = stamps[n0 - 1:]
+    rate = (len(window) - 1) / ((window[-1] - window[0]) / 1e9 / 4.0)
     assert 20.0 <= rate <= 41.0, f"/clock at {rate:.1f} Hz, bound 40 Hz"
     assert (len(frames) - f0) / elapsed > 4 * rate  # many frames per /clock
-    stamps = [c.clock.sec * 10**9 + c.clock.nanosec for c in clocks]
     assert all(b > a for a, b in itertools.pairwise(stamps))
     last = frames[-1].header.stamp
     assert stamps[-1] <= last.sec * 10**9 + last.nanosec + 10**9  # never ahead of the data
