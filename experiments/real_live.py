@@ -72,8 +72,9 @@ from experiments.suite import CurveSpec, RunContext, real_choose, rep_streams, r
 NAME = "real-live"
 FINGER = "ff"
 DEFAULT_RATE = 4.0
-"""Replay speed factor: 400 frames/s into the feature node, which a 2-core machine running
-the graph holds without losing a frame (docs/results.md gives the measured run)."""
+"""Replay speed factor: 400 frames/s into the feature node, which the 2-core machine held
+without losing a frame at load average 1-3 (docs/results.md gives the measured run; under
+heavier load the replay passes take up the trials that lost frames)."""
 GAP_S = 0.2
 """Time without frames between two converted trials (the feature node needs none)."""
 EQUAL_TOL = 1e-9
@@ -85,8 +86,9 @@ TRAIN_S = 600.0
 RETRIES = 2
 """Passes after the first that replay the trials a loaded machine lost frames of."""
 SETTLE_S = 10.0
-PLAY_MARGIN_S = 120.0
 """After the player has exited, how long the collector still waits for descriptors."""
+PLAY_MARGIN_S = 120.0
+"""What the player may take beyond the bag's duration at the rate before it is stopped."""
 FloatArray = NDArray[np.float64]
 
 
@@ -293,7 +295,8 @@ def service_repetition(client: Any, data: DescriptorSet, trial_ids: Sequence[int
 def _live_set(offline: DescriptorSet, ids: Sequence[int], live: dict[int, LiveTrial],
               complete: Sequence[int]) -> tuple[DescriptorSet, DescriptorSet]:
     """The live and offline descriptor sets over the complete trials, rows in trial order."""
-    rows = [ids.index(i) for i in complete]
+    row_of = {i: k for k, i in enumerate(ids)}
+    rows = [row_of[i] for i in complete]
     X = np.vstack([live[i].values for i in complete]) if complete else offline.X[:0]
     labels = tuple(offline.labels[r] for r in rows)
     return (DescriptorSet(X, labels, offline.names, "live"),
