@@ -51,24 +51,35 @@ def test_simulator_streams_at_100_hz_with_24_joints(start_node, client):
 
     start_node("biotac_driver_sim", "biotac_sim_node", "-p", "explore_objects:=['apple']",
                "-p", "trials_per_object:=3")
-    frames = client.collect(BiotacAll, "/rh/tactile", qos_profile_sensor_data)
+    arrivals: list[tuple[float, int]] = []
+
+    def arrived(msg: BiotacAll) -> None:
+        arrivals.append((time.monotonic(), msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec))
+
+    client.node.create_subscription(BiotacAll, "/rh/tactile", arrived, qos_profile_sensor_data)
     joints = client.collect(JointState, "/joint_states", qos_profile_sensor_data)
-    client.spin_until(lambda: len(frames) > 50, 30.0, "the stream to start")
+    client.spin_until(lambda: len(arrivals) > 50, 30.0, "the stream to start")
     client.spin_for(1.0)
-    n0, t0 = len(frames), time.monotonic()
-    client.spin_for(8.0)
-    elapsed = time.monotonic() - t0
-    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in frames])
+    n0 = len(arrivals)
+    client.spin_for(10.0)
+    recv = np.array([r for r, _ in arrivals[n0:]])
+    stamps = np.array([s for _, s in arrivals[n0:]], dtype=np.int64)
+    # Header stamps advance by exactly 10 ms of simulated time per frame, so the stamps
+    # give what the simulator published, whatever this client dropped (best effort).
     steps = np.diff(stamps)
-    # Header stamps advance by exactly 10 ms of simulated time; a gap is a frame this client
-    # did not receive (best effort), so the stamps give the rate the simulator *published*
-    # at, independent of a busy test process dropping some frames.
     assert np.all(steps % 10_000_000 == 0) and np.all(steps > 0)
-    published = (stamps[-1] - stamps[n0]) // 10_000_000 + 1
-    rate = published / elapsed
+    # The rate is how fast simulated time advances against the wall clock. Each end of
+    # the window is the median lag (receipt minus stamp) over two seconds: a stall of
+    # either process for a moment at an edge (the node catches up after one) moves a
+    # few receipts, not the median.
+    lag = recv - (stamps - stamps[0]) * 1e-9
+    head, tail = recv < recv[0] + 2.0, recv > recv[-1] - 2.0
+    span = float(np.median(recv[tail]) - np.median(recv[head]))
+    drift = float(np.median(lag[tail]) - np.median(lag[head]))
+    rate = 100.0 * (1.0 - drift / span)
     assert 98.0 <= rate <= 102.0, f"/rh/tactile published at {rate:.1f} Hz"
-    received = len(frames) - n0
-    assert received >= 0.9 * published, f"received {received} of {published} frames"
+    published = (stamps[-1] - stamps[0]) // 10_000_000 + 1
+    assert len(stamps) >= 0.9 * published, f"received {len(stamps)} of {published} frames"
     assert len(joints[-1].name) == 24
     assert joints[-1].name[0] == "rh_FFJ1" and len(joints[-1].position) == 24
 

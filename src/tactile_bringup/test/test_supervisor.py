@@ -14,10 +14,19 @@ def _spec(name: str, code: str) -> ProcessSpec:
     return ProcessSpec(name=name, argv=(PY, "-c", code))
 
 
-def test_stop_interrupts_every_child():
-    specs = [_spec(f"p{i}", "import time\nwhile True: time.sleep(0.05)") for i in range(3)]
-    with Supervisor(specs, grace_s=5.0) as sup:
-        time.sleep(0.3)
+def test_stop_interrupts_every_child(tmp_path):
+    # Each child marks itself ready once inside its loop: a SIGINT sent while a child is
+    # still starting Python (a slow host can take longer than any fixed sleep) would test
+    # the interpreter's start-up, not the supervisor.
+    loop = ("import pathlib, sys, time\npathlib.Path(sys.argv[1]).touch()\n"
+            "while True: time.sleep(0.05)")
+    marks = [tmp_path / f"p{i}.ready" for i in range(3)]
+    specs = [ProcessSpec(name=f"p{i}", argv=(PY, "-c", loop, str(marks[i]))) for i in range(3)]
+    with Supervisor(specs, grace_s=30.0) as sup:
+        deadline = time.monotonic() + 60.0
+        while not all(m.exists() for m in marks):
+            assert time.monotonic() < deadline, "the children did not start within 60 s"
+            time.sleep(0.05)
         assert all(code is None for code in sup.poll().values())
         codes = sup.stop()
     # Python exits on SIGINT with KeyboardInterrupt: a non-zero code, not a kill.
