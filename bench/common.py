@@ -8,6 +8,7 @@ import platform
 import subprocess
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -15,6 +16,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 T = TypeVar("T")
+R = TypeVar("R")
 
 
 def quantiles(values: Sequence[float], scale: float = 1.0) -> dict[str, float]:
@@ -34,14 +36,16 @@ def ratio(numerator: float, denominator: float) -> float:
     return numerator / denominator
 
 
+def timed(fn: Callable[[], R]) -> tuple[float, R]:
+    """(wall seconds, result) of one call of ``fn``."""
+    t0 = time.perf_counter()
+    result = fn()
+    return time.perf_counter() - t0, result
+
+
 def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
     """Wall seconds of ``fn(item)`` for each item in turn: the one per-call timing loop."""
-    out = []
-    for item in items:
-        t0 = time.perf_counter()
-        fn(item)
-        out.append(time.perf_counter() - t0)
-    return out
+    return [timed(partial(fn, item))[0] for item in items]
 
 
 def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
@@ -59,8 +63,8 @@ def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, 
     return out
 
 
-def cpu_seconds(pid: int) -> float:
-    """utime + stime of a process (seconds), from /proc/<pid>/stat."""
+def cpu_seconds(pid: int | str) -> float:
+    """utime + stime of a process ("self": this one) in seconds, from /proc/<pid>/stat."""
     text = Path(f"/proc/{pid}/stat").read_text()
     fields = text[text.rindex(")") + 2 :].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -72,11 +76,6 @@ def rss_mb(pid: int | str = "self", peak: bool = False) -> float:
     line = next(x for x in Path(f"/proc/{pid}/status").read_text().splitlines()
                 if x.startswith(key))
     return int(line.split()[1]) / 1024.0
-
-
-def loadavg() -> list[float]:
-    """1, 5 and 15 minute load averages."""
-    return [float(v) for v in Path("/proc/loadavg").read_text().split()[:3]]
 
 
 def git_commit() -> str:

@@ -1,30 +1,33 @@
-"""Learner benchmarks: the shared data and stream, the paper's transfer step, prior training.
+"""Learner benchmarks: the shared data and stream, the paper's transfer step, prior training,
+prior selection with 10 to 100,000 prior models (time, memory, accuracy vs exhaustive).
 
 Every contender runs on the same standardised simulated descriptors (`prepare`) and the
 same sample stream, and contenders are interleaved repetition by repetition so a busy
 machine slows them alike.
 """
 
-# ruff: noqa: RUF001 -- the records are typeset (multiplication sign, Greek)
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign, minus, Greek)
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from transfer_learner.kernels import median_heuristic_gamma
 from transfer_learner.learner import LearnerConfig, TransferLearner
-from transfer_learner.lssvm import DEFAULT_CS, DEFAULT_GAMMA_FACTORS, LSSVMGridSearch
+from transfer_learner.lssvm import LSSVMGridSearch, LSSVMModel
 from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, quantiles, ratio
+from bench.common import interleaved, quantiles, ratio, rss_mb, timed
 from experiments.records import Record, num, pct
+from transfer_learner import lssvm
 
 PRIOR_OBJECTS: tuple[str, ...] = (
     "red ball", "yellow ball", "rough ball", "orange", "apple", "colorful ball",
@@ -34,6 +37,11 @@ NEW_OBJECTS: tuple[str, ...] = (
     "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler")
 PAPER_TRANSFER_MS = 360.0
 GOAL_TRANSFER_MS = 5.0
+SIZES: tuple[int, ...] = (10, 100, 1_000, 10_000, 100_000)
+GOAL_SECONDS_100K = 1.0
+EXHAUSTIVE_BUDGET_S = 20.0
+"""Exhaustive selection at a size is skipped once the previous size took longer than this."""
+
 
 
 @dataclass(frozen=True)
@@ -81,9 +89,8 @@ def prepare(seed: int = 0) -> Prepared:
     the priors trained (LOO grid), the stream drawn; the same seed, the same data."""
     from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
 
-    t0 = time.perf_counter()
-    prior, new = _split(PRIOR_OBJECTS, 30, 20, seed), _split(NEW_OBJECTS, 10, 20, seed + 1)
-    seconds = time.perf_counter() - t0
+    seconds, (prior, new) = timed(lambda: (_split(PRIOR_OBJECTS, 30, 20, seed),
+                                           _split(NEW_OBJECTS, 10, 20, seed + 1)))
     std = Standardizer.fit(prior.X, labels=[str(v) for v in prior.y],
                            metric=LearnerConfig().metric)
     zprior, znew = (Split(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
@@ -131,14 +138,12 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
         return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1,
                 "updates": t3 - t2, "cpu": time.process_time() - c0}
 
-    def via_facade() -> dict[str, float]:
-        t0 = time.perf_counter()
+    def via_facade() -> None:
         facade.reset_task("hybrid")
         for i in p.stream:
             facade.add_sample(p.new.X[i], p.labels[i])
-        return {"total": time.perf_counter() - t0}
 
-    res = interleaved({"core": core, "facade": via_facade}, repeats)
+    res = interleaved({"core": core, "facade": lambda: {"total": timed(via_facade)[0]}}, repeats)
     seg = {k: 1e3 * float(np.median([s[k] for s in res["core"]])) for k in res["core"][0]}
     lib, fac = (quantiles([s["total"] for s in res[k]], 1e3) for k in ("core", "facade"))
     speedup, paper = ratio(PAPER_TRANSFER_MS, lib["median"]), "vs the paper's 360 ms"
@@ -167,8 +172,8 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
     from sklearn.model_selection import GridSearchCV, StratifiedKFold
 
     Z, y, Zt, yt = p.zprior.X, p.prior.y, p.zprior.X_test, p.prior.y_test
-    gammas = (median_heuristic_gamma(Z) * np.asarray(DEFAULT_GAMMA_FACTORS)).tolist()
-    cs = list(DEFAULT_CS)
+    gammas = (median_heuristic_gamma(Z) * np.asarray(lssvm.DEFAULT_GAMMA_FACTORS)).tolist()
+    cs = list(lssvm.DEFAULT_CS)
     classes = np.unique(y)
     Y = np.where(y[:, None] == classes[None, :], 1.0, -1.0)
     splits = list(StratifiedKFold(5, shuffle=True, random_state=0).split(Z, y))
@@ -176,23 +181,16 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
     def argmax_accuracy(est: Any, X: NDArray[np.float64], Yv: NDArray[np.float64]) -> float:
         return float(np.mean(np.argmax(est.predict(X), axis=1) == np.argmax(Yv, axis=1)))
 
-    def fit(make: Callable[[], Any], target: NDArray[Any]) -> Callable[[], tuple[float, Any]]:
-        def run() -> tuple[float, Any]:
-            t0 = time.perf_counter()
-            model = make().fit(Z, target)
-            return time.perf_counter() - t0, model
-        return run
-
     krr = GridSearchCV(KernelRidge(kernel="rbf"), {"gamma": gammas, "alpha": [1 / c for c in cs]},
                        scoring=argmax_accuracy, cv=splits, n_jobs=1, refit=True)
-    contenders = {  # name: (label, fit)
-        "lssvm_loo": ("LSSVMGridSearch, exact LOO (default)", fit(lambda: LSSVMGridSearch(
-            gammas=gammas, cs=cs, selection="loo"), y)),
-        "lssvm_kfold": ("LSSVMGridSearch, stratified 5-fold", fit(lambda: LSSVMGridSearch(
-            gammas=gammas, cs=cs, selection="kfold"), y)),
+    contenders: dict[str, tuple[str, Callable[[], Any]]] = {  # name: (label, the timed fit)
+        "lssvm_loo": ("LSSVMGridSearch, exact LOO (default)", lambda: LSSVMGridSearch(
+            gammas=gammas, cs=cs, selection="loo").fit(Z, y)),
+        "lssvm_kfold": ("LSSVMGridSearch, stratified 5-fold", lambda: LSSVMGridSearch(
+            gammas=gammas, cs=cs, selection="kfold").fit(Z, y)),
         "sklearn_kernelridge_gridsearchcv": ("KernelRidge in GridSearchCV, same 5 folds",
-                                             fit(lambda: krr, Y))}
-    times = interleaved({k: run for k, (_, run) in contenders.items()}, repeats)
+                                             lambda: krr.fit(Z, Y))}
+    times = interleaved({k: partial(timed, fit) for k, (_, fit) in contenders.items()}, repeats)
     out: dict[str, Any] = {"samples": int(Z.shape[0]), "priors": len(classes), "repeats": repeats,
                            "grid": {"cs": cs, "points": len(gammas) * len(cs)}, "table": []}
     peer_s = float(np.median([t for t, _ in times["sklearn_kernelridge_gridsearchcv"]]))
@@ -218,3 +216,118 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
         f"{num(a['speedup'])}× faster",
         bool(a["speedup"] > 1.0 and a["test_accuracy"] >= peer["test_accuracy"])).row()]
     return out
+
+
+def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -> LSSVMModel:
+    """One LS-SVM group of ``n_priors`` priors: the 10 real ones first, then random problems.
+
+    How the many priors are made (cheaply, and not all useless): every prior is an
+    LS-SVM on the same support set, the 300 standardised prior training descriptors,
+    with the same kernel and C as the 10 real priors, so one eigendecomposition solves
+    them all (``U diag(1/(s + 1/C)) Uᵀ Y`` for 100,000 target columns at once). The
+    10 real priors are the one-vs-all models of the 10 prior objects; each synthetic
+    prior is a "random label problem": a random union of 1-3 prior objects against
+    the rest, with a random 0-30 % of the labels flipped. They are functions of real
+    texture classes, so some are informative for new objects and many are redundant or
+    noisy; each carries its exact LOO AUC, so the library's reliability filter applies
+    as for trained priors. The bank of K priors is the 10 real ones plus the first
+    K - 10 synthetic ones.
+    """
+    real = p.bank.groups[0]
+    classes = np.unique(p.prior.y)
+    onehot = p.prior.y[:, None] == classes[None, :]
+    rng = np.random.default_rng(seed)
+    system = lssvm.EigenSystem(real.kernel(real.support))
+    n, K = real.support.shape[0], n_priors
+    alpha, bias, auc, z = np.empty((n, K)), np.empty(K), np.empty(K), np.empty(K)
+    names: list[str] = []
+    for start in range(0, K, block):
+        m = min(block, K - start)
+        Y = np.empty((n, m))
+        for j in range(m):
+            g = start + j
+            if g < len(classes):
+                Y[:, j] = np.where(onehot[:, g], 1.0, -1.0)
+                names.append(str(classes[g]))
+                continue
+            members = rng.choice(len(classes), size=int(rng.integers(1, 4)), replace=False)
+            Y[:, j] = np.where(onehot[:, members].any(axis=1), 1.0, -1.0)
+            Y[rng.random(n) < rng.uniform(0.0, 0.3), j] *= -1.0
+            names.append(f"synthetic-{g:06d}")
+        sl = slice(start, start + m)
+        alpha[:, sl], bias[sl], h = system.solve(real.C, Y)
+        auc[sl], z[sl] = lssvm.loo_auc(lssvm.loo_outputs(Y, alpha[:, sl], h), Y)
+    return LSSVMModel(real.kernel, real.C, real.support, alpha, bias, tuple(names), auc, z)
+
+
+def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
+                sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
+    """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive, over
+    ``task_draws`` choices of the first sample per class.
+
+    Selection is the shipped hybrid's Multi-KT on the first sample of each new class.
+    Returns the results and the largest synthetic prior group (for the ROS memory test).
+    """
+    rss0, (synth_s, big), rss_big = rss_mb(), timed(lambda: synthesise(p, max(sizes))), rss_mb()
+    rng, y, base = np.random.default_rng(1), p.new.y, LearnerConfig().hybrid
+    streams = [np.asarray(rng.permutation([int(rng.choice(np.flatnonzero(y == c)))
+                                           for c in p.classes]), dtype=np.int64)
+               for _ in range(task_draws)]
+
+    def select(bank: PriorBank, stream: NDArray[np.int64], top_k: int | None
+               ) -> tuple[float, float]:
+        """(seconds, test accuracy right after) of the selection on ``stream``."""
+        def learn() -> HybridLearner:
+            h = HybridLearner(bank, replace(base, multikt=replace(base.multikt, top_k=top_k)))
+            for i in stream:
+                h.learn_one(p.znew.X[i], p.labels[i])
+            h.lambdas()
+            return h
+        seconds, h = timed(learn)
+        return seconds, float(np.mean(np.asarray(h.predict(p.znew.X_test)) == p.new.y_test))
+
+    rows: list[dict[str, Any]] = []
+    gaps: list[float] = []
+    exhaustive_ms: float | str = 0.0
+    for k in sizes:
+        g = LSSVMModel(  # the first k priors of the big group (array views, no copies)
+            big.kernel, big.C, big.support, big.alpha[:, :k], big.bias[:k], big.classes[:k],
+            None if big.loo_auc is None else big.loo_auc[:k],
+            None if big.loo_auc_z is None else big.loo_auc_z[:k])
+        bank = PriorBank([g])
+        ok = bank.eligible(base.multikt.min_prior_auc, base.multikt.min_prior_z)
+        floor, times = [], []
+        for _ in range(timing_repeats):
+            floor.append(timed(partial(bank.decision_function, p.znew.X[streams[0]]))[0])
+            times.append(select(bank, streams[0], 50)[0])
+        select_ms, floor_ms = 1e3 * float(np.median(times)), 1e3 * float(np.median(floor))
+        top = float(np.mean([select(bank, s, 50)[1] for s in streams]))
+        full: float | None = None  # exhaustive, while within the budget
+        if isinstance(exhaustive_ms, float) and exhaustive_ms < 1e3 * EXHAUSTIVE_BUDGET_S:
+            every = [select(bank, s, None) for s in streams]
+            full = float(np.mean([acc for _, acc in every]))
+            exhaustive_ms = 1e3 * float(np.median([dt for dt, _ in every]))
+            gaps.append(top - full)
+        else:
+            exhaustive_ms = "not run"
+        bank_mb = (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20
+        rows.append({"priors": f"{k:,}", "eligible": f"{k if ok is None else int(ok.sum()):,}",
+                     "bank MB": bank_mb, "select ms (top-50)": select_ms,
+                     "floor: evaluate all ms": floor_ms,
+                     "over floor": f"{num(ratio(select_ms, floor_ms))}×",
+                     "exhaustive ms": exhaustive_ms, "accuracy top-50": pct(top),
+                     "accuracy exhaustive": pct(full)})
+    k = sizes[-1]
+    return {
+        "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "
+               "priors + random label problems (1-3 prior objects vs rest, 0-30% labels "
+               "flipped), one eigendecomposition for all",
+        "synthesis_s": synth_s, "rss_mb_before": rss0, "rss_mb_with_100k_bank": rss_big,
+        "task_draws": task_draws, "timing_repeats": timing_repeats, "largest_bank_mb": bank_mb,
+        "table": rows, "records": [Record(
+            f"Prior selection, {k:,} priors", f"< {num(GOAL_SECONDS_100K)} s, no accuracy loss",
+            f"{num(select_ms)} ms; accuracy − exhaustive ≥ {pct(min(gaps, default=None))} at "
+            "every size", f"evaluating all priors once: {num(floor_ms)} ms",
+            f"{num(ratio(select_ms, floor_ms))}× the floor", k >= 100_000
+            and select_ms < 1e3 * GOAL_SECONDS_100K and min(gaps, default=0.0) >= 0.0).row()],
+    }, big

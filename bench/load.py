@@ -40,11 +40,10 @@ BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() <
 def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object]
                  ) -> dict[str, Any]:
     """Feature node and learner, then (once they subscribe) the simulator."""
-    procs = {"feature_node": g.node_proc("texture_features", "texture_features_node",
-                                         node_params),
-             "learner": g.node_proc("transfer_learner", "transfer_learner_node", node_params)}
-    g.wait_subscribers({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
-    procs["simulator"] = g.node_proc("biotac_driver_sim", "biotac_sim_node", {**SIM, **sim_extra})
+    procs = {"feature_node": g.node("texture_features_node", **node_params),
+             "learner": g.node("transfer_learner_node", **node_params)}
+    g.wait_for({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
+    procs["simulator"] = g.node("biotac_sim_node", **{**SIM, **sim_extra})
     return procs
 
 
@@ -71,7 +70,7 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
             g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
             g.client.spin_for(2.0, 0.005)
             n0, k0 = len(got), len(clocks)
-            cpu = g.cpu_window(procs, lambda: g.client.spin_for(window_s, 0.005))
+            cpu = g.cpu_window(procs, window_s)
         wall = cpu.pop("window_s")
         sim_s = (clocks[-1] - clocks[k0]) / 1e9 if len(clocks) > k0 + 1 else 0.0
         totals[key] = sum(cpu.values())
@@ -98,7 +97,6 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
     from tactile_interfaces.srv import GetStatus
 
     objects = prior_objects()
-    got: dict[int, Any] = {}
     budget_s = n_explorations * (1.0 + 0.3 + 0.6) / TIME_SCALE + 60.0
     ids: list[int] = []
     counts = {"lost": 0, "refused": 0}
@@ -119,13 +117,12 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
                             max(1.0, deadline - time.monotonic()), "the descriptors", fail=False)
 
     with g.session():
-        g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC,
-                    lambda m: got.__setitem__(int(m.trial_id), m), EVENT_QOS)
+        got = g.by_trial(TextureDescriptor, DESCRIPTOR_TOPIC, lambda m: m)
         procs = _start_graph(g, {}, {})
-        procs["bag_recorder"] = g.node_proc("tactile_bags", "bag_recorder", {
-            "use_sim_time": True, "path": str(g.workdir / "busy.bag")})
-        g.wait_subscribers({"/rh/tactile": 2, "/exploration/trial": 2},
-                           "the feature node and the recorder")
+        procs["bag_recorder"] = g.node("bag_recorder", use_sim_time=True,
+                                       path=str(g.workdir / "busy.bag"))
+        g.wait_for({"/rh/tactile": 2, "/exploration/trial": 2},
+                   "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             res, _ = g.explore("spray", 1, False)
             try:

@@ -1,4 +1,4 @@
-"""ROS 2 benchmarks' plumbing: node processes on a private domain, one client node, floors.
+"""The ROS section of `make bench` and the plumbing of every ROS 2 benchmark.
 
 Every node runs as its own process (the installed executables, as `ros2 run` starts them)
 on a private ROS_DOMAIN_ID in 90-99, discovery limited to this machine; the bench process
@@ -6,12 +6,19 @@ hosts one `tactile_common.client.SyncClient`; CPU and memory come from /proc. Ev
 is bounded. The floors are trivial nodes (``python -m bench.ros_bench MODE``): ``trigger``
 a Trigger service on the learner's executor type (round trip and memory floor), ``sink``
 a do-nothing sensor-QoS subscriber, ``pub`` a BiotacAll at 100 Hz, published as CDR bytes
-by the simulator's encoder.
+by the simulator's encoder. Measured: the learner's service round trips and memory (classify
+and Trigger calls interleaved in blocks of 25 so both see the same load; given the large
+synthetic prior group of the prior_scale section, the node loads it through load_models and
+is measured again), the simulator's /rh/tactile stream and the feature node.
 """
+
+# ruff: noqa: RUF001 -- the records are typeset (multiplication sign, sigma)
 
 from __future__ import annotations
 
+# The floor nodes run this module: what only the measurements need is imported where used.
 import contextlib
+import itertools
 import os
 import signal
 import subprocess
@@ -24,18 +31,37 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from tactile_bringup.bringup import executable
 from tactile_common.client import SyncClient
-from tactile_common.qos import SENSOR_STREAM_QOS
+from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from bench import BLAS_THREADS_FROM_USER
-from bench.common import ROOT, cpu_seconds, timed_each
+from bench.common import ROOT, cpu_seconds, interleaved, quantiles, ratio, rss_mb, timed, timed_each
+from experiments.records import Record, num, pct
 
 if TYPE_CHECKING:
     from bench.learning import Prepared
 
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 TRIGGER_SERVICE = "/bench/trigger"
+LEARNER = "/transfer_learner/"
+BLOCK = 25
+"""classify and Trigger calls alternate in blocks of this many."""
+PACKAGES = {"biotac_sim_node": "biotac_driver_sim", "texture_features_node": "texture_features",
+            "transfer_learner_node": "transfer_learner", "bag_recorder": "tactile_bags"}
+"""The package of each node executable the benchmarks start."""
+GOAL_RATE_HZ, GOAL_RATE_TOLERANCE_HZ = 100.0, 2.0
+GOAL_DESCRIPTOR_LATENCY_MS = 20.0
+SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
+"""time_scale values tried, in order, until two in a row are not sustained."""
+NOGRACE_NODE = "texture_features_nograce"
+STREAM_ROWS = {"rate_hz": "rate (Hz)", "interval_ms_std": "interval σ (ms)",
+               "interval_ms_p99_abs_dev": "p99 of abs(interval − 10 ms) (ms)",
+               "lateness_ms_p99": "receipt − stamp, p99 (ms)", "lost": "frames lost (stamp gaps)",
+               "publisher_cpu_share": "publisher CPU (share of one core)",
+               "subscriber_cpu_share": "bench subscriber CPU",
+               "publisher_rss_mb": "publisher RSS (MB)"}
 
 
 @dataclass
@@ -48,10 +74,6 @@ class Graph:
     subs: list[Any] = field(default_factory=list)
     context: Any = None
     client: Any = None
-
-    @property
-    def node(self) -> Any:
-        return self.client.node
 
     def env(self) -> dict[str, str]:
         """Environment of node processes: private domain, localhost, the user's BLAS setting."""
@@ -69,23 +91,30 @@ class Graph:
                                            stderr=subprocess.STDOUT))
         return self.procs[-1]
 
-    def node_proc(self, package: str, exe: str, params: dict[str, object],
-                  *extra: str) -> subprocess.Popen[bytes]:
+    def node(self, exe: str, *extra: str, **params: object) -> subprocess.Popen[bytes]:
         """Start an installed node executable with parameters (lists of strings, bools)."""
         def text(v: object) -> str:
             return ("[" + ", ".join(f"'{x}'" for x in v) + "]" if isinstance(v, list)
                     else str(v).lower() if isinstance(v, bool) else str(v))
         args = [a for k, v in params.items() for a in ("-p", f"{k}:={text(v)}")]
-        return self.start([executable(package, exe), "--ros-args", *args, *extra], exe)
+        return self.start([executable(PACKAGES[exe], exe), "--ros-args", *args, *extra], exe)
 
-    def helper(self, *args: str) -> subprocess.Popen[bytes]:
+    def helper(self, mode: str) -> subprocess.Popen[bytes]:
         """Start one of the trivial floor nodes of this module."""
-        return self.start([sys.executable, "-m", "bench.ros_bench", *args], "helper-" + args[0])
+        return self.start([sys.executable, "-m", "bench.ros_bench", mode], "helper-" + mode)
 
     def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], object],
                   qos: Any = SENSOR_STREAM_QOS, **kwargs: Any) -> None:
         """A subscription of the client node, destroyed when the enclosing `session` ends."""
-        self.subs.append(self.node.create_subscription(msg_type, topic, callback, qos, **kwargs))
+        self.subs.append(self.client.node.create_subscription(msg_type, topic, callback, qos,
+                                                              **kwargs))
+
+    def by_trial(self, msg_type: Any, topic: str, value: Callable[[Any], Any]) -> dict[int, Any]:
+        """``value(msg)`` of each message on ``topic`` by its trial id, as they arrive."""
+        got: dict[int, Any] = {}
+        self.subscribe(msg_type, topic, lambda m: got.__setitem__(int(m.trial_id), value(m)),
+                       EVENT_QOS)
+        return got
 
     @contextlib.contextmanager
     def session(self) -> Iterator[None]:
@@ -95,14 +124,14 @@ class Graph:
             yield
         finally:
             while len(self.subs) > n_subs:
-                self.node.destroy_subscription(self.subs.pop())
+                self.client.node.destroy_subscription(self.subs.pop())
             self.stop(*self.procs[n_procs:])
 
     @staticmethod
-    def stop(*procs: subprocess.Popen[bytes] | None) -> None:
+    def stop(*procs: subprocess.Popen[bytes]) -> None:
         """SIGINT, then kill after 10 s."""
         for proc in procs:
-            if proc is not None and proc.poll() is None:
+            if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
                 try:
                     proc.wait(timeout=10)
@@ -132,13 +161,17 @@ class Graph:
         self.client.wait_for_service(client, timeout_s)
         return client
 
+    def _send(self, client: Any, request: Any, timeout_s: float) -> Any:
+        """One request; raises on timeout or on a reply that says it failed."""
+        res = self.client.call_service(client, request, timeout_s)[0]
+        if not getattr(res, "success", True):
+            raise RuntimeError(f"{client.srv_name} failed: {res.message}")
+        return res
+
     def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
         """One service call, waiting for the service first; raises on timeout or failure."""
-        res = self.client.call_service(self._client(srv_type, name, timeout_s),
-                                       srv_type.Request(**fields), timeout_s)[0]
-        if not getattr(res, "success", True):
-            raise RuntimeError(f"{name} failed: {res.message}")
-        return res
+        return self._send(self._client(srv_type, name, timeout_s), srv_type.Request(**fields),
+                          timeout_s)
 
     def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
                 timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
@@ -154,25 +187,24 @@ class Graph:
     def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
         """Round-trip ms of each request, sent one after the other; raises on a failure."""
         client = self._client(srv_type, name)
+        return [1e3 * t for t in timed_each(lambda r: self._send(client, r, 10.0), requests)]
 
-        def one(req: Any) -> None:
-            response, _ = self.client.call_service(client, req, 10.0)
-            if not getattr(response, "success", True):
-                raise RuntimeError(f"{name} failed: {getattr(response, 'message', '')}")
-        return [1e3 * t for t in timed_each(one, requests)]
-
-    def cpu_window(self, procs: dict[str, Any], run: Callable[[], None]) -> dict[str, float]:
-        """CPU share of each process (of one core) while ``run`` spins; "window_s" the wall."""
-        c0, t0 = {k: cpu_seconds(p.pid) for k, p in procs.items()}, time.monotonic()
-        run()
+    def cpu_window(self, procs: dict[str, Any], run: Callable[[], None] | float
+                   ) -> dict[str, float]:
+        """CPU share of each process (of one core; "self" is the bench) while ``run`` runs (a
+        number: while the client spins that long); "window_s" is the wall time."""
+        def pid(p: Any) -> int | str:
+            return p if p == "self" else int(p.pid)
+        c0, t0 = {k: cpu_seconds(pid(p)) for k, p in procs.items()}, time.monotonic()
+        run() if callable(run) else self.client.spin_for(run, 0.005)
         wall = time.monotonic() - t0
         return {"window_s": wall,
-                **{k: (cpu_seconds(p.pid) - c0[k]) / wall for k, p in procs.items()}}
+                **{k: (cpu_seconds(pid(p)) - c0[k]) / wall for k, p in procs.items()}}
 
-    def wait_subscribers(self, counts: dict[str, int], what: str, publishers: bool = False
-                         ) -> None:
+    def wait_for(self, counts: dict[str, int], what: str, publishers: bool = False) -> None:
         """Spin until each topic has at least its count of subscribers (or publishers)."""
-        count = self.node.count_publishers if publishers else self.node.count_subscribers
+        node = self.client.node
+        count = node.count_publishers if publishers else node.count_subscribers
         self.client.spin_until(lambda: all(count(t) >= n for t, n in counts.items()), 60.0, what)
 
 
@@ -200,26 +232,281 @@ def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, An
 
 def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
     """The ROS section: the learner's round trips, the stream, the feature node."""
-    from bench import ros_learner, ros_stream
-
     state: dict[str, float | None] = {}
 
     def learner(g: Graph) -> dict[str, Any]:
-        out = ros_learner.round_trips(g, p, 100 if quick else 500, big)
+        out = round_trips(g, p, 100 if quick else 500, big)
         state["trigger_ms"] = out["trigger_floor_ms"]["median"]
         return out
 
     return measure({
         "learner": learner,
-        "stream": lambda g: ros_stream.simulator_stream(g, 4.0 if quick else 10.0),
-        "time_scale": lambda g: ros_stream.time_scale_sweep(g, 3.0 if quick else 4.0),
-        "descriptors": lambda g: ros_stream.descriptor_latency(
+        "stream": lambda g: simulator_stream(g, 4.0 if quick else 10.0),
+        "time_scale": lambda g: time_scale_sweep(g, 3.0 if quick else 4.0),
+        "descriptors": lambda g: descriptor_latency(
             g, 30.0 if quick else 45.0, 6 if quick else 15, state.get("trigger_ms"))})
+
+
+def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]:
+    """A learner state with the big synthetic prior group, saved with the library's store.
+
+    The façade trains its 10 priors on the same standardised data as the synthetic
+    group, so its support, kernel and C are the group's; its prior arrays are replaced
+    by the group's and the state goes through the store's decoder (validated).
+    """
+    from transfer_learner.codec import decode, encode
+    from transfer_learner.learner import TransferLearner
+    from transfer_learner.store import save_state
+
+    learner = TransferLearner()
+    learner.train_priors(p.prior.X, [str(v) for v in p.prior.y], names=p.names)
+    arrays, meta = encode(learner.snapshot())
+    if not (np.allclose(arrays["priors.support"], model.support)
+            and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
+            and np.isclose(meta["priors"]["C"], model.C)):
+        raise RuntimeError("the synthetic prior group does not share the façade's priors")
+    arrays.update({"priors.alpha": model.alpha, "priors.bias": model.bias,
+                   "priors.classes": np.asarray(model.classes, dtype=np.str_),
+                   "priors.loo_auc": model.loo_auc, "priors.loo_auc_z": model.loo_auc_z})
+    meta["priors"]["result"]["priors"] = list(model.classes)
+    save_s, _ = timed(lambda: save_state(decode(arrays, meta), directory))
+    return {"priors": model.n_classes, "save_s": save_s,
+            "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20,
+            "bank_arrays_mb": sum(a.nbytes for a in (model.alpha, model.support, model.bias))
+            / 2**20}
+
+
+def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
+    """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many priors.
+
+    ``calls`` (a multiple of the block size) classify and as many Trigger calls, after a block
+    of each untimed.
+    """
+    from std_srvs.srv import Trigger
+    from texture_features.table import DescriptorTable
+
+    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask, TrainPriors
+
+    def task_stream() -> list[float]:
+        """A new hybrid task, then the task stream through add_sample: ms per call."""
+        g.call(ResetTask, LEARNER + "reset_task", method="hybrid")
+        return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
+            values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
+            for i in p.stream])
+
+    X, n = p.new.X_test, len(p.prior.y)
+    creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
+            for i in range(calls)]
+    blocks = (creq[s : s + BLOCK] for s in itertools.cycle(range(0, calls, BLOCK)))
+    out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
+                           g.env().get("OPENBLAS_NUM_THREADS", "unset")}
+    with g.session():
+        learner, trigger = g.node("transfer_learner_node"), g.helper("trigger")
+        table = DescriptorTable(
+            values=p.prior.X, names=p.names, blocks=p.names,
+            labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
+            fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
+        g.call(TrainPriors, LEARNER + "train_priors",
+               descriptor_file=str(table.save(g.workdir / "priors.npz")))
+        add_ms = quantiles(task_stream())
+        ms = interleaved({
+            "classify": lambda: g.timed_calls(Classify, LEARNER + "classify", next(blocks)),
+            "trigger": lambda: g.timed_calls(Trigger, TRIGGER_SERVICE,
+                                             [Trigger.Request()] * BLOCK)}, calls // BLOCK)
+        c, t = (quantiles(list(itertools.chain(*ms[k]))) for k in ("classify", "trigger"))
+        out["classify_ms"], out["trigger_floor_ms"] = c, t
+        out["rss_mb"] = {"learner_10_priors": rss_mb(learner.pid),
+                         "floor_trigger_node": rss_mb(trigger.pid)}
+        if big is not None:
+            directory = g.workdir / "big-model"
+            mp = out["many_priors"] = save_big_learner(p, big, directory)
+            mp["load_models_s"] = timed(lambda: g.call(
+                LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory)))[0]
+            adds = task_stream()
+            mp["add_sample_ms"] = quantiles(adds)
+            mp["first_repeat_add_sample_ms"] = adds[len(p.classes)]
+            mp["classify_ms"] = quantiles(g.timed_calls(Classify, LEARNER + "classify",
+                                                        creq[:100]))
+            mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
+    p50, p99 = ratio(c["median"], t["median"]), ratio(c["p99"], t["p99"])
+    out["classify_over_floor_p50"], out["classify_over_floor_p99"] = p50, p99
+    out["table"] = [{"call": label, "p50": q["median"], "p90": q["p90"], "p99": q["p99"]}
+                    for label, q in (("classify", c), ("Trigger (floor, same executor type)", t),
+                                     ("add_sample (the 120-sample task stream)", add_ms))]
+    mine, bare = out["rss_mb"]["learner_10_priors"], out["rss_mb"]["floor_trigger_node"]
+    out["records"] = [
+        Record("classify service round trip", "–",
+               f"p50 {num(c['median'])} ms, p99 {num(c['p99'])} ms",
+               f"Trigger p50 {num(t['median'])} ms, p99 {num(t['p99'])} ms",
+               f"{num(p50)}× (p50), {num(p99)}× (p99)").row(),
+        Record("Learner node memory, 10 priors", "–", f"{num(mine)} MB",
+               f"bare rclpy node (Trigger) {num(bare)} MB", f"{num(mine / bare)}×").row()]
+    if big is not None:
+        out["records"].append(Record(
+            f"Learner node memory, {mp['priors']:,} priors (loaded via load_models)", "–",
+            f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",
+            f"the bank's arrays: {num(mp['bank_arrays_mb'])} MB",
+            f"{num(mp['rss_mb'] / mp['bank_arrays_mb'])}×").row())
+    return out
+
+
+def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[str, Any]:
+    """After the first message and a 1 s warm-up, record ``window_s`` with the publisher's CPU:
+    rate, receipt jitter, lateness against the stamp, frames lost (stamp gaps, 10 ms a frame).
+
+    A sensor-QoS subscriber counts, since a RELIABLE one (also subscribed: what it receives
+    and its QoS events are returned) is not matched with the best-effort stream at all.
+    """
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from texture_features.messages import stamp_to_ns
+
+    from tactile_interfaces.msg import BiotacAll
+
+    got: list[tuple[int, int, int]] = []  # (receipt monotonic, stamp, receipt wall) in ns
+    reliable = {"received": 0, "incompatible_qos_events": 0}
+
+    def on_incompatible(info: Any) -> None:
+        reliable["incompatible_qos_events"] = int(info.total_count)
+
+    with g.session():
+        g.subscribe(BiotacAll, topic, lambda m: got.append(
+            (time.monotonic_ns(), stamp_to_ns(m.header.stamp), time.time_ns())))
+        g.subscribe(BiotacAll, topic, lambda _m: reliable.__setitem__(
+            "received", reliable["received"] + 1), EVENT_QOS,
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible))
+        g.client.spin_until(lambda: len(got) > 0, 60.0, f"first message on {topic}")
+        g.client.spin_for(1.0, 0.005)
+        got.clear()
+        reliable["received"] = 0
+        out = {**g.cpu_window({"publisher_cpu_share": proc, "subscriber_cpu_share": "self"},
+                              window_s), "publisher_rss_mb": rss_mb(proc.pid), "reliable": reliable}
+    if len(got) < 3:
+        return {**out, "received": float(len(got)), "rate_hz": 0.0, "lost": float("nan"),
+                "sim_seconds_per_wall_second": 0.0}
+    recv, stamps, wall_ns = np.asarray(got, np.int64).T
+    wall = (recv[-1] - recv[0]) / 1e9
+    dt, ds = np.diff(recv) / 1e6, np.diff(stamps)
+    return {**out, "rate_hz": (recv.size - 1) / wall, "interval_ms_std": float(np.std(dt)),
+            "interval_ms_p99_abs_dev": float(np.percentile(np.abs(dt - 10.0), 99)),
+            "lateness_ms_p99": float(np.percentile((wall_ns - stamps) / 1e6, 99)),
+            "sim_seconds_per_wall_second": float((stamps[-1] - stamps[0]) / 1e9 / wall),
+            "lost": float(np.sum(np.maximum(np.rint(ds[ds > 0] / 1e7) - 1, 0)))}
+
+
+def _sim(g: Graph, scale: float, window_s: float) -> dict[str, Any]:
+    """The simulator exploring at ``scale``, measured on /rh/tactile."""
+    with g.session():
+        sim = g.node("biotac_sim_node", explore_objects=["rough ball", "spray", "soap"],
+                     trials_per_object=1000, time_scale=scale)
+        return _measure_stream(g, sim, "/rh/tactile", window_s)
+
+
+def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
+    """Rate, jitter and CPU of the simulator at time_scale 1 beside the trivial 100 Hz
+    publisher (the floor)."""
+    s = _sim(g, 1.0, window_s)
+    with g.session():
+        f = _measure_stream(g, g.helper("pub"), "/bench/tactile", window_s)
+    cpu, jitter = (ratio(s[k], f[k]) for k in ("publisher_cpu_share", "interval_ms_std"))
+    return {
+        "simulator": {"window_s": window_s}, "reliable_subscriber": s["reliable"],
+        "table": [{"": label, "biotac_sim_node": pct(s[k]) if "cpu" in k else s[k],
+                   "trivial 100 Hz publisher (floor)": pct(f[k]) if "cpu" in k else f[k]}
+                  for k, label in STREAM_ROWS.items()],
+        "records": [
+            Record("Simulator /rh/tactile at time_scale 1",
+                   f"{num(GOAL_RATE_HZ)} ± {num(GOAL_RATE_TOLERANCE_HZ)} Hz",
+                   f"{num(s['rate_hz'])} Hz, interval σ {num(s['interval_ms_std'])} ms, "
+                   f"lost {num(s['lost'])}", f"trivial 100 Hz publisher: {num(f['rate_hz'])} "
+                   f"Hz, σ {num(f['interval_ms_std'])} ms", f"jitter {num(jitter)}× the floor",
+                   abs(s["rate_hz"] - GOAL_RATE_HZ) <= GOAL_RATE_TOLERANCE_HZ).row(),
+            Record("Simulator CPU at 100 Hz", "–", f"{pct(s['publisher_cpu_share'])} of one core",
+                   f"trivial publisher {pct(f['publisher_cpu_share'])}", f"{num(cpu)}×").row()]}
+
+
+def time_scale_sweep(g: Graph, window_s: float) -> dict[str, Any]:
+    """The highest time_scale below which every tested one was sustained: no stamp gaps and
+    the stamps advance at >= 98 % of time_scale x wall time; stops after two misses in a row."""
+    highest, misses, missed = 0.0, 0, False
+    for scale in SCALES:
+        r = _sim(g, scale, window_s)
+        sustained = r["lost"] == 0 and r["sim_seconds_per_wall_second"] >= 0.98 * scale
+        missed, misses = missed or not sustained, 0 if sustained else misses + 1
+        highest = highest if missed else scale
+        if misses == 2:
+            break
+    return {"highest_sustained": highest, "records": [Record(
+        "Highest time_scale without loss", "–",
+        f"{num(highest)}× (sensor-QoS subscriber, no stamp gaps)", "time_scale 1",
+        f"{num(highest)}×").row()]}
+
+
+def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
+                       trigger_ms: float | None) -> dict[str, Any]:
+    """Trial end → descriptor, for the feature node as shipped and with grace_s 0; CPU shares.
+
+    Latency: from the bench client's receipt of the trial's end event to its receipt of the
+    descriptor. The simulator runs short trials (1 s slides, 0.3 s rest) at time_scale 1;
+    the do-nothing sensor-QoS subscriber beside them is the CPU floor of reading the stream;
+    ``trigger_ms`` (a Trigger round trip) is the floor of one hop.
+    """
+    from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
+
+    ends: dict[int, int] = {}  # trial id -> receipt of its end event
+
+    def on_trial(msg: Any) -> None:
+        if msg.phase == ExplorationTrial.PHASE_END:
+            ends[int(msg.trial_id)] = time.time_ns()
+
+    def until_enough() -> None:
+        g.client.spin_until(lambda: len(got["shipped"]) - first >= n_trials, max_wait_s,
+                            "the descriptors", fail=False)
+        g.client.spin_for(0.3, 0.005)
+
+    with g.session():
+        g.subscribe(ExplorationTrial, "/exploration/trial", on_trial, EVENT_QOS)
+        got = {k: g.by_trial(TextureDescriptor, topic, lambda _m: time.time_ns()) for k, topic
+               in (("shipped", DESCRIPTOR_TOPIC), ("grace_0", f"/{NOGRACE_NODE}/descriptors"))}
+        procs = {"feature_node": g.node("texture_features_node"),
+                 "feature_node_grace0": g.node("texture_features_node", "-r",
+                                               f"__node:={NOGRACE_NODE}", grace_s=0.0),
+                 "floor_sink": g.helper("sink")}
+        g.wait_for({"/rh/tactile": 3}, "the feature nodes")
+        g.wait_for({DESCRIPTOR_TOPIC: 1, f"/{NOGRACE_NODE}/descriptors": 1},
+                   "the feature nodes' publishers", publishers=True)
+        procs["simulator"] = g.node("biotac_sim_node", trials_per_object=100,
+                                    explore_objects=["rough ball", "spray", "soap", "apple"],
+                                    sliding_duration_s=1.0, rest_s=0.3)
+        g.client.spin_until(lambda: len(got["shipped"]) >= 1, 60.0, "the first descriptor")
+        first = len(got["shipped"])
+        cpu = g.cpu_window(procs, until_enough)
+        rss = {k: rss_mb(p.pid) for k, p in procs.items()}
+    out: dict[str, Any] = {"window_s": cpu.pop("window_s"), "records": []}
+    for which, label in (("shipped", "as shipped (grace_s 0.01)"), ("grace_0", "grace_s 0")):
+        trials = [t for t in got[which] if t in ends]
+        if trials:
+            q = quantiles([got[which][t] - ends[t] for t in trials], 1e-6)
+            out["records"].append(Record(
+                f"Descriptor latency from trial end, {label}",
+                f"≤ {num(GOAL_DESCRIPTOR_LATENCY_MS)} ms",
+                f"p50 {num(q['median'])} ms, p99 {num(q['p99'])} ms ({len(trials)} trials)",
+                f"Trigger round trip {num(trigger_ms)} ms",
+                f"{num(q['median'] / trigger_ms)}×" if trigger_ms else "–",
+                q["median"] <= GOAL_DESCRIPTOR_LATENCY_MS).row())
+    out["table"] = [{"process": label, "CPU (share of one core)": pct(cpu[k]), "RSS (MB)": rss[k]}
+                    for k, label in (("feature_node", "texture_features_node (as shipped)"),
+                                     ("feature_node_grace0", "texture_features_node, grace_s 0"),
+                                     ("floor_sink", "do-nothing sensor-QoS subscriber (floor)"),
+                                     ("simulator", "biotac_sim_node (1 s slides)"))]
+    out["records"].append(Record(
+        "Feature node CPU, 100 Hz × 5 fingers", "–", pct(cpu["feature_node"]),
+        f"do-nothing subscriber {pct(cpu['floor_sink'])}",
+        f"{num(ratio(cpu['feature_node'], cpu['floor_sink']))}×").row())
+    return out
 
 
 def _floor_node(mode: str) -> Any:
     """One of the trivial floor nodes (see the module's docstring)."""
-    import numpy as np
     import rclpy
     from std_srvs.srv import Trigger
     from tactile_common.messages import biotac_all_to_cdr
@@ -228,10 +515,8 @@ def _floor_node(mode: str) -> Any:
 
     node = rclpy.create_node(f"bench_{mode}")
     if mode == "trigger":
-        def serve(_req: Any, res: Any) -> Any:
-            res.success, res.message = True, "ok"
-            return res
-        node.create_service(Trigger, TRIGGER_SERVICE, serve)
+        node.create_service(Trigger, TRIGGER_SERVICE,
+                            lambda _req, res: Trigger.Response(success=True, message="ok"))
     elif mode == "sink":
         node.create_subscription(BiotacAll, "/rh/tactile", lambda _msg: None, SENSOR_STREAM_QOS)
     else:

@@ -5,24 +5,37 @@ repetitions (to check the harness, not for numbers); ``--only`` runs some sectio
 keeps the others from the previous results/bench.json (each section records the run it
 comes from, so the document can be regenerated from partial runs). A section that fails
 is recorded with its error and the rest still run; the exit status is 1 then.
+
+The document is bench/performance_template.md, plain `string.Template` text. ``$summary``
+is every section's records as one table, ``$runs`` the run each section comes from; every
+other field names a value of the results by its path, joined by ``_``
+(``$transfer_step_core_ms_median``): a number is printed with 3 significant digits (as a
+percentage when its path says share, fraction or accuracy), a list of flat rows as a table.
+A field the results do not hold prints as "–".
 """
+
+# ruff: noqa: RUF001, RUF002 -- the document is typeset (dashes)
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
+from string import Template
 from typing import Any
 
-from bench.common import ROOT, environment, git_commit, loadavg
-from experiments.records import summary_lines
+from bench.common import ROOT, environment, git_commit
+from experiments.records import num, pct, summary_lines, summary_table, table
 
 RESULTS = ROOT / "results" / "bench.json"
 REPORT = ROOT / "docs" / "performance.md"
+TEMPLATE = ROOT / "bench" / "performance_template.md"
+PERCENT_KEYS = ("share", "fraction", "accuracy")
 SECTIONS: tuple[str, ...] = ("simulator_core", "features_core", "online_update",
                              "transfer_step", "task_growth", "prior_training", "prior_scale",
                              "ros", "load")
@@ -47,7 +60,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     The learner sections share one prepared data set, made when the first needs it; the
     ROS section measures the learner node with the big prior group of prior_scale if run.
     """
-    from bench import cores, learning, load, online, prior_scale, ros_bench
+    from bench import cores, learning, load, online, ros_bench
 
     results: dict[str, Any] = {}
     state: dict[str, Any] = {}
@@ -60,7 +73,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         return prep
 
     def scale() -> dict[str, Any]:
-        out, state["big"] = prior_scale.prior_scale(prepared(), 3 if quick else 7,
+        out, state["big"] = learning.prior_scale(prepared(), 3 if quick else 7,
                                                     2 if quick else 5)
         return out
 
@@ -76,7 +89,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
         "load": lambda: load.run(quick)}
     for name in sections:
-        started, load0, t0 = datetime.now(UTC), loadavg(), time.monotonic()
+        started, load0, t0 = datetime.now(UTC), list(os.getloadavg()), time.monotonic()
         print(f"bench: {name} ...", flush=True)
         try:
             results[name] = jobs[name]()
@@ -86,7 +99,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         results[name]["run"] = {"started_utc": started.isoformat(timespec="seconds"),
                                 "seconds": time.monotonic() - t0, "command": command,
                                 "commit": git_commit(), "quick": quick,
-                                "loadavg_start": load0, "loadavg_end": loadavg()}
+                                "loadavg_start": load0, "loadavg_end": list(os.getloadavg())}
         print(f"bench: {name} done in {time.monotonic() - t0:.1f} s", flush=True)
     return results
 
@@ -98,10 +111,56 @@ def merge(previous: dict[str, Any], fresh: dict[str, Any], env: dict[str, Any]
     return merged
 
 
+class _Fields(dict[str, str]):
+    def __missing__(self, key: str) -> str:
+        return "–"
+
+
+def _flatten(prefix: str, value: Any, out: dict[str, str]) -> None:
+    if isinstance(value, dict):
+        for key, v in value.items():
+            _flatten(f"{prefix}_{key}" if prefix else str(key), v, out)
+    elif isinstance(value, list) and value and isinstance(value[0], dict):
+        if all(not isinstance(c, dict | list) for row in value for c in row.values()):
+            out[prefix] = table(value)  # flat rows only: raw measurements are not tables
+    elif isinstance(value, list):
+        out[prefix] = ", ".join(num(v) for v in value)
+    elif isinstance(value, float) and any(k in prefix for k in PERCENT_KEYS):
+        out[prefix] = pct(value)
+    else:
+        out[prefix] = num(value)
+
+
+def records(results: dict[str, Any], sections: tuple[str, ...]) -> list[dict[str, Any]]:
+    """Every section's records, in section order."""
+    return [r for s in sections for r in results.get(s, {}).get("records", [])]
+
+
+def runs(results: dict[str, Any], sections: tuple[str, ...]) -> str:
+    """Which run each section comes from (a partial run replaces only its sections)."""
+    rows = []
+    for s in sections:
+        run = results.get(s, {}).get("run", {})
+        rows.append({"section": s, "started (UTC)": run.get("started_utc", "not run"),
+                     "command": f"`{run['command']}`" if "command" in run else "–",
+                     "commit": run.get("commit"), "seconds": run.get("seconds"),
+                     "load average at start, end": f"{run.get('loadavg_start')}, "
+                     f"{run.get('loadavg_end')}" if run else "–",
+                     "result": results[s].get("error", "quick (harness check)"
+                                              if run.get("quick") else "ok") if run else "–"})
+    return table(rows)
+
+
+def render(results: dict[str, Any], sections: tuple[str, ...]) -> str:
+    """The whole document."""
+    fields = _Fields(summary=summary_table(records(results, sections)),
+                     runs=runs(results, sections))
+    _flatten("", {k: v for k, v in results.items() if k not in fields}, fields)
+    return Template(TEMPLATE.read_text()).substitute(fields)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run, merge into results/bench.json (other sections kept), write docs/performance.md."""
-    from bench import report
-
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repetitions (harness check)")
     parser.add_argument("--only", nargs="+", choices=SECTIONS, help="sections to run")
@@ -114,9 +173,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                    run(sections, args.quick, command), environment())
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
-    REPORT.write_text(report.render(merged, SECTIONS))
+    REPORT.write_text(render(merged, SECTIONS))
     print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)}")
-    print(summary_lines(report.records(merged, SECTIONS)))
+    print(summary_lines(records(merged, SECTIONS)))
     return 1 if any("error" in merged[s] for s in sections) else 0
 
 

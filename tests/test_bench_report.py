@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from bench import report
+from bench import run_all
 from bench.run_all import merge
 from experiments.records import Record, summary_table, table
 
@@ -30,7 +30,7 @@ def test_a_partial_run_replaces_only_its_sections_and_each_keeps_its_run() -> No
                                             "new load", None)}, {"cpu_model": "x"})
     assert second["simulator_core"] == first["simulator_core"]
     assert second["load"]["records"][0]["figure"] == "new load"
-    runs = report.runs(second, SECTIONS)
+    runs = run_all.runs(second, SECTIONS)
     assert "`python -m bench.run_all` |" in runs and "`python -m bench.run_all --only load`" in runs
 
 
@@ -46,8 +46,8 @@ def test_records_become_the_summary_with_the_verdict_decided_by_the_section() ->
 
 
 def test_template_fields_name_values_by_their_path() -> None:
-    fields = report._Fields()
-    report._flatten("", {"simulator_core": _section("c", "f", True)}, fields)
+    fields = run_all._Fields()
+    run_all._flatten("", {"simulator_core": _section("c", "f", True)}, fields)
     assert fields["simulator_core_trial_s"] == "3"
     assert fields["simulator_core_busy_cpu_share_learner"] == "1.5 %"
     assert fields["simulator_core_table"] == table([{"What": "generate_trial", "Cost": "7.56"}])
@@ -62,12 +62,12 @@ def test_every_template_field_is_a_value_of_the_last_results() -> None:
 
     import pytest
 
-    path = report.ROOT / "results" / "bench.json"
+    path = run_all.ROOT / "results" / "bench.json"
     if not path.is_file():
         pytest.skip("no results/bench.json: run `make bench` first")
     results = json.loads(path.read_text())
-    fields = report._Fields()
-    report._flatten("", results, fields)
+    fields = run_all._Fields()
+    run_all._flatten("", results, fields)
     names = {m.group("named") or m.group("braced")
-             for m in Template.pattern.finditer(report.TEMPLATE.read_text())} - {None}
+             for m in Template.pattern.finditer(run_all.TEMPLATE.read_text())} - {None}
     assert names - {"summary", "runs"} <= set(fields), sorted(names - set(fields))
