@@ -8,7 +8,6 @@ import platform
 import subprocess
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from functools import partial
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -44,8 +43,14 @@ def timed(fn: Callable[[], R]) -> tuple[float, R]:
 
 
 def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
-    """Wall seconds of ``fn(item)`` for each item in turn: the one per-call timing loop."""
-    return [timed(partial(fn, item))[0] for item in items]
+    """Wall seconds of ``fn(item)`` for each item in turn: the one per-call timing loop (no
+    wrapper inside the timed region: per-update figures are microseconds)."""
+    out = []
+    for item in items:
+        t0 = time.perf_counter()
+        fn(item)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
 def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
