@@ -29,6 +29,8 @@ $(STAMP_BUILD): $(STAMP_VENV) $(PKG_SOURCES) ros2_ws/colcon_defaults.yaml
 	cd ros2_ws && source $(VENV)/bin/activate && \
 	  AMENT_PREFIX_PATH=$(VENV) CMAKE_PREFIX_PATH=$(VENV) \
 	  COLCON_DEFAULTS_FILE=$(ROOT)/ros2_ws/colcon_defaults.yaml colcon build
+	@echo "build: compiling the learner's lambda search into numba's cache of the install"
+	$(ENV) && python -c "from transfer_learner.lambda_search import compile_kernels as c; c()"
 	touch $@
 
 build: $(STAMP_BUILD)

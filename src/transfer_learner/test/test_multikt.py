@@ -97,6 +97,32 @@ def test_fixed_lambda_without_class_weights_equals_the_shared_solve():
     assert np.allclose(fixed.loo, shared.loo, atol=1e-10)
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_the_search_gives_the_same_lambda_in_both_layouts(seed):
+    """The compiled λ search runs on the per-class tensors (a caller's solver forces that path)
+    and on the shared system's factors: without class weights both pose the same problem,
+    so the same steps must find the same λ and losses, with priors some class may not weigh."""
+    from transfer_learner.lambda_search import subgradient_solver
+
+    rng = np.random.default_rng(seed)
+    n, M, K = 30, 4, 5
+    X = rng.normal(size=(n, 3))
+    Y = one_vs_all_targets(rng.integers(0, M, n), M)
+    P = rng.normal(size=(n, K)) + 0.8 * Y[:, [0, 1, 2, 3, 0]]
+    eligible = np.array([True, True, False, True, True])
+    cfg = MultiKTConfig(class_balance=False, radius=0.5, top_k=3, min_prior_auc=None,
+                        min_prior_z=None)
+    omega = Kernel("rbf", 0.5)(X)
+    shared = fit_multikt(omega, Y, P, 2.0, cfg, eligible)
+    per_class = fit_multikt(omega, Y, P, 2.0, cfg, eligible, solver=subgradient_solver(50))
+    assert np.abs(shared.lambda_dense(K)).max() > 1e-3  # the priors are weighed
+    assert np.array_equal(shared.candidates, per_class.candidates)
+    assert np.allclose(shared.lambda_dense(K), per_class.lambda_dense(K), atol=1e-12)
+    assert np.allclose(shared.alpha, per_class.alpha, atol=1e-10)
+    assert np.allclose(shared.loo_loss, per_class.loo_loss, atol=1e-10)
+    assert np.allclose(shared.loo_loss_zero, per_class.loo_loss_zero, atol=1e-10)
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(3, 12), K=st.integers(1, 4),
        C=st.floats(0.1, 50.0))

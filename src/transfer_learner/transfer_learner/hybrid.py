@@ -149,9 +149,14 @@ class HybridLearner(PriorTaskLearner):
 
     def system(self) -> SharedSystem:
         """``M⁻¹`` applied to the ones, the prior outputs and the labels, and its diagonal."""
+        view = self._system_view()
+        return SharedSystem(view.v.copy(), view.MinvY.copy(), view.MinvP.copy(),
+                            view.diag.copy())
+
+    def _system_view(self) -> SharedSystem:
         n, K, M = self._n, self._K, len(self._classes)
-        return SharedSystem(self._Z[:n, 0].copy(), self._Z[:n, 1 + K:1 + K + M].copy(),
-                            self._Z[:n, 1:1 + K].copy(), self._diag[:n].copy())
+        return SharedSystem(self._Z[:n, 0], self._Z[:n, 1 + K:1 + K + M], self._Z[:n, 1:1 + K],
+                            self._diag[:n])
 
     def factor(self) -> FloatArray:
         """The Cholesky factor L of ``Ω + I/C`` (n, n), unpacked (a copy)."""
@@ -259,12 +264,14 @@ class HybridLearner(PriorTaskLearner):
         n, K, M = self._n, self._K, len(self._classes)
         Y = -np.ones((n, M))
         Y[np.arange(n), self._y[:n]] = 1.0
-        sol = fit_multikt_shared(self.system(), Y, self._P[:n], self.config.multikt,
+        sol = fit_multikt_shared(self._system_view(), Y, self._P[:n], self.config.multikt,
                                  self._eligible)
         self._A[:n, :M] = sol.alpha
         self._b[:M] = sol.bias
         self._lam[:M] = sol.lambda_dense(K)
-        self._set_active(np.unique(sol.candidates[sol.usable]).astype(np.int64))
+        weighed = np.zeros(K, dtype=bool)
+        weighed[sol.candidates[sol.usable]] = True
+        self._set_active(np.flatnonzero(weighed))
 
     def _set_active(self, active: IntArray) -> None:
         if active.shape == self._active.shape and np.array_equal(active, self._active):

@@ -31,8 +31,7 @@ from transfer_learner.kernels import Kernel
 from transfer_learner.lambda_search import (
     LambdaSolver,
     hinge,
-    hinge_shared,
-    subgradient_shared,
+    shared_problem,
     subgradient_solver,
 )
 from transfer_learner.lssvm import one_vs_all_targets
@@ -99,6 +98,8 @@ class MultiKTSolution:
 
     def lambda_dense(self, n_priors: int) -> FloatArray:
         """λ of every class over all priors, shape (M, n_priors), zero for non-candidates."""
+        if self.candidates.shape[1] == n_priors:  # every prior a candidate, in order
+            return self.lam.copy()
         out = np.zeros((self.n_classes, n_priors))
         np.put_along_axis(out, self.candidates, self.lam, axis=1)
         return out
@@ -157,15 +158,15 @@ def preselect(
     """
     n_priors = P.shape[1]
     M = Y.shape[1]
-    need_scores = top_k is not None and n_priors > top_k
-    score = relevance(P, Y, zeta) if need_scores else np.ones((M, n_priors))
+    if top_k is None or n_priors <= top_k:  # every prior a candidate: no scores to rank
+        cand = np.repeat(np.arange(n_priors, dtype=np.int64)[None, :], M, axis=0)
+        ok = np.ones(n_priors, dtype=bool) if eligible is None else eligible
+        return cand, np.repeat(ok[None, :], M, axis=0)
+    score = relevance(P, Y, zeta)
     if eligible is not None:
         score = np.where(eligible[None, :], score, -1.0)
-    if top_k is None or n_priors <= top_k:
-        cand = np.broadcast_to(np.arange(n_priors, dtype=np.int64), (M, n_priors)).copy()
-    else:
-        idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
-        cand = np.sort(idx, axis=1).astype(np.int64)
+    idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
+    cand = np.sort(idx, axis=1).astype(np.int64)
     picked = np.take_along_axis(score, cand, axis=1)
     usable: NDArray[np.bool_] = picked >= 0.0
     return cand, usable
@@ -247,9 +248,11 @@ def fit_multikt_shared(
 ) -> MultiKTSolution:
     """:func:`fit_multikt` without class weights, from the shared system's products.
 
-    No n × n work: without class weights the LOO denominators and the prior part
-    ``A = M⁻¹P − v bᵀ`` are the same for every class, so the λ search needs two (n, K)
-    matrix products per step (:func:`_subgradient_shared`) instead of per-class tensors.
+    No n × n work: without class weights the LOO denominators ``h = diag(M⁻¹) − v²/(1ᵀv)``
+    and the prior part ``A = M⁻¹P − v bᵀ`` (``b = Pᵀv/(1ᵀv)``) are the same for every
+    class; with ``a = M⁻¹Y − v b_aᵀ`` the LOO hinge problem of class m is
+    ``r_i = y_im a_im/h_i``, ``R_i = y_im A_i/h_i`` over the priors it may weigh
+    (:func:`~transfer_learner.lambda_search.shared_problem`, O(M·n·k) per search step).
     An online learner that keeps the system current thus refits exactly at every sample.
     """
     cfg = config or MultiKTConfig()
@@ -258,45 +261,18 @@ def fit_multikt_shared(
     n, M = Y.shape
     _check_problem(Y, P, eligible, None)
     cand, usable = preselect(P, Y, np.ones((M, n)), cfg.top_k, eligible)
-    K = P.shape[1]
-    v = system.v
-    d = float(v.sum())
-    h = system.diag - v * v / d
-    b_a = (v @ Y) / d  # (M,)
-    b_P = (v @ P) / d  # (K,)
-    a = system.MinvY - np.outer(v, b_a)  # (n, M)
-    A = system.MinvP - np.outer(v, b_P)  # (n, K), the same for every class
-    valid = h > 1e-14 * max(float(np.max(h)), 1e-300)
-    hs = np.where(valid, h, 1.0)
-    S = np.ascontiguousarray((Y / hs[:, None]).T)  # (M, n): y_i / h_i
-    r = np.ascontiguousarray((Y * a / hs[:, None]).T)  # (M, n)
-    w = np.broadcast_to(valid.astype(np.float64), (M, n))
-    mask = np.zeros((M, K))
-    np.put_along_axis(mask, cand, usable.astype(np.float64), axis=1)
-    # λ is zero off the candidates: the search and the model need only the columns some
-    # class may weight (at most M·top_k of a bank of any size).
-    cols = np.flatnonzero(mask.any(axis=0))
-    Ac, mask = A[:, cols], mask[:, cols]
-    if cfg.optimize_lambda and cols.size:
-        lam = subgradient_shared(r, S, Ac, mask, w, cfg.radius, cfg.max_iter)
+    every = cand.shape[1] == P.shape[1]  # then cand[m] is 0..K-1
+    if every:
+        mask = usable.astype(np.float64)
     else:
-        lam = np.zeros((M, cols.size))
-    alpha = a - Ac @ lam.T  # (n, M)
-    bias = b_a - lam @ b_P[cols]
-    Yt = Y.T
-    loo = np.where(valid, Yt - alpha.T / hs, 0.0)
-    dense = np.zeros((M, K))
-    dense[:, cols] = lam
-    return MultiKTSolution(
-        candidates=cand,
-        usable=usable,
-        lam=np.take_along_axis(dense, cand, axis=1),
-        alpha=np.ascontiguousarray(alpha),
-        bias=bias,
-        loo_loss=hinge_shared(r, S, Ac, w, lam),
-        loo_loss_zero=hinge_shared(r, S, Ac, w, np.zeros_like(lam)),
-        loo=np.ascontiguousarray(loo.T),
-    )
+        mask = np.zeros((M, P.shape[1]))
+        np.put_along_axis(mask, cand, usable.astype(np.float64), axis=1)
+    alpha, bias, dense, loo, loss, loss0 = shared_problem(
+        system.v, system.diag, system.MinvY, system.MinvP, Y, P, mask, cfg.radius,
+        cfg.max_iter if cfg.optimize_lambda else 0)
+    return MultiKTSolution(candidates=cand, usable=usable,
+                           lam=dense if every else np.take_along_axis(dense, cand, axis=1),
+                           alpha=alpha, bias=bias, loo_loss=loss, loo_loss_zero=loss0, loo=loo)
 
 
 def _check_problem(Y: FloatArray, P: FloatArray, eligible: NDArray[np.bool_] | None,

@@ -55,6 +55,7 @@ from tactile_interfaces.srv import (
     TrainPriors,
 )
 from transfer_learner.errors import LearnerError
+from transfer_learner.lambda_search import compile_kernels
 from transfer_learner.learner import LearnerConfig, PriorSearch, TransferLearner
 from transfer_learner.learner_actions import ACTION_THREADS, LearnerActions, fill_training
 from transfer_learner.lssvm import Progress
@@ -83,6 +84,7 @@ class TransferLearnerNode(Node):
             max_features=int(self.get_parameter("max_descriptor_dim").value),
         )
         self._learner = TransferLearner(config)
+        compile_kernels()  # before any service exists: no request waits for the compiler
         self._models = ModelDir(self._model_dir)
         if self._model_dir:
             saved, removed = open_store(self._model_dir)
