@@ -26,6 +26,7 @@ ROSDEP_KEYS = {
     # Python module -> the package.xml key that provides it (ROS packages use their own name).
     "numpy": "python3-numpy",
     "scipy": "python3-scipy",
+    "numba": "python3-numba",
     "yaml": "python3-yaml",
     "ruamel": "python3-ruamel.yaml",
     "apsw": "python3-apsw",
