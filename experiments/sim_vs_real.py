@@ -4,6 +4,7 @@ Run from the project root::
 
     python -m experiments.run sim-vs-real --out results      # or: make experiment NAME=sim-vs-real
     python -m experiments.sim_vs_real --fit                   # re-calibrate the sensor model
+    python -m experiments.sim_vs_real --fit-vibration         # only the noise/vibration split
 
 The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
 materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
@@ -25,7 +26,7 @@ import sys
 import time
 import zlib
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Final
 
@@ -38,14 +39,21 @@ from biotac_driver_sim.flat_slide import (
 )
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from numpy.typing import NDArray
-from tactile_common.layout import ELECTRODES, PAC, PAC_RATE_HZ, PDC
+from scipy import signal
+from tactile_common.layout import ELECTRODES, N_PAC, PAC, PAC_RATE_HZ, PDC
 from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
 from texture_features.trial import TrialWindow
 from threadpoolctl import threadpool_limits
 
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
-from experiments.compare_real import DEFAULT_DATA, TRIAL_STATISTICS, TrialStats, real_trials
+from experiments.compare_real import (
+    DEFAULT_DATA,
+    TRIAL_STATISTICS,
+    WELCH_SEGMENT,
+    TrialStats,
+    real_trials,
+)
 from experiments.datasets import DescriptorSet
 from experiments.protocol import Protocol
 from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
@@ -73,33 +81,32 @@ def quartiles(values: Sequence[float]) -> tuple[float, float, float]:
     return float(q1), float(q2), float(q3)
 
 
+def table_row(name: str, real: Sequence[float], sim: Sequence[float]) -> dict[str, Any]:
+    """Real quartiles, simulated median and quartiles of one statistic, and inside?"""
+    r25, r50, r75 = quartiles(real)
+    s25, s50, s75 = quartiles(sim)
+    return {
+        "name": name, "real_q25": r25, "real_median": r50, "real_q75": r75,
+        "sim_q25": s25, "sim_median": s50, "sim_q75": s75,
+        "inside_iqr": bool(r25 <= s50 <= r75),
+    }
+
+
 def statistics_table(
     real: Sequence[TrialStats], sim: Sequence[TrialStats]
 ) -> list[dict[str, Any]]:
     """One row per statistic: real quartiles, simulated median and quartiles, inside?"""
-    rows = []
-    for name, value in TRIAL_STATISTICS:
-        r25, r50, r75 = quartiles([value(t) for t in real])
-        s25, s50, s75 = quartiles([value(t) for t in sim])
-        rows.append({
-            "name": name, "real_q25": r25, "real_median": r50, "real_q75": r75,
-            "sim_q25": s25, "sim_median": s50, "sim_q75": s75,
-            "inside_iqr": bool(r25 <= s50 <= r75),
-        })
-    return rows
+    return [table_row(name, [value(t) for t in real], [value(t) for t in sim])
+            for name, value in TRIAL_STATISTICS]
 
 
 WITHIN_MATERIAL_STATISTICS: Final[tuple[tuple[str, str], ...]] = (
     ("within-material CV of PAC RMS", "pac_rms"),
+    ("within-material CV of PDC contact delta", "pdc_delta"),
 )
 """Trial-to-trial spread inside one material: (name, TrialStats field); one value per
 material, the coefficient of variation (std / mean) of the field over its trials. Part of
-the goal table (the touch-down force spread is fitted on it)."""
-REPORTED_SPREADS: Final[tuple[tuple[str, str], ...]] = (
-    ("within-material CV of PDC contact delta", "pdc_delta"),
-)
-"""Spreads reported beside the table but not calibrated: one force spread cannot match
-both PAC's and PDC's (see docs/simulator.md)."""
+the goal table (the touch-down force and relaxation spreads are fitted on them)."""
 
 
 def within_material_cv(stats: Sequence[TrialStats], key: str) -> list[float]:
@@ -118,21 +125,95 @@ def within_material_table(
 ) -> list[dict[str, Any]]:
     """Rows like :func:`statistics_table`'s, over materials instead of trials: the real
     quartiles of the per-material spread against the simulated ones."""
-    rows = []
-    for name, key in which:
-        r25, r50, r75 = quartiles(within_material_cv(real, key))
-        s25, s50, s75 = quartiles(within_material_cv(sim, key))
-        rows.append({
-            "name": name, "real_q25": r25, "real_median": r50, "real_q75": r75,
-            "sim_q25": s25, "sim_median": s50, "sim_q75": s75,
-            "inside_iqr": bool(r25 <= s50 <= r75),
-        })
-    return rows
+    return [table_row(name, within_material_cv(real, key), within_material_cv(sim, key))
+            for name, key in which]
 
 
 def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
     out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
     return out
+
+
+# ---- how much of the high-band PAC power is texture rather than noise (no labels) --------
+FLATNESS_BAND_HZ: Final[tuple[float, float]] = (100.0, 1100.0)
+"""Band whose spectral flatness is measured: the 100-1100 Hz power fraction's band."""
+HIGH_BAND_HZ: Final[tuple[float, float]] = (455.0, 1099.0)
+"""The descriptor's high PAC bands (455-1100 Hz), whose power follows the force or not."""
+FOLLOW_WINDOW_FRAMES: Final[int] = 25
+"""Windows of 0.25 s over which high-band power and PDC are averaged."""
+FOLLOW_SKIP_FRAMES: Final[int] = 50
+"""The first 0.5 s (touch-down transient) is left out."""
+FOLLOW_MIN_PDC: Final[float] = 3.0
+"""Windows whose mean PDC offset is below this many counts are left out (log of ~0)."""
+
+
+def pac_flatness(stats: TrialStats) -> float:
+    """Spectral flatness (geometric over arithmetic mean of the PSD) of PAC over
+    ``FLATNESS_BAND_HZ``: near 1 for white sensor noise, lower the more of the band's
+    power is texture vibration and resonance peaks."""
+    freqs = np.fft.rfftfreq(WELCH_SEGMENT, 1.0 / PAC_RATE_HZ)
+    band = stats.psd[(freqs >= FLATNESS_BAND_HZ[0]) & (freqs < FLATNESS_BAND_HZ[1])]
+    band = np.maximum(band, 1e-12)
+    return float(np.exp(np.mean(np.log(band))) / np.mean(band))
+
+
+_HIGH_SOS: Final[NDArray[np.float64]] = signal.butter(
+    4, HIGH_BAND_HZ, btype="bandpass", fs=PAC_RATE_HZ, output="sos")
+
+
+def high_band_force_slope(frames: NDArray[np.float64]) -> float:
+    """Log-log slope of the 455-1100 Hz PAC power against PDC over 0.25 s windows of one
+    trial (offset frames, (n, 44)): 0 if that power is sensor noise, which does not follow
+    the relaxing contact, about 1 if it is texture vibration (power ∝ force). NaN with
+    fewer than five usable windows."""
+    pac = frames[:, PAC].ravel()
+    high = signal.sosfiltfilt(_HIGH_SOS, pac - pac.mean())
+    n = (frames.shape[0] - FOLLOW_SKIP_FRAMES) // FOLLOW_WINDOW_FRAMES
+    if n < 5:
+        return math.nan
+    start = FOLLOW_SKIP_FRAMES
+    stop = start + n * FOLLOW_WINDOW_FRAMES
+    power = (high[start * N_PAC : stop * N_PAC] ** 2).reshape(n, -1).mean(axis=1)
+    pdc = frames[start:stop, PDC].reshape(n, -1).mean(axis=1)
+    keep = (pdc > FOLLOW_MIN_PDC) & (power > 0)
+    if keep.sum() < 5:
+        return math.nan
+    return float(np.polyfit(np.log(pdc[keep]), np.log(power[keep]), 1)[0])
+
+
+@dataclass(frozen=True)
+class VibrationStats:
+    """The label-free statistics of the noise/vibration split of one trial."""
+
+    label: str
+    flatness: float
+    force_slope: float
+
+
+def vibration_stats(stats: TrialStats, frames: NDArray[np.float64]) -> VibrationStats:
+    return VibrationStats(stats.label, pac_flatness(stats), high_band_force_slope(frames))
+
+
+VIBRATION_STATISTICS: Final[tuple[tuple[str, str], ...]] = (
+    ("PAC spectral flatness 100-1100 Hz", "flatness"),
+    ("455-1100 Hz PAC power vs PDC within a trial (log-log slope)", "force_slope"),
+)
+"""(name, VibrationStats field): how much of the high-band PAC power is texture vibration;
+part of the goal table (the vibration gain and PAC noise are fitted on them)."""
+
+
+def vibration_table(
+    real: Sequence[VibrationStats], sim: Sequence[VibrationStats]
+) -> list[dict[str, Any]]:
+    """Rows like :func:`statistics_table`'s for ``VIBRATION_STATISTICS`` (trials whose
+    value is undefined left out)."""
+    return [table_row(name, _defined(real, key), _defined(sim, key))
+            for name, key in VIBRATION_STATISTICS]
+
+
+def _defined(stats: Sequence[VibrationStats], key: str) -> list[float]:
+    values = [float(getattr(t, key)) for t in stats]
+    return [v for v in values if math.isfinite(v)]
 
 
 # ---- calibration -------------------------------------------------------------------------
@@ -172,6 +253,96 @@ def with_stage_share(
     )
 
 
+VIBRATION_GAIN_GRID: Final[tuple[float, ...]] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 6.5, 7.0, 7.5, 8.0)
+"""Texture-vibration gains the noise/vibration split tries."""
+
+
+def _vibration_split(
+    sensor: FlatSlideSensor, draws: Sequence[FlatSlideDraw],
+    real_vib: Sequence[VibrationStats], fraction: tuple[float, float, float],
+    gains: Sequence[float] = VIBRATION_GAIN_GRID,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """For each of ``gains`` the PAC noise (bisection) that keeps the
+    median 100-1100 Hz fraction at ``fraction[1]``; the gain scored on that fraction and
+    the ``VIBRATION_STATISTICS`` medians against the real ones, ((sim - real) / IQR)²."""
+    target_rows = vibration_table(real_vib, real_vib)
+
+    def simulate(cand: FlatSlideSensor) -> tuple[float, list[VibrationStats]]:
+        stats = []
+        for d in draws:
+            st, (offsets, _) = compare_real.trial_offsets(sense_flat_slide(d, sensor=cand))
+            stats.append((st, offsets))
+        got = float(np.median([st.band_fraction[2] for st, _ in stats]))
+        return got, [vibration_stats(st, offsets) for st, offsets in stats]
+
+    def z(value: float, q: tuple[float, float, float]) -> float:
+        return (value - q[1]) / max(q[2] - q[0], 1e-6)
+
+    best, best_cost, table = sensor, math.inf, []
+    noise = sensor.pac_noise_counts
+    for gain in gains:
+        low, high = flat_slide.PHYSICAL_RANGES["pac_noise_counts"]
+        for _ in range(12):
+            cand = sensor.replace(vibration_gain=gain, pac_noise_counts=noise)
+            got, vib = simulate(cand)
+            if abs(math.log(got / fraction[1])) < 0.02:
+                break
+            if got > fraction[1]:
+                high = noise
+            else:
+                low = noise
+            noise = math.sqrt(low * high)
+        rows = vibration_table(vib, vib)
+        c = z(got, fraction) ** 2 + sum(
+            z(r["sim_median"], (t["real_q25"], t["real_median"], t["real_q75"])) ** 2
+            for r, t in zip(rows, target_rows, strict=True))
+        table.append({"vibration_gain": gain, "pac_noise_counts": noise, "fraction": got,
+                      **{key: r["sim_median"] for (_, key), r in
+                         zip(VIBRATION_STATISTICS, rows, strict=True)}, "cost": c})
+        print(f"vibration gain {gain:g}: PAC noise {noise:.2f}, fraction {got:.4f}, "
+              + ", ".join(f"{key} {r['sim_median']:.3f} (real {t['real_median']:.3f})"
+                          for (_, key), r, t in zip(VIBRATION_STATISTICS, rows, target_rows,
+                                                    strict=True))
+              + f", cost {c:.3f}", file=sys.stderr)
+        if c < best_cost:
+            best, best_cost = cand, c
+    return best, table
+
+
+def _real_vibration(
+    real: Sequence[TrialStats], real_frames: Sequence[NDArray[np.float64]],
+    materials: Sequence[str],
+) -> tuple[list[VibrationStats], tuple[float, float, float]]:
+    """The real trials' vibration statistics and 100-1100 Hz fraction quartiles over
+    ``materials``."""
+    wanted = set(materials)
+    keep = [i for i, t in enumerate(real) if t.label in wanted]
+    return ([vibration_stats(real[i], real_frames[i]) for i in keep],
+            quartiles([float(real[i].band_fraction[2]) for i in keep]))
+
+
+def calibrate_vibration(
+    real: Sequence[TrialStats], real_frames: Sequence[NDArray[np.float64]],
+    library: ObjectLibrary, materials: Sequence[str],
+    per_material: int = FIT_PER_MATERIAL, seed: int = 0,
+    sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+    gains: Sequence[float] = VIBRATION_GAIN_GRID,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """Split the 100-1100 Hz PAC power between texture vibration and sensor noise.
+
+    The nine medians fix only the sum (the band's power fraction), so each vibration gain
+    of ``gains`` gets the PAC noise that keeps that fraction at the real median of
+    ``materials`` and is scored on the two label-free statistics of
+    ``VIBRATION_STATISTICS`` (spectral flatness, power-vs-force slope). Calibration half
+    only, trials drawn once, only the sensor re-runs; the other constants are kept.
+    Returns the constants and one row per gain.
+    """
+    real_vib, fraction = _real_vibration(real, real_frames, materials)
+    rng = np.random.default_rng(seed)
+    draws = [draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)]
+    return _vibration_split(sensor, draws, real_vib, fraction, gains)
+
+
 def calibrate(
     real: Sequence[TrialStats],
     library: ObjectLibrary,
@@ -180,6 +351,7 @@ def calibrate(
     seed: int = 0,
     rounds: int = 3,
     start: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+    real_frames: Sequence[NDArray[np.float64]] | None = None,
 ) -> tuple[FlatSlideSensor, float]:
     """Fit the sensor constants to the real statistics of ``materials`` only.
 
@@ -191,9 +363,11 @@ def calibrate(
     of ((sim median - real median) / real IQR)². The force fluctuation behind PAC is split
     into a friction part and a stage part by a grid over the stage's share, its level set
     by the ratio of PAC RMS medians at each share, the share scored on the pooled PAC RMS
-    quartiles (no material labels: how widely PAC RMS spreads over all the trials). The
-    trials are drawn once (common random numbers) and only the sensor model
-    re-runs. Returns the constants and the final cost over all statistics.
+    quartiles (no material labels: how widely PAC RMS spreads over all the trials). With
+    ``real_frames`` (the real trials' offset frames, in ``real``'s order) the PAC noise is
+    instead set by the noise/vibration split of :func:`calibrate_vibration`, which also
+    fits the vibration gain. The trials are drawn once (common random numbers) and only
+    the sensor model re-runs. Returns the constants and the final cost over all statistics.
     """
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
@@ -241,6 +415,8 @@ def calibrate(
                 best, best_cost = cand, c
         return best
 
+    vibration = (None if real_frames is None
+                 else _real_vibration(real, real_frames, materials))
     sensor, final = start, math.inf
     for _ in range(rounds):
         sim = simulate(sensor)
@@ -252,10 +428,13 @@ def calibrate(
             fluid * np.clip(real_ele / np.maximum(sim_ele, 1.0), 0.3, 3.0),
             real_ele / (0.5 * flat_slide.CONTACT_FORCE_N),
         )
+        noise = sensor.pac_noise_counts
+        if vibration is None:
+            noise = _clip("pac_noise_counts", noise * math.sqrt(
+                target[4]["real_median"] / max(got[4], 1e-6)))
         sensor = sensor.replace(
             pdc_gain=_clip("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
-            pac_noise_counts=_clip("pac_noise_counts", sensor.pac_noise_counts * math.sqrt(
-                target[4]["real_median"] / max(got[4], 1e-6))),
+            pac_noise_counts=noise,
             electrode_fluid_counts_per_n=tuple(
                 _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid),
         )
@@ -265,6 +444,8 @@ def calibrate(
             key=lambda c: cost(simulate(c), _SPECTRAL),
         )
         sensor = stage_split(sensor)
+        if vibration is not None:
+            sensor, _ = _vibration_split(sensor, draws, *vibration)
         sensor = min(
             (sensor.replace(relaxed_fraction=r, relaxation_time_s=tau)
              for r in RELAXED_FRACTION_GRID for tau in RELAXATION_TIME_GRID_S),
@@ -281,35 +462,48 @@ def calibrate(
 
 FORCE_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2)
 """Relative standard deviations of the touch-down force the protocol fit tries."""
+RELAXATION_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.15, 0.3, 0.45, 0.6)
+"""Standard deviations of the log relaxation time the protocol fit tries."""
 SPREAD_FIT_PER_MATERIAL: Final[int] = 20
 
 
-def calibrate_force_spread(
+def calibrate_spreads(
     real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
     per_material: int = SPREAD_FIT_PER_MATERIAL, seed: int = 0,
     sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
-) -> tuple[float, list[tuple[float, float]]]:
-    """The touch-down force spread whose within-material PAC RMS spread (median over
-    ``materials`` of the coefficient of variation) is nearest the real one.
+    force_grid: Sequence[float] = FORCE_SPREAD_GRID,
+    relaxation_grid: Sequence[float] = RELAXATION_SPREAD_GRID,
+) -> tuple[tuple[float, float], list[dict[str, float]]]:
+    """The touch-down force spread and relaxation-time spread whose within-material
+    spreads of PAC RMS and PDC delta (medians over ``materials`` of the coefficients of
+    variation, ``WITHIN_MATERIAL_STATISTICS``) are nearest the real ones (sum of squared
+    relative differences).
 
-    A protocol constant, fitted like the sensor's on the calibration half only: each grid
-    value re-draws the same trials (same seed, so only the force differs). Returns the
-    chosen spread and (spread, simulated median CV) per grid value.
+    Protocol constants, fitted like the sensor's on the calibration half only: each grid
+    point re-draws the same trials (same seed, so only the force and relaxation differ).
+    Returns the chosen (force spread, relaxation spread) and one row per grid point.
     """
     wanted = set(materials)
-    target = float(np.median(within_material_cv([t for t in real if t.label in wanted],
-                                                "pac_rms")))
+    real_fit = [t for t in real if t.label in wanted]
+    target = {key: float(np.median(within_material_cv(real_fit, key)))
+              for _, key in WITHIN_MATERIAL_STATISTICS}
     scores = []
-    for spread in FORCE_SPREAD_GRID:
-        rng = np.random.default_rng(seed)
-        sim = [compare_real.trial_offsets(sense_flat_slide(
-            draw_flat_slide(library[m], rng, force_spread=spread), sensor=sensor))[0]
-            for m in materials for _ in range(per_material)]
-        scores.append((spread, float(np.median(within_material_cv(sim, "pac_rms")))))
-        print(f"force spread {spread:.3f}: within-material CV of PAC RMS "
-              f"{scores[-1][1]:.3f} (real {target:.3f})", file=sys.stderr)
-    best = min(scores, key=lambda s: abs(s[1] - target))[0]
-    return best, scores
+    for force in force_grid:
+        for relaxation in relaxation_grid:
+            rng = np.random.default_rng(seed)
+            sim = [compare_real.trial_offsets(sense_flat_slide(
+                draw_flat_slide(library[m], rng, force_spread=force,
+                                relaxation_spread=relaxation), sensor=sensor))[0]
+                for m in materials for _ in range(per_material)]
+            got = {key: float(np.median(within_material_cv(sim, key))) for key in target}
+            cost = sum((got[k] / target[k] - 1.0) ** 2 for k in target)
+            scores.append({"force_spread": force, "relaxation_spread": relaxation,
+                           **got, "cost": cost})
+            print(f"force spread {force:.3f}, relaxation spread {relaxation:.2f}: "
+                  + ", ".join(f"CV of {k} {got[k]:.3f} (real {target[k]:.3f})"
+                              for k in target) + f", cost {cost:.3f}", file=sys.stderr)
+    best = min(scores, key=lambda row: row["cost"])
+    return (best["force_spread"], best["relaxation_spread"]), scores
 
 
 # ---- learning on simulated and real materials ---------------------------------------------
@@ -396,12 +590,14 @@ def run(
             stats, frames = compare_real.trial_offsets(trial)
             sim.append(stats)
             sim_raw.append(frames[0])
-    rows = statistics_table(real_held, sim) + within_material_table(real_held, sim)
-    reported = within_material_table(real_held, sim, REPORTED_SPREADS)
+    real_vib = [vibration_stats(t, real_raw[i]) for i, t in enumerate(real) if t.label in keep]
+    sim_vib = [vibration_stats(t, frames) for t, frames in zip(sim, sim_raw, strict=True)]
+    rows = (statistics_table(real_held, sim) + vibration_table(real_vib, sim_vib)
+            + within_material_table(real_held, sim))
     out.mkdir(parents=True, exist_ok=True)
     figures = [
         _trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
-        _statistics_figure(out / f"{NAME}-statistics.png", real_held, sim),
+        _statistics_figure(out / f"{NAME}-statistics.png", real_held, sim, real_vib, sim_vib),
     ]
     learning = learning_comparison(out, seed, learning_reps) if learning_reps else None
     if learning is not None:
@@ -423,7 +619,6 @@ def run(
         "sensor": dataclasses.asdict(flat_slide.FLAT_SLIDE_SENSOR),
         "statistics": rows,
         "inside_iqr": sum(r["inside_iqr"] for r in rows),
-        "reported_spreads": reported,
         "learning": learning,
         "figures": [p.name for p in figures],
         "seconds": time.perf_counter() - t0,
@@ -475,17 +670,19 @@ def _trace_figure(
 
 
 def _statistics_figure(
-    path: Path, real: Sequence[TrialStats], sim: Sequence[TrialStats]
+    path: Path, real: Sequence[TrialStats], sim: Sequence[TrialStats],
+    real_vib: Sequence[VibrationStats], sim_vib: Sequence[VibrationStats],
 ) -> Path:
     """Per statistic, the real and simulated distributions over the held-out trials (per
-material for the within-material spreads)."""
+    material for the within-material spreads)."""
     plt = _pyplot()
-    spreads = (*WITHIN_MATERIAL_STATISTICS, *REPORTED_SPREADS)
-    fig, axes = plt.subplots(3, 4, figsize=(15, 9))
+    fig, axes = plt.subplots(4, 4, figsize=(15, 12))
     panels = [(name, [value(t) for t in real], [value(t) for t in sim])
               for name, value in TRIAL_STATISTICS]
+    panels += [(name, _defined(real_vib, key), _defined(sim_vib, key))
+               for name, key in VIBRATION_STATISTICS]
     panels += [(f"{name} (per material)", within_material_cv(real, key),
-                within_material_cv(sim, key)) for name, key in spreads]
+                within_material_cv(sim, key)) for name, key in WITHIN_MATERIAL_STATISTICS]
     for ax, (name, r, s) in zip(axes.ravel(), panels, strict=False):
         ax.boxplot([r, s], showfliers=False)
         ax.set_xticks([1, 2], ["real", "sim"])
@@ -522,8 +719,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
     parser.add_argument("--fit", action="store_true",
                         help="fit the sensor constants on the calibration half and print them")
+    parser.add_argument("--fit-vibration", action="store_true",
+                        help="fit the texture-vibration gain and PAC noise (then the "
+                             "spreads) on the calibration half")
     parser.add_argument("--fit-spread", action="store_true",
-                        help="fit only the touch-down force spread on the calibration half")
+                        help="fit only the touch-down force and relaxation spreads on the "
+                             "calibration half")
     parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
     parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS,
                         help="draws of the real-data learning protocol (0: skip it)")
@@ -531,27 +732,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
-        if args.fit or args.fit_spread:
+        if args.fit or args.fit_vibration or args.fit_spread:
             library = materials_library()
             fit, _ = split(library)
-            real, _, _ = real_trials(args.data)
+            real, real_raw, _ = real_trials(args.data)
             sensor = flat_slide.FLAT_SLIDE_SENSOR
             if args.fit:
                 sensor, cost = calibrate(real, library, fit, seed=args.seed,
-                                         rounds=args.rounds)
+                                         rounds=args.rounds, real_frames=real_raw)
                 print(f"# cost {cost:.3f} on {', '.join(fit)}")
+            elif args.fit_vibration:
+                sensor, _ = calibrate_vibration(real, real_raw, library, fit, seed=args.seed,
+                                                sensor=sensor)
+                print(f"# vibration gain {sensor.vibration_gain:g}, "
+                      f"PAC noise {sensor.pac_noise_counts:.3g}")
+            if args.fit or args.fit_vibration:
                 print(repr(sensor))
-            spread, _ = calibrate_force_spread(real, library, fit, seed=args.seed,
-                                               sensor=sensor)
-            print(f"CONTACT_FORCE_SPREAD = {spread}")
+            (force, relaxation), _ = calibrate_spreads(real, library, fit, seed=args.seed,
+                                                       sensor=sensor)
+            print(f"CONTACT_FORCE_SPREAD = {force}\nRELAXATION_SPREAD = {relaxation}")
             return 0
         result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps)
     except FileNotFoundError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2
     print_table(result["statistics"])
-    print("not calibrated:")
-    print_table(result["reported_spreads"])
     if result["learning"]:
         for name, gap in result["learning"]["largest_gap"].items():
             print(f"learning, {name}: real {_fmt(result['learning']['curves']['real'][name])}")

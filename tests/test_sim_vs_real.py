@@ -14,12 +14,17 @@ from biotac_driver_sim.objects import materials_library
 
 from experiments.compare_real import TRIAL_STATISTICS, trial_offsets
 from experiments.sim_vs_real import (
-    FORCE_SPREAD_GRID,
+    VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
     calibrate,
-    calibrate_force_spread,
+    calibrate_spreads,
+    calibrate_vibration,
+    high_band_force_slope,
+    pac_flatness,
     split,
     statistics_table,
+    vibration_stats,
+    vibration_table,
     within_material_cv,
     within_material_table,
 )
@@ -78,19 +83,100 @@ def test_touch_down_force_spread_sets_the_trial_to_trial_spread_of_pac_rms():
 
     def cv(spread):
         rng = np.random.default_rng(3)
-        stats = [trial_offsets(sense_flat_slide(
-            draw_flat_slide(library["Cork"], rng, force_spread=spread)))[0] for _ in range(6)]
+        stats = [trial_offsets(sense_flat_slide(draw_flat_slide(
+            library["Metal"], rng, force_spread=spread, relaxation_spread=0.0)))[0]
+            for _ in range(6)]
         return within_material_cv(stats, "pac_rms")[0]
 
     assert cv(0.2) > 1.3 * cv(0.0)
 
 
-def test_force_spread_fit_recovers_a_wide_spread_from_its_own_trials():
+def test_spread_fit_recovers_wide_spreads_from_their_own_trials():
     names = ["Cork", "Felt"]
     library = materials_library()
     rng = np.random.default_rng(5)
-    target = [trial_offsets(sense_flat_slide(
-        draw_flat_slide(library[m], rng, force_spread=0.2)))[0] for m in names for _ in range(6)]
-    spread, scores = calibrate_force_spread(target, library, names, per_material=6, seed=6)
-    assert [s for s, _ in scores] == list(FORCE_SPREAD_GRID)
-    assert spread >= 0.1
+    target = [trial_offsets(sense_flat_slide(draw_flat_slide(
+        library[m], rng, force_spread=0.2, relaxation_spread=0.45)))[0]
+        for m in names for _ in range(8)]
+    (force, relaxation), scores = calibrate_spreads(
+        target, library, names, per_material=8, seed=6, force_grid=(0.0, 0.2),
+        relaxation_grid=(0.0, 0.45))
+    assert [(r["force_spread"], r["relaxation_spread"]) for r in scores] == [
+        (0.0, 0.0), (0.0, 0.45), (0.2, 0.0), (0.2, 0.45)]
+    assert (force, relaxation) != (0.0, 0.0)
+    assert scores[0]["cost"] > 3.0 * min(r["cost"] for r in scores)
+
+
+def test_relaxation_spread_sets_the_trial_to_trial_spread_of_pdc():
+    library = materials_library()
+
+    def cv(spread):
+        rng = np.random.default_rng(3)
+        stats = [trial_offsets(sense_flat_slide(draw_flat_slide(
+            library["Cork"], rng, force_spread=0.0, relaxation_spread=spread)))[0]
+            for _ in range(8)]
+        return within_material_cv(stats, "pdc_delta")[0]
+
+    assert cv(0.45) > 2.0 * cv(0.0)
+
+
+def _vibration(names, sensor, seed, n=2):
+    rng = np.random.default_rng(seed)
+    library = materials_library()
+    out = []
+    for m in names:
+        for _ in range(n):
+            stats, (offsets, _) = trial_offsets(
+                sense_flat_slide(draw_flat_slide(library[m], rng), sensor=sensor))
+            out.append((stats, offsets))
+    return out
+
+
+def test_spectral_flatness_is_high_for_sensor_noise_and_low_for_texture():
+    noise_only = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05, pac_noise_counts=12.0)
+    texture = FLAT_SLIDE_SENSOR.replace(vibration_gain=8.0, pac_noise_counts=1.0)
+    flat_noise = [pac_flatness(s) for s, _ in _vibration(["Cork", "Felt"], noise_only, 0)]
+    flat_texture = [pac_flatness(s) for s, _ in _vibration(["Cork", "Felt"], texture, 0)]
+    assert min(flat_noise) > 0.8
+    assert max(flat_texture) < 0.5
+
+
+def _frames(pdc, high_band_rms, seed=0):
+    """Offset frames: PDC as given, PAC white noise whose RMS per frame is given."""
+    rng = np.random.default_rng(seed)
+    frames = np.zeros((len(pdc), 44))
+    frames[:, 2] = pdc
+    frames[:, 3:25] = 200.0 + rng.standard_normal((len(pdc), 22)) * high_band_rms[:, None]
+    return frames
+
+
+def test_high_band_power_follows_the_force_only_when_it_is_not_noise():
+    pdc = 5.0 + 60.0 * np.exp(-np.arange(800) / 200.0)
+    noise = high_band_force_slope(_frames(pdc, np.full(800, 6.0)))
+    follows = high_band_force_slope(_frames(pdc, 6.0 * np.sqrt(pdc / pdc[0])))
+    assert abs(noise) < 0.1
+    assert follows == pytest.approx(1.0, abs=0.1)
+    assert np.isnan(high_band_force_slope(_frames(np.full(800, 1.0), np.full(800, 6.0))))
+    assert np.isnan(high_band_force_slope(_frames(pdc[:150], np.full(150, 6.0))))
+
+
+def test_vibration_table_has_its_statistics_and_skips_undefined_trials():
+    trials = _vibration(["Cork"], FLAT_SLIDE_SENSOR, 0, n=3)
+    vib = [vibration_stats(s, f) for s, f in trials]
+    vib.append(dataclasses.replace(vib[0], force_slope=float("nan")))
+    rows = vibration_table(vib, vib)
+    assert [r["name"] for r in rows] == [name for name, _ in VIBRATION_STATISTICS]
+    assert all(np.isfinite(r["sim_median"]) and r["inside_iqr"] for r in rows)
+
+
+def test_vibration_fit_tells_a_texture_dominated_band_from_a_noisy_one():
+    names = ["Cork", "Felt"]
+    truth = FLAT_SLIDE_SENSOR.replace(vibration_gain=6.0, pac_noise_counts=8.5)
+    target = _vibration(names, truth, seed=1, n=3)
+    start = FLAT_SLIDE_SENSOR.replace(vibration_gain=1.0, pac_noise_counts=12.0)
+    fitted, table = calibrate_vibration(
+        [s for s, _ in target], [f for _, f in target], materials_library(), names,
+        per_material=3, seed=2, sensor=start, gains=(1.0, 6.0))
+    assert [row["vibration_gain"] for row in table] == [1.0, 6.0]
+    assert fitted.vibration_gain == 6.0
+    assert table[1]["cost"] < table[0]["cost"]

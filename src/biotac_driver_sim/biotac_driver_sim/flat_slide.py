@@ -70,10 +70,15 @@ CONTACT_FORCE_N: Final[float] = 0.15
 """Nominal normal force at touch-down: a light press (the dataset's README gives none;
 its PDC offsets of a few tens of counts mean well under the in-hand 0.4-0.7 N)."""
 CONTACT_FORCE_SPREAD: Final[float] = 0.025
-"""Relative standard deviation of the touch-down force from trial to trial, fitted on the
-within-material spread of PAC RMS of the calibration half (``python -m
-experiments.sim_vs_real --fit-spread``: grid 0-0.2, 20 trials per odd-numbered material,
-seed 0; simulated median CV 0.093 against the real 0.093)."""
+"""Relative standard deviation of the touch-down force from trial to trial, fitted with
+:data:`RELAXATION_SPREAD` (below) on the within-material spreads of the calibration half."""
+RELAXATION_SPREAD: Final[float] = 0.15
+"""Standard deviation of the log of the relaxation time from trial to trial (how fast the
+press creeps is not the same every time), fitted with the force spread on the
+within-material spreads of PAC RMS and PDC delta of the calibration half (``python -m
+experiments.sim_vs_real --fit-spread``: grids 0-0.2 x 0-0.6, 20 trials per odd-numbered
+material, seed 0; simulated median CVs 0.099 and 0.130 against the real 0.093 and
+0.167)."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -110,7 +115,8 @@ class FlatSlideSensor:
     drag_bandwidth_hz: float = 10.0
     """Content of both fluctuations (stage and finger compliance)."""
     vibration_gain: float = 1.0
-    """Scale of the texture vibration and stick-slip pickup."""
+    """Scale of the texture vibration and stick-slip pickup (how much of the high-band PAC
+    power is the surface rather than noise)."""
     pdc_gain: float = 1.0
     """Scale of the PDC force response (1 = the in-hand 643 counts/N slope)."""
     electrode_contact_gain: float = 1.0
@@ -169,12 +175,12 @@ fraction of a count to tens of counts, relaxation between not at all and to 5 %.
 
 FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     pac_band_hz=(10.0, 1040.0),
-    pac_noise_counts=12.2,
+    pac_noise_counts=8.52,
     drag_counts_per_n=20000.0,
     drag_fluctuation=0.0928,
     stage_fluctuation=0.597,
     drag_bandwidth_hz=4.0,
-    vibration_gain=1.0,
+    vibration_gain=6.0,
     pdc_gain=1.44,
     electrode_contact_gain=0.03,
     electrode_fluid_counts_per_n=(
@@ -188,10 +194,13 @@ FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
 )
 """The calibrated constants: ``python -m experiments.sim_vs_real --fit`` (seed 0, three
 rounds from the previous constants, 6 trials of each odd-numbered real material; cost
-0.234), rounded to three digits. The fields the fit does not move keep their defaults
-(drag coupling, vibration gain, electrode and PDC noise). The stage's share of the force
-fluctuation came out at 0.9 of the grid: most of the PAC level is common to all
-materials, as in the recordings."""
+0.234), rounded to three digits, then the split of the 100-1100 Hz PAC power between
+texture vibration and noise by ``--fit-vibration`` (vibration gain 6 of the grid 1-8, PAC
+noise 8.52 keeping the band's power fraction; scored on the label-free spectral flatness
+and power-versus-force slope of that band). The fields no fit moves keep their defaults
+(drag coupling, electrode and PDC noise). The stage's share of the force fluctuation came
+out at 0.9 of the grid: most of the PAC level is common to all materials, as in the
+recordings."""
 
 
 @dataclass(frozen=True)
@@ -221,6 +230,7 @@ class FlatSlideDraw:
     drag_white: NDArray[np.float64]  # unit white noise behind the drag fluctuation
     noise_white: NDArray[np.float64]  # (n_frames, 5, 44) unit white sensor noise
     joints: NDArray[np.float64]
+    relaxation_scale: float = 1.0  # this trial's relaxation time over the sensor's
 
 
 def draw_flat_slide(
@@ -230,14 +240,17 @@ def draw_flat_slide(
     resting: NDArray[np.float64] | None = None,
     *,
     force_spread: float = CONTACT_FORCE_SPREAD,
+    relaxation_spread: float = RELAXATION_SPREAD,
 ) -> FlatSlideDraw:
     """Draw a trial's exploration and run the surface physics (no sensor constants).
 
-    ``force_spread`` is the relative standard deviation of the touch-down force (a
-    calibration tries others on the same random numbers)."""
+    ``force_spread`` is the relative standard deviation of the touch-down force and
+    ``relaxation_spread`` that of the log relaxation time (a calibration tries others on
+    the same random numbers)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
+    check_number("flat-slide relaxation_spread", relaxation_spread, 0.0, 1.0)
     hand = HandSensors.from_seed(config.hand_seed)
     f = FINGERS.index(SLIDING_FINGER)
     duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
@@ -267,6 +280,9 @@ def draw_flat_slide(
     noise_white = rng.standard_normal((n_frames, N_FINGERS, N_COLUMNS))
     joints = np.repeat(rest_posture()[None, :], n_frames, axis=0)
     joints = np.clip(joints + rng.normal(0.0, 0.002, joints.shape), JOINT_LOWER, JOINT_UPPER)
+    # drawn last, so the other draws of a seed do not depend on it
+    relaxation_scale = float(np.exp(np.clip(relaxation_spread * rng.standard_normal(),
+                                            -1.2, 1.2)))
     return FlatSlideDraw(
         obj=obj, hand=hand, n_frames=n_frames, n_pre=n_pre, force0_n=force0,
         speed_m_s=speed, orientation_rad=orientation, location_mm=location,
@@ -275,6 +291,7 @@ def draw_flat_slide(
         surface_pac=pickup,
         texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
         drag_white=drag_white, noise_white=noise_white, joints=joints,
+        relaxation_scale=relaxation_scale,
     )
 
 
@@ -298,7 +315,7 @@ def sense_flat_slide(
     # force: touch-down value relaxing under the fixed indentation
     tt = np.maximum(draw.time_s, 0.0)
     relax = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
-        -tt / sensor.relaxation_time_s
+        -tt / (sensor.relaxation_time_s * draw.relaxation_scale)
     )
     force_t = draw.force0_n * relax
     # force fluctuation while sliding: friction's (material-dependent) and the stage's own
@@ -308,8 +325,10 @@ def sense_flat_slide(
            + sensor.stage_fluctuation)
         * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )
+    # the pickup's RMS follows the relaxing force as sqrt(F): texture vibration goes as
+    # sqrt(F), slip impulses as F at a rate that goes as 1/F
     raw_pac = (
-        sensor.vibration_gain * config.pac_gain * draw.surface_pac
+        sensor.vibration_gain * config.pac_gain * np.sqrt(relax) * draw.surface_pac
         + PRESSURE_COUNTS_PER_N * draw.texture_force_n
         + sensor.drag_counts_per_n * drag
     )

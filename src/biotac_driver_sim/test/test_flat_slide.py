@@ -163,3 +163,24 @@ def test_touch_down_force_spread_is_the_fitted_one_and_checked():
                                                              rel=0.5)
     with pytest.raises(ConfigError, match="force_spread"):
         flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), force_spread=-0.1)
+
+
+def test_texture_vibration_follows_the_relaxing_force():
+    """The pickup's RMS goes as sqrt(F(t)) while the contact relaxes, so the high-band
+    PAC power falls over a trial with the force, not only the sensor noise's share."""
+    from scipy import signal
+
+    quiet = FLAT_SLIDE_SENSOR.replace(drag_fluctuation=0.0, stage_fluctuation=0.0,
+                                      pac_noise_counts=0.5, vibration_gain=6.0,
+                                      relaxed_fraction=0.2, relaxation_time_s=2.0)
+    sos = signal.butter(4, 100.0, btype="highpass", fs=2200.0, output="sos")
+    ratios = []
+    for seed in range(3):
+        trial = generate_flat_slide_trial(materials_library()["Cotton"],
+                                          np.random.default_rng(seed), sensor=quiet)
+        pac = signal.sosfiltfilt(sos, trial.frames[:, 0, PAC].astype(float).ravel())
+        early, late = pac[100 * 22 : 200 * 22], pac[-150 * 22 :]
+        ratios.append(np.sqrt(np.mean(late**2) / np.mean(early**2)))
+    force = lambda t: 0.2 + 0.8 * np.exp(-t / 2.0)  # noqa: E731
+    expected = np.sqrt(force(6.25) / force(1.5))
+    assert np.median(ratios) == pytest.approx(expected, abs=0.15)
