@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import itertools
 import json
 import math
 import sys
@@ -464,6 +465,9 @@ FORCE_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.025, 0.05, 0.075, 0.1, 0.1
 """Relative standard deviations of the touch-down force the protocol fit tries."""
 RELAXATION_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.15, 0.3, 0.45, 0.6)
 """Standard deviations of the log relaxation time the protocol fit tries."""
+STAGE_EXPONENT_GRID: Final[tuple[float, ...]] = (0.0, 1.0)
+"""How the stage part grows with the touch-down force (``stage_force_exponent``): the same
+for every press, or in proportion."""
 SPREAD_FIT_PER_MATERIAL: Final[int] = 20
 
 
@@ -473,37 +477,42 @@ def calibrate_spreads(
     sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
     force_grid: Sequence[float] = FORCE_SPREAD_GRID,
     relaxation_grid: Sequence[float] = RELAXATION_SPREAD_GRID,
-) -> tuple[tuple[float, float], list[dict[str, float]]]:
-    """The touch-down force spread and relaxation-time spread whose within-material
-    spreads of PAC RMS and PDC delta (medians over ``materials`` of the coefficients of
-    variation, ``WITHIN_MATERIAL_STATISTICS``) are nearest the real ones (sum of squared
-    relative differences).
+    exponent_grid: Sequence[float] = STAGE_EXPONENT_GRID,
+) -> tuple[tuple[float, float, float], list[dict[str, float]]]:
+    """The touch-down force spread, relaxation-time spread and stage force exponent whose
+    within-material spreads of PAC RMS and PDC delta (medians over ``materials`` of the
+    coefficients of variation, ``WITHIN_MATERIAL_STATISTICS``) are nearest the real ones
+    (sum of squared relative differences).
 
-    Protocol constants, fitted like the sensor's on the calibration half only: each grid
-    point re-draws the same trials (same seed, so only the force and relaxation differ).
-    Returns the chosen (force spread, relaxation spread) and one row per grid point.
+    Constants of the rig's repeatability, fitted like the sensor's on the calibration half
+    only: each grid point re-draws the same trials (same seed, so only the force and
+    relaxation differ). Returns the chosen (force spread, relaxation spread, exponent) and
+    one row per grid point.
     """
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
     target = {key: float(np.median(within_material_cv(real_fit, key)))
               for _, key in WITHIN_MATERIAL_STATISTICS}
     scores = []
-    for force in force_grid:
-        for relaxation in relaxation_grid:
-            rng = np.random.default_rng(seed)
-            sim = [compare_real.trial_offsets(sense_flat_slide(
-                draw_flat_slide(library[m], rng, force_spread=force,
-                                relaxation_spread=relaxation), sensor=sensor))[0]
-                for m in materials for _ in range(per_material)]
-            got = {key: float(np.median(within_material_cv(sim, key))) for key in target}
-            cost = sum((got[k] / target[k] - 1.0) ** 2 for k in target)
-            scores.append({"force_spread": force, "relaxation_spread": relaxation,
-                           **got, "cost": cost})
-            print(f"force spread {force:.3f}, relaxation spread {relaxation:.2f}: "
-                  + ", ".join(f"CV of {k} {got[k]:.3f} (real {target[k]:.3f})"
-                              for k in target) + f", cost {cost:.3f}", file=sys.stderr)
+    for exponent, force, relaxation in itertools.product(exponent_grid, force_grid,
+                                                         relaxation_grid):
+        rng = np.random.default_rng(seed)
+        cand = sensor.replace(stage_force_exponent=exponent)
+        sim = [compare_real.trial_offsets(sense_flat_slide(
+            draw_flat_slide(library[m], rng, force_spread=force,
+                            relaxation_spread=relaxation), sensor=cand))[0]
+            for m in materials for _ in range(per_material)]
+        got = {key: float(np.median(within_material_cv(sim, key))) for key in target}
+        cost = sum((got[k] / target[k] - 1.0) ** 2 for k in target)
+        scores.append({"stage_force_exponent": exponent, "force_spread": force,
+                       "relaxation_spread": relaxation, **got, "cost": cost})
+        print(f"stage exponent {exponent:g}, force spread {force:.3f}, relaxation spread "
+              f"{relaxation:.2f}: " + ", ".join(f"CV of {k} {got[k]:.3f} (real "
+                                                f"{target[k]:.3f})" for k in target)
+              + f", cost {cost:.3f}", file=sys.stderr)
     best = min(scores, key=lambda row: row["cost"])
-    return (best["force_spread"], best["relaxation_spread"]), scores
+    return (best["force_spread"], best["relaxation_spread"],
+            best["stage_force_exponent"]), scores
 
 
 # ---- learning on simulated and real materials ---------------------------------------------
@@ -748,9 +757,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                       f"PAC noise {sensor.pac_noise_counts:.3g}")
             if args.fit or args.fit_vibration:
                 print(repr(sensor))
-            (force, relaxation), _ = calibrate_spreads(real, library, fit, seed=args.seed,
-                                                       sensor=sensor)
-            print(f"CONTACT_FORCE_SPREAD = {force}\nRELAXATION_SPREAD = {relaxation}")
+            (force, relaxation, exponent), _ = calibrate_spreads(
+                real, library, fit, seed=args.seed, sensor=sensor)
+            print(f"CONTACT_FORCE_SPREAD = {force}\nRELAXATION_SPREAD = {relaxation}\n"
+                  f"stage_force_exponent = {exponent}")
             return 0
         result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps)
     except FileNotFoundError as exc:

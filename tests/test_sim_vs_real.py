@@ -98,12 +98,13 @@ def test_spread_fit_recovers_wide_spreads_from_their_own_trials():
     target = [trial_offsets(sense_flat_slide(draw_flat_slide(
         library[m], rng, force_spread=0.2, relaxation_spread=0.45)))[0]
         for m in names for _ in range(8)]
-    (force, relaxation), scores = calibrate_spreads(
+    (force, relaxation, exponent), scores = calibrate_spreads(
         target, library, names, per_material=8, seed=6, force_grid=(0.0, 0.2),
-        relaxation_grid=(0.0, 0.45))
+        relaxation_grid=(0.0, 0.45), exponent_grid=(FLAT_SLIDE_SENSOR.stage_force_exponent,))
     assert [(r["force_spread"], r["relaxation_spread"]) for r in scores] == [
         (0.0, 0.0), (0.0, 0.45), (0.2, 0.0), (0.2, 0.45)]
     assert (force, relaxation) != (0.0, 0.0)
+    assert exponent == FLAT_SLIDE_SENSOR.stage_force_exponent
     assert scores[0]["cost"] > 3.0 * min(r["cost"] for r in scores)
 
 

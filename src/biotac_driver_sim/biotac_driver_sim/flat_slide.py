@@ -69,16 +69,16 @@ SLIDING_FINGER: Final[str] = "ff"
 CONTACT_FORCE_N: Final[float] = 0.15
 """Nominal normal force at touch-down: a light press (the dataset's README gives none;
 its PDC offsets of a few tens of counts mean well under the in-hand 0.4-0.7 N)."""
-CONTACT_FORCE_SPREAD: Final[float] = 0.025
+CONTACT_FORCE_SPREAD: Final[float] = 0.1
 """Relative standard deviation of the touch-down force from trial to trial, fitted with
 :data:`RELAXATION_SPREAD` (below) on the within-material spreads of the calibration half."""
 RELAXATION_SPREAD: Final[float] = 0.15
 """Standard deviation of the log of the relaxation time from trial to trial (how fast the
-press creeps is not the same every time), fitted with the force spread on the
-within-material spreads of PAC RMS and PDC delta of the calibration half (``python -m
-experiments.sim_vs_real --fit-spread``: grids 0-0.2 x 0-0.6, 20 trials per odd-numbered
-material, seed 0; simulated median CVs 0.099 and 0.130 against the real 0.093 and
-0.167)."""
+press creeps is not the same every time), fitted with the force spread and the stage
+part's force exponent on the within-material spreads of PAC RMS and PDC delta of the
+calibration half (``python -m experiments.sim_vs_real --fit-spread``: force 0-0.2 x
+relaxation 0-0.6 x exponent 0 or 1, 20 trials per odd-numbered material, seed 0;
+simulated median CVs 0.099 and 0.162 against the real 0.093 and 0.167)."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -112,6 +112,9 @@ class FlatSlideSensor:
     stage_fluctuation: float = 0.0
     """Relative RMS fluctuation of the contact force that the rig's own motion (stage drive
     and guide) imposes whatever the material: the PAC level common to all materials."""
+    stage_force_exponent: float = 1.0
+    """How the stage part grows with the trial's touch-down force: ``∝ F0^p`` (1: in
+    proportion, 0: the same for every press), always following the relaxation in time."""
     drag_bandwidth_hz: float = 10.0
     """Content of both fluctuations (stage and finger compliance)."""
     vibration_gain: float = 1.0
@@ -158,6 +161,7 @@ PHYSICAL_RANGES: Final[dict[str, tuple[float, float]]] = {
     "drag_counts_per_n": (0.0, 63000.0),
     "drag_fluctuation": (0.0, 1.0),
     "stage_fluctuation": (0.0, 1.0),
+    "stage_force_exponent": (0.0, 1.0),
     "drag_bandwidth_hz": (0.5, 50.0),
     "vibration_gain": (0.05, 20.0),
     "pdc_gain": (0.1, 3.0),
@@ -179,6 +183,7 @@ FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     drag_counts_per_n=20000.0,
     drag_fluctuation=0.0928,
     stage_fluctuation=0.597,
+    stage_force_exponent=0.0,
     drag_bandwidth_hz=4.0,
     vibration_gain=6.0,
     pdc_gain=1.44,
@@ -200,7 +205,7 @@ noise 8.52 keeping the band's power fraction; scored on the label-free spectral 
 and power-versus-force slope of that band). The fields no fit moves keep their defaults
 (drag coupling, electrode and PDC noise). The stage's share of the force fluctuation came
 out at 0.9 of the grid: most of the PAC level is common to all materials, as in the
-recordings."""
+recordings; its force exponent 0 (the same for every press) comes from the spread fit."""
 
 
 @dataclass(frozen=True)
@@ -322,7 +327,8 @@ def sense_flat_slide(
     drag = (
         force_t * (draw.velocity_m_s / draw.speed_m_s)
         * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
-           + sensor.stage_fluctuation)
+           + sensor.stage_fluctuation
+           * (CONTACT_FORCE_N / draw.force0_n) ** (1.0 - sensor.stage_force_exponent))
         * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )
     # the pickup's RMS follows the relaxing force as sqrt(F): texture vibration goes as

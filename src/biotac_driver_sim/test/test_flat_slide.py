@@ -184,3 +184,22 @@ def test_texture_vibration_follows_the_relaxing_force():
     force = lambda t: 0.2 + 0.8 * np.exp(-t / 2.0)  # noqa: E731
     expected = np.sqrt(force(6.25) / force(1.5))
     assert np.median(ratios) == pytest.approx(expected, abs=0.15)
+
+
+def test_stage_part_need_not_follow_the_touch_down_force():
+    """With ``stage_force_exponent`` 0 a harder press raises PDC but hardly the PAC level
+    the stage imposes (the real PDC varies from trial to trial more than PAC does)."""
+    import dataclasses
+
+    hand = HandSensors.from_seed(DEFAULT_CONFIG.hand_seed)
+    f = FINGERS.index("ff")
+    draw = flat_slide.draw_flat_slide(materials_library()["Metal"], np.random.default_rng(0))
+    harder = dataclasses.replace(draw, force0_n=1.5 * draw.force0_n)
+    for exponent, expected in ((0.0, 1.0), (1.0, 1.5)):
+        sensor = FLAT_SLIDE_SENSOR.replace(stage_force_exponent=exponent, vibration_gain=0.05)
+        trials = [flat_slide.sense_flat_slide(d, sensor=sensor) for d in (draw, harder)]
+        rest = hand.resting[f] + draw.drift.offset[f]
+        pac = [float(np.std(t.frames[:, f, PAC] - rest[PAC])) for t in trials]
+        pdc = [float(np.median(t.frames[:, f, PDC] - rest[PDC])) for t in trials]
+        assert pac[1] / pac[0] == pytest.approx(expected, rel=0.1), exponent
+        assert pdc[1] / pdc[0] == pytest.approx(1.5, rel=0.15)
