@@ -179,7 +179,7 @@ fraction of a count to tens of counts, relaxation between not at all and to 5 %.
 
 FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     pac_band_hz=(10.0, 1040.0),
-    pac_noise_counts=8.52,
+    pac_noise_counts=7.66,
     drag_counts_per_n=20000.0,
     drag_fluctuation=0.0928,
     stage_fluctuation=0.597,
@@ -201,11 +201,12 @@ FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
 rounds from the previous constants, 6 trials of each odd-numbered real material; cost
 0.234), rounded to three digits, then the split of the 100-1100 Hz PAC power between
 texture vibration and noise by ``--fit-vibration`` (vibration gain 6 of the grid 1-8, PAC
-noise 8.52 keeping the band's power fraction; scored on the label-free spectral flatness
-and power-versus-force slope of that band). The fields no fit moves keep their defaults
-(drag coupling, electrode and PDC noise). The stage's share of the force fluctuation came
-out at 0.9 of the grid: most of the PAC level is common to all materials, as in the
-recordings; its force exponent 0 (the same for every press) comes from the spread fit."""
+noise 7.66 keeping the band's power fraction, at the fitted spreads; scored on the
+label-free spectral flatness and power-versus-force slope of that band). The fields no
+fit moves keep their defaults (drag coupling, electrode and PDC noise). The stage's share
+of the force fluctuation came out at 0.9 of the grid: most of the PAC level is common to
+all materials, as in the recordings; its force exponent 0 (the same for every press)
+comes from the spread fit."""
 
 
 @dataclass(frozen=True)
