@@ -233,11 +233,13 @@ def _shared_problem(v: FloatArray, diag: FloatArray, MinvY: FloatArray, MinvP: F
     hmax = 1e-300
     for i in range(n):
         for m in range(M):
-            b_a[m] += v[i] * Y[i, m] / d
+            b_a[m] += v[i] * Y[i, m]
         for j in range(K):
-            b_P[j] += v[i] * P[i, j] / d
+            b_P[j] += v[i] * P[i, j]
         h[i] = diag[i] - v[i] * v[i] / d
         hmax = max(hmax, h[i])
+    b_a /= d
+    b_P /= d
     hs = np.ones(n)
     valid = np.zeros(n)
     for i in range(n):
@@ -284,7 +286,8 @@ def _shared_problem(v: FloatArray, diag: FloatArray, MinvY: FloatArray, MinvP: F
     for i in range(n):
         if valid[i] != 0.0:
             for m in range(M):
-                loo[i, m] = Y[i, m] - alpha[i, m] / hs[i]
-                loss[m] += max(Y[i, m] * alpha[i, m] / hs[i], 0.0)
+                q = alpha[i, m] / hs[i]
+                loo[i, m] = Y[i, m] - q
+                loss[m] += max(Y[i, m] * q, 0.0)
                 loss0[m] += max(r[m, i], 0.0)
     return alpha, bias, lam, loo, loss, loss0
