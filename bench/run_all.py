@@ -89,7 +89,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
         "load": lambda: load.run(quick)}
     for name in sections:
-        started, load0, t0 = datetime.now(UTC), list(os.getloadavg()), time.monotonic()
+        started, load0, t0 = datetime.now(UTC), _loadavg(), time.monotonic()
         print(f"bench: {name} ...", flush=True)
         try:
             results[name] = jobs[name]()
@@ -99,9 +99,14 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         results[name]["run"] = {"started_utc": started.isoformat(timespec="seconds"),
                                 "seconds": time.monotonic() - t0, "command": command,
                                 "commit": git_commit(), "quick": quick,
-                                "loadavg_start": load0, "loadavg_end": list(os.getloadavg())}
+                                "loadavg_start": load0, "loadavg_end": _loadavg()}
         print(f"bench: {name} done in {time.monotonic() - t0:.1f} s", flush=True)
     return results
+
+
+def _loadavg() -> list[float]:
+    """The 1, 5 and 15 min load averages as the kernel prints them (two decimals)."""
+    return [round(x, 2) for x in os.getloadavg()]
 
 
 def merge(previous: dict[str, Any], fresh: dict[str, Any], env: dict[str, Any]
