@@ -145,7 +145,7 @@ def relevance(P: FloatArray, Y: FloatArray, zeta: FloatArray) -> FloatArray:
 def preselect(
     P: FloatArray,
     Y: FloatArray,
-    zeta: FloatArray,
+    zeta: FloatArray | None,
     top_k: int | None,
     eligible: NDArray[np.bool_] | None = None,
 ) -> tuple[IntArray, NDArray[np.bool_]]:
@@ -153,8 +153,8 @@ def preselect(
 
     Candidates are the ``top_k`` most relevant priors (see :func:`relevance`; all
     priors when there are at most ``top_k``). A candidate is usable when it is
-    ``eligible`` (reliable on its own data). Cost O(M·n·K): two matrix products and a
-    partial sort.
+    ``eligible`` (reliable on its own data). ``zeta`` None means unit sample weights.
+    Cost O(M·n·K): two matrix products and a partial sort.
     """
     n_priors = P.shape[1]
     M = Y.shape[1]
@@ -162,7 +162,7 @@ def preselect(
         cand = np.repeat(np.arange(n_priors, dtype=np.int64)[None, :], M, axis=0)
         ok = np.ones(n_priors, dtype=bool) if eligible is None else eligible
         return cand, np.repeat(ok[None, :], M, axis=0)
-    score = relevance(P, Y, zeta)
+    score = relevance(P, Y, np.ones((M, Y.shape[0])) if zeta is None else zeta)
     if eligible is not None:
         score = np.where(eligible[None, :], score, -1.0)
     idx = np.argpartition(-score, top_k - 1, axis=1)[:, :top_k]
@@ -258,9 +258,9 @@ def fit_multikt_shared(
     cfg = config or MultiKTConfig()
     if cfg.class_balance:
         raise ConfigError("a shared system has no class weights: class_balance must be False")
-    n, M = Y.shape
+    M = Y.shape[1]
     _check_problem(Y, P, eligible, None)
-    cand, usable = preselect(P, Y, np.ones((M, n)), cfg.top_k, eligible)
+    cand, usable = preselect(P, Y, None, cfg.top_k, eligible)
     every = cand.shape[1] == P.shape[1]  # then cand[m] is 0..K-1
     if every:
         mask = usable.astype(np.float64)
