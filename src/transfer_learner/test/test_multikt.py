@@ -123,6 +123,23 @@ def test_the_search_gives_the_same_lambda_in_both_layouts(seed):
     assert np.allclose(shared.loo_loss_zero, per_class.loo_loss_zero, atol=1e-10)
 
 
+def test_a_damaged_kernel_cache_is_a_clear_start_up_error(monkeypatch):
+    """numba reads its cache with pickle; a damaged file must stop the learner with a message
+    that names the files to remove, not with a bare unpickling traceback."""
+    import pickle
+
+    from transfer_learner.errors import CompiledKernelError
+
+    from transfer_learner import lambda_search
+
+    def damaged(*_args):
+        raise pickle.UnpicklingError("invalid load key, '\\xf0'.")
+
+    monkeypatch.setattr(lambda_search, "shared_problem", damaged)
+    with pytest.raises(CompiledKernelError, match=r"UnpicklingError.*lambda_search\.\*\.nbi"):
+        lambda_search.compile_kernels()
+
+
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000), n=st.integers(3, 12), K=st.integers(1, 4),
        C=st.floats(0.1, 50.0))

@@ -52,3 +52,7 @@ class UnusableModelError(LearnerError):
 class CancelledError(LearnerError):
     """A long job (prior training, a recognition) was cancelled by its caller; nothing of it
     was installed."""
+
+
+class CompiledKernelError(LearnerError):
+    """The compiled λ search cannot be loaded (e.g. a damaged file in numba's cache)."""

@@ -12,10 +12,12 @@ batch solve it equals).
 # ruff: noqa: RUF002, RUF003 -- maths notation of docs/method.md (Greek)
 
 from collections.abc import Callable
+from pathlib import Path
 
 import numba
 import numpy as np
 
+from transfer_learner.errors import CompiledKernelError
 from transfer_learner.validation import FloatArray
 
 LambdaSolver = Callable[[FloatArray, FloatArray, FloatArray, float], FloatArray]
@@ -40,8 +42,15 @@ def compile_kernels() -> None:
     Y = -np.ones((n, M))
     Y[0, 0] = Y[1, 1] = 1.0
     P = np.linspace(-1.0, 1.0, n * K).reshape(n, K)
-    shared_problem(np.ones(n), np.ones(n), Y, P, Y, P, np.ones((M, K)), 1.0, 2)
-    subgradient_solver(2)(Y.T.copy(), np.ones((M, n, K)), np.ones((M, n)), 1.0)
+    try:
+        shared_problem(np.ones(n), np.ones(n), Y, P, Y, P, np.ones((M, K)), 1.0, 2)
+        subgradient_solver(2)(Y.T.copy(), np.ones((M, n, K)), np.ones((M, n)), 1.0)
+    except Exception as exc:  # numba reads its cache with pickle: a damaged file raises
+        raise CompiledKernelError(
+            f"cannot load the compiled λ search ({type(exc).__name__}: {exc}); remove numba's "
+            f"cache files lambda_search.*.nbi and .nbc (in {Path(__file__).parent / '__pycache__'}"
+            ", or under NUMBA_CACHE_DIR if set) and start again: they are rebuilt, as by "
+            "make build") from exc
 
 
 def hinge(r: FloatArray, R: FloatArray, w: FloatArray, lam: FloatArray) -> FloatArray:
