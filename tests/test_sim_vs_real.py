@@ -1,5 +1,6 @@
-"""The flat-slide comparison with the real data (experiments/sim_vs_real.py): the split,
-the statistics table and the calibration's moves, on simulated stand-ins for the data."""
+"""The flat-slide comparison with the real data (experiments/sim_vs_real.py and its sim_*
+modules): the split, the statistics table and the calibration's moves, on simulated
+stand-ins for the data."""
 
 import dataclasses
 
@@ -13,12 +14,10 @@ from biotac_driver_sim.flat_slide import (
 from biotac_driver_sim.objects import materials_library
 
 from experiments.compare_real import TRIAL_STATISTICS, trial_offsets
-from experiments.sim_vs_real import (
+from experiments.sim_calibration import calibrate, calibrate_spreads, calibrate_vibration
+from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
-    calibrate,
-    calibrate_spreads,
-    calibrate_vibration,
     high_band_force_slope,
     pac_flatness,
     split,

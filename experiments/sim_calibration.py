@@ -1,0 +1,344 @@
+"""Calibration of the flat-slide sensor constants on the calibration half of the materials.
+
+Every fit here moves sensor or rig constants (``FlatSlideSensor``, the force and
+relaxation spreads), never a material's parameters, and sees only the odd-numbered
+materials (``experiments.sim_stats.split``). ``python -m experiments.sim_vs_real --fit``
+(``--fit-vibration``, ``--fit-spread``) runs them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+from collections.abc import Sequence
+from typing import Final
+
+import numpy as np
+from biotac_driver_sim.flat_slide import (
+    FlatSlideDraw,
+    FlatSlideSensor,
+    draw_flat_slide,
+    sense_flat_slide,
+)
+from biotac_driver_sim.objects import ObjectLibrary
+from numpy.typing import NDArray
+
+from biotac_driver_sim import flat_slide
+from experiments import compare_real
+from experiments.compare_real import TRIAL_STATISTICS, TrialStats
+from experiments.sim_stats import (
+    VIBRATION_STATISTICS,
+    WITHIN_MATERIAL_STATISTICS,
+    VibrationStats,
+    quartiles,
+    statistics_table,
+    vibration_stats,
+    vibration_table,
+    within_material_cv,
+)
+
+FIT_PER_MATERIAL: Final[int] = 6
+"""Simulated trials per calibration material at each step of the sensor fit (``--fit``)."""
+
+
+def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
+    out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
+    return out
+
+
+PAC_LOW_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.5, 6.0, 10.0)
+DRAG_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (4.0, 8.0, 16.0, 32.0)
+RELAXED_FRACTION_GRID: Final[tuple[float, ...]] = (0.1, 0.2, 0.35, 0.55)
+RELAXATION_TIME_GRID_S: Final[tuple[float, ...]] = (1.0, 2.0, 4.0, 8.0)
+CONTACT_GAIN_GRID: Final[tuple[float, ...]] = (0.0, 0.03, 0.1, 0.3)
+STAGE_SHARE_GRID: Final[tuple[float, ...]] = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
+"""Shares of the force fluctuation that the stage imposes whatever the material."""
+_SPECTRAL: Final[tuple[int, ...]] = (1, 2, 3, 4)
+"""Rows of TRIAL_STATISTICS the band-pass and drag bandwidth are chosen on (mean
+frequency and the three band fractions)."""
+_CONTACT: Final[tuple[int, ...]] = (5, 6, 7, 8)
+"""Rows the force relaxation is chosen on (PDC, largest electrode, count, mean std)."""
+
+
+def _clip(name: str, value: float) -> float:
+    low, high = flat_slide.PHYSICAL_RANGES[name]
+    return float(np.clip(value, low, high))
+
+
+def _friction_scale(library: ObjectLibrary, materials: Sequence[str]) -> float:
+    """Median ``µk·(1 + stick_slip)`` of ``materials``: the friction term at a typical one."""
+    return float(np.median([library[m].friction.kinetic * (1.0 + library[m].friction.stick_slip)
+                            for m in materials]))
+
+
+def with_stage_share(
+    sensor: FlatSlideSensor, share: float, level: float, friction_scale: float
+) -> FlatSlideSensor:
+    """The drag constants giving relative force fluctuation ``level`` on a material of
+    typical friction, ``share`` of it from the stage (independent of the material)."""
+    return sensor.replace(
+        stage_fluctuation=_clip("stage_fluctuation", share * level),
+        drag_fluctuation=_clip("drag_fluctuation", (1.0 - share) * level / friction_scale),
+    )
+
+
+VIBRATION_GAIN_GRID: Final[tuple[float, ...]] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 6.5, 7.0, 7.5, 8.0)
+"""Texture-vibration gains the noise/vibration split tries."""
+
+
+def _vibration_split(
+    sensor: FlatSlideSensor, draws: Sequence[FlatSlideDraw],
+    real_vib: Sequence[VibrationStats], fraction: tuple[float, float, float],
+    gains: Sequence[float] = VIBRATION_GAIN_GRID,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """For each of ``gains`` the PAC noise (bisection) that keeps the
+    median 100-1100 Hz fraction at ``fraction[1]``; the gain scored on that fraction and
+    the ``VIBRATION_STATISTICS`` medians against the real ones, ((sim - real) / IQR)²."""
+    target_rows = vibration_table(real_vib, real_vib)
+
+    def simulate(cand: FlatSlideSensor) -> tuple[float, list[VibrationStats]]:
+        stats = []
+        for d in draws:
+            st, (offsets, _) = compare_real.trial_offsets(sense_flat_slide(d, sensor=cand))
+            stats.append((st, offsets))
+        got = float(np.median([st.band_fraction[2] for st, _ in stats]))
+        return got, [vibration_stats(st, offsets) for st, offsets in stats]
+
+    def z(value: float, q: tuple[float, float, float]) -> float:
+        return (value - q[1]) / max(q[2] - q[0], 1e-6)
+
+    best, best_cost, table = sensor, math.inf, []
+    noise = sensor.pac_noise_counts
+    for gain in gains:
+        low, high = flat_slide.PHYSICAL_RANGES["pac_noise_counts"]
+        for _ in range(12):
+            cand = sensor.replace(vibration_gain=gain, pac_noise_counts=noise)
+            got, vib = simulate(cand)
+            if abs(math.log(got / fraction[1])) < 0.02:
+                break
+            if got > fraction[1]:
+                high = noise
+            else:
+                low = noise
+            noise = math.sqrt(low * high)
+        rows = vibration_table(vib, vib)
+        c = z(got, fraction) ** 2 + sum(
+            z(r["sim_median"], (t["real_q25"], t["real_median"], t["real_q75"])) ** 2
+            for r, t in zip(rows, target_rows, strict=True))
+        table.append({"vibration_gain": gain, "pac_noise_counts": noise, "fraction": got,
+                      **{key: r["sim_median"] for (_, key), r in
+                         zip(VIBRATION_STATISTICS, rows, strict=True)}, "cost": c})
+        print(f"vibration gain {gain:g}: PAC noise {noise:.2f}, fraction {got:.4f}, "
+              + ", ".join(f"{key} {r['sim_median']:.3f} (real {t['real_median']:.3f})"
+                          for (_, key), r, t in zip(VIBRATION_STATISTICS, rows, target_rows,
+                                                    strict=True))
+              + f", cost {c:.3f}", file=sys.stderr)
+        if c < best_cost:
+            best, best_cost = cand, c
+    return best, table
+
+
+def _real_vibration(
+    real: Sequence[TrialStats], real_frames: Sequence[NDArray[np.float64]],
+    materials: Sequence[str],
+) -> tuple[list[VibrationStats], tuple[float, float, float]]:
+    """The real trials' vibration statistics and 100-1100 Hz fraction quartiles over
+    ``materials``."""
+    wanted = set(materials)
+    keep = [i for i, t in enumerate(real) if t.label in wanted]
+    return ([vibration_stats(real[i], real_frames[i]) for i in keep],
+            quartiles([float(real[i].band_fraction[2]) for i in keep]))
+
+
+def calibrate_vibration(
+    real: Sequence[TrialStats], real_frames: Sequence[NDArray[np.float64]],
+    library: ObjectLibrary, materials: Sequence[str],
+    per_material: int = FIT_PER_MATERIAL, seed: int = 0,
+    sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+    gains: Sequence[float] = VIBRATION_GAIN_GRID,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """Split the 100-1100 Hz PAC power between texture vibration and sensor noise.
+
+    The nine medians fix only the sum (the band's power fraction), so each vibration gain
+    of ``gains`` gets the PAC noise that keeps that fraction at the real median of
+    ``materials`` and is scored on the two label-free statistics of
+    ``VIBRATION_STATISTICS`` (spectral flatness, power-vs-force slope). Calibration half
+    only, trials drawn once, only the sensor re-runs; the other constants are kept.
+    Returns the constants and one row per gain.
+    """
+    real_vib, fraction = _real_vibration(real, real_frames, materials)
+    rng = np.random.default_rng(seed)
+    draws = [draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)]
+    return _vibration_split(sensor, draws, real_vib, fraction, gains)
+
+
+def calibrate(
+    real: Sequence[TrialStats],
+    library: ObjectLibrary,
+    materials: Sequence[str],
+    per_material: int = FIT_PER_MATERIAL,
+    seed: int = 0,
+    rounds: int = 3,
+    start: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+    real_frames: Sequence[NDArray[np.float64]] | None = None,
+) -> tuple[FlatSlideSensor, float]:
+    """Fit the sensor constants to the real statistics of ``materials`` only.
+
+    Moment matching, a few rounds: gains by the ratio of real to simulated medians (PDC
+    gain on the PDC delta, PAC noise on the 100-1100 Hz power fraction, each electrode's
+    fluid response on its median |delta|), shapes by a small grid (PAC high-pass corner x
+    drag bandwidth on the spectral statistics, force relaxation on the contact statistics,
+    electrode drop gain on the per-electrode medians); each grid point is scored by the sum
+    of ((sim median - real median) / real IQR)². The force fluctuation behind PAC is split
+    into a friction part and a stage part by a grid over the stage's share, its level set
+    by the ratio of PAC RMS medians at each share, the share scored on the pooled PAC RMS
+    quartiles (no material labels: how widely PAC RMS spreads over all the trials). With
+    ``real_frames`` (the real trials' offset frames, in ``real``'s order) the PAC noise is
+    instead set by the noise/vibration split of :func:`calibrate_vibration`, which also
+    fits the vibration gain. The trials are drawn once (common random numbers) and only
+    the sensor model re-runs. Returns the constants and the final cost over all statistics.
+    """
+    wanted = set(materials)
+    real_fit = [t for t in real if t.label in wanted]
+    target = statistics_table(real_fit, real_fit)
+    real_ele = _electrode_medians(real_fit)
+    ele_iqr = np.subtract(*np.percentile([t.electrode_delta for t in real_fit], [75, 25], 0))
+    rng = np.random.default_rng(seed)
+    draws: list[FlatSlideDraw] = [
+        draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)
+    ]
+
+    def simulate(sensor: FlatSlideSensor) -> list[TrialStats]:
+        return [compare_real.trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
+
+    def medians(sim: Sequence[TrialStats]) -> list[float]:
+        return [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
+
+    def cost(sim: Sequence[TrialStats], rows: Sequence[int] | None = None) -> float:
+        got = medians(sim)
+        use = range(len(target)) if rows is None else rows
+        return float(sum(
+            ((got[i] - target[i]["real_median"])
+             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6)) ** 2
+            for i in use
+        ))
+
+    def electrode_cost(sim: Sequence[TrialStats]) -> float:
+        return float(np.mean(((_electrode_medians(sim) - real_ele) / (ele_iqr + 1.0)) ** 2))
+
+    friction_scale = _friction_scale(library, materials)
+    pac_target = np.array([target[0][k] for k in ("real_q25", "real_median", "real_q75")])
+    pac_iqr = max(float(pac_target[2] - pac_target[0]), 1e-6)
+
+    def stage_split(sensor: FlatSlideSensor) -> FlatSlideSensor:
+        level = sensor.drag_fluctuation * friction_scale + sensor.stage_fluctuation
+        best, best_cost = sensor, math.inf
+        for share in STAGE_SHARE_GRID:
+            cand = with_stage_share(sensor, share, level, friction_scale)
+            got = medians(simulate(cand))[0]
+            cand = with_stage_share(sensor, share, level * target[0]["real_median"] / got,
+                                    friction_scale)
+            q = np.percentile([t.pac_rms for t in simulate(cand)], [25, 50, 75])
+            c = float(np.sum(((q - pac_target) / pac_iqr) ** 2))
+            if c < best_cost:
+                best, best_cost = cand, c
+        return best
+
+    vibration = (None if real_frames is None
+                 else _real_vibration(real, real_frames, materials))
+    sensor, final = start, math.inf
+    for _ in range(rounds):
+        sim = simulate(sensor)
+        got = medians(sim)
+        sim_ele = _electrode_medians(sim)
+        fluid = np.asarray(sensor.electrode_fluid_counts_per_n)
+        fluid = np.where(
+            (sim_ele > 1.0) & (fluid != 0.0),
+            fluid * np.clip(real_ele / np.maximum(sim_ele, 1.0), 0.3, 3.0),
+            real_ele / (0.5 * flat_slide.CONTACT_FORCE_N),
+        )
+        noise = sensor.pac_noise_counts
+        if vibration is None:
+            noise = _clip("pac_noise_counts", noise * math.sqrt(
+                target[4]["real_median"] / max(got[4], 1e-6)))
+        sensor = sensor.replace(
+            pdc_gain=_clip("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
+            pac_noise_counts=noise,
+            electrode_fluid_counts_per_n=tuple(
+                _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid),
+        )
+        sensor = min(
+            (sensor.replace(pac_band_hz=(lo, sensor.pac_band_hz[1]), drag_bandwidth_hz=bw)
+             for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
+            key=lambda c: cost(simulate(c), _SPECTRAL),
+        )
+        sensor = stage_split(sensor)
+        if vibration is not None:
+            sensor, _ = _vibration_split(sensor, draws, *vibration)
+        sensor = min(
+            (sensor.replace(relaxed_fraction=r, relaxation_time_s=tau)
+             for r in RELAXED_FRACTION_GRID for tau in RELAXATION_TIME_GRID_S),
+            key=lambda c: cost(simulate(c), _CONTACT),
+        )
+        sensor = min(
+            (sensor.replace(electrode_contact_gain=g) for g in CONTACT_GAIN_GRID),
+            key=lambda c: electrode_cost(simulate(c)),
+        )
+        final = cost(simulate(sensor))
+        print(f"calibration round: cost {final:.3f}", file=sys.stderr)
+    return sensor, final
+
+
+FORCE_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.025, 0.05, 0.075, 0.1, 0.15, 0.2)
+"""Relative standard deviations of the touch-down force the protocol fit tries."""
+RELAXATION_SPREAD_GRID: Final[tuple[float, ...]] = (0.0, 0.15, 0.3, 0.45, 0.6)
+"""Standard deviations of the log relaxation time the protocol fit tries."""
+STAGE_EXPONENT_GRID: Final[tuple[float, ...]] = (0.0, 1.0)
+"""How the stage part grows with the touch-down force (``stage_force_exponent``): the same
+for every press, or in proportion."""
+SPREAD_FIT_PER_MATERIAL: Final[int] = 20
+
+
+def calibrate_spreads(
+    real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
+    per_material: int = SPREAD_FIT_PER_MATERIAL, seed: int = 0,
+    sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+    force_grid: Sequence[float] = FORCE_SPREAD_GRID,
+    relaxation_grid: Sequence[float] = RELAXATION_SPREAD_GRID,
+    exponent_grid: Sequence[float] = STAGE_EXPONENT_GRID,
+) -> tuple[tuple[float, float, float], list[dict[str, float]]]:
+    """The touch-down force spread, relaxation-time spread and stage force exponent whose
+    within-material spreads of PAC RMS and PDC delta (medians over ``materials`` of the
+    coefficients of variation, ``WITHIN_MATERIAL_STATISTICS``) are nearest the real ones
+    (sum of squared relative differences).
+
+    Constants of the rig's repeatability, fitted like the sensor's on the calibration half
+    only: each grid point re-draws the same trials (same seed, so only the force and
+    relaxation differ). Returns the chosen (force spread, relaxation spread, exponent) and
+    one row per grid point.
+    """
+    wanted = set(materials)
+    real_fit = [t for t in real if t.label in wanted]
+    target = {key: float(np.median(within_material_cv(real_fit, key)))
+              for _, key in WITHIN_MATERIAL_STATISTICS}
+    scores = []
+    for exponent, force, relaxation in itertools.product(exponent_grid, force_grid,
+                                                         relaxation_grid):
+        rng = np.random.default_rng(seed)
+        cand = sensor.replace(stage_force_exponent=exponent)
+        sim = [compare_real.trial_offsets(sense_flat_slide(
+            draw_flat_slide(library[m], rng, force_spread=force,
+                            relaxation_spread=relaxation), sensor=cand))[0]
+            for m in materials for _ in range(per_material)]
+        got = {key: float(np.median(within_material_cv(sim, key))) for key in target}
+        cost = sum((got[k] / target[k] - 1.0) ** 2 for k in target)
+        scores.append({"stage_force_exponent": exponent, "force_spread": force,
+                       "relaxation_spread": relaxation, **got, "cost": cost})
+        print(f"stage exponent {exponent:g}, force spread {force:.3f}, relaxation spread "
+              f"{relaxation:.2f}: " + ", ".join(f"CV of {k} {got[k]:.3f} (real "
+                                                f"{target[k]:.3f})" for k in target)
+              + f", cost {cost:.3f}", file=sys.stderr)
+    best = min(scores, key=lambda row: row["cost"])
+    return (best["force_spread"], best["relaxation_spread"],
+            best["stage_force_exponent"]), scores

@@ -1,0 +1,69 @@
+"""The real-data learning protocol on the real descriptors and on the simulated materials.
+
+10 random prior materials, the other 10 new, the same draws for both data sets and the
+learner's defaults: the curves of ``sim-vs-real-learning`` (``docs/simulator.md``).
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.objects import ObjectLibrary, materials_library
+from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+from texture_features.trial import TrialWindow
+from threadpoolctl import threadpool_limits
+
+from experiments import compare_real
+from experiments.datasets import DescriptorSet
+from experiments.protocol import Protocol
+from experiments.sim_stats import NAME
+from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
+
+LEARNING_VARIANTS: Final[tuple[str, ...]] = ("paper",)
+LEARNING_REPS: Final[int] = 20
+
+
+def simulated_materials_set(
+    library: ObjectLibrary, per_material: int, seed: int
+) -> DescriptorSet:
+    """Descriptors of simulated flat-slide trials of every material, processed like the
+    real data (the touching finger's ``|x - rest|``, one finger per window)."""
+    rows, labels = [], []
+    for name in library.names():
+        rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
+        for i in range(per_material):
+            trial = sense_flat_slide(draw_flat_slide(library[name], rng))
+            offsets = compare_real.trial_offsets(trial)[1][0]
+            window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,
+                                 fingers=trial.sliding_fingers, source="simulator")
+            rows.append(window.descriptor(DEFAULT_CONFIG))
+            labels.append(name)
+    return DescriptorSet(np.vstack(rows), tuple(labels), descriptor_names(DEFAULT_CONFIG),
+                         "simulator")
+
+
+def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict[str, Any]:
+    """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
+    on the real descriptors and on simulated flat-slide trials of the same 20 materials."""
+    spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
+                   variant_names=LEARNING_VARIANTS)
+    ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
+                     progress=False)
+    real = real_data(ctx)
+    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed)
+    curves = {}
+    for label, data in (("real", real), ("sim", sim)):
+        with threadpool_limits(limits=1):  # as experiments.run: small products, few cores
+            result = run_curves(spec, ctx, reps, data, real_choose(data, spec.n_priors), {})
+        curves[label] = {name: result[name]["mean"] for name in ("hybrid", "no_transfer")}
+        curves[label].update({name: v["mean"] for name, v in result["variants"].items()})
+    gaps = {
+        name: float(np.max(np.abs(np.subtract(curves["sim"][name], curves["real"][name]))))
+        for name in curves["real"]
+    }
+    return {"reps": reps, "curves": curves, "largest_gap": gaps}
