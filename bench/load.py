@@ -20,7 +20,8 @@ from typing import Any
 
 from tactile_common.qos import EVENT_QOS
 
-from bench.ros_bench import DESCRIPTOR_TOPIC, Graph, measure
+from bench.harness import Graph, measure
+from bench.ros_bench import DESCRIPTOR_TOPIC
 from experiments.records import Record, num, pct, verdict
 
 TIME_SCALE = 4.0
@@ -42,7 +43,7 @@ def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, 
     """Feature node and learner, then (once they subscribe) the simulator."""
     procs = {"feature_node": g.node("texture_features_node", **node_params),
              "learner": g.node("transfer_learner_node", **node_params)}
-    g.wait_for({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
+    g.client.wait_for_peers({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
     procs["simulator"] = g.node("biotac_sim_node", **{**SIM, **sim_extra})
     return procs
 
@@ -121,7 +122,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         procs = _start_graph(g, {}, {})
         procs["bag_recorder"] = g.node("bag_recorder", use_sim_time=True,
                                        path=str(g.workdir / "busy.bag"))
-        g.wait_for({"/rh/tactile": 2, "/exploration/trial": 2},
+        g.client.wait_for_peers({"/rh/tactile": 2, "/exploration/trial": 2},
                    "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             res, _ = g.explore("spray", 1, False)
@@ -132,10 +133,10 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
             except TimeoutError:
                 continue
         got.clear()
-        procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
+        procs["busy_loop"] = g.nodes.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")
         cpu = g.cpu_window(procs, explore_all)
-        status = g.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
+        status = g.client.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
     received = [i for i in ids if i in got]
     return {
         "explorations_requested": n_explorations, "descriptors_received": len(received),

@@ -1,56 +1,35 @@
-"""The ROS section of `make bench` and the plumbing of every ROS 2 benchmark.
+"""The ROS section of `make bench`: the learner node, the simulator's stream, the feature node.
 
-Every node runs as its own process (the installed executables, as `ros2 run` starts them)
-on a private ROS_DOMAIN_ID in 90-99, discovery limited to this machine; the bench process
-hosts one `tactile_common.client.SyncClient`; CPU and memory come from /proc. Every wait
-is bounded. The floors are trivial nodes (``python -m bench.ros_bench MODE``): ``trigger``
-a Trigger service on the learner's executor type (round trip and memory floor), ``sink``
-a do-nothing sensor-QoS subscriber, ``pub`` a BiotacAll at 100 Hz, published as CDR bytes
-by the simulator's encoder. Measured: the learner's service round trips and memory (classify
-and Trigger calls interleaved in blocks of 25 so both see the same load; given the large
-synthetic prior group of the prior_scale section, the node loads it through load_models and
-is measured again), the simulator's /rh/tactile stream and the feature node.
+On the harness of bench.harness (one private graph, its floor nodes). Measured: the
+learner's service round trips and memory (classify and Trigger calls interleaved in blocks
+of 25 so both see the same load; given the large synthetic prior group of the prior_scale
+section, the node loads it through load_models and is measured again), the simulator's
+/rh/tactile stream and the feature node.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, sigma)
 
 from __future__ import annotations
 
-# The floor nodes run this module: what only the measurements need is imported where used.
-import contextlib
 import itertools
-import os
-import signal
-import subprocess
-import sys
-import tempfile
 import time
-import uuid
-from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from tactile_bringup.bringup import executable
-from tactile_common.client import SyncClient
-from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
+from tactile_common.qos import EVENT_QOS
 
-from bench import BLAS_THREADS_FROM_USER
-from bench.common import ROOT, cpu_seconds, interleaved, quantiles, ratio, rss_mb, timed, timed_each
+from bench.common import interleaved, quantiles, ratio, rss_mb, timed
+from bench.harness import TRIGGER_SERVICE, Graph, measure
 from experiments.records import Record, num, pct
 
 if TYPE_CHECKING:
     from bench.learning import Prepared
 
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
-TRIGGER_SERVICE = "/bench/trigger"
 LEARNER = "/transfer_learner/"
 BLOCK = 25
 """classify and Trigger calls alternate in blocks of this many."""
-PACKAGES = {"biotac_sim_node": "biotac_driver_sim", "texture_features_node": "texture_features",
-            "transfer_learner_node": "transfer_learner", "bag_recorder": "tactile_bags"}
-"""The package of each node executable the benchmarks start."""
 GOAL_RATE_HZ, GOAL_RATE_TOLERANCE_HZ = 100.0, 2.0
 GOAL_DESCRIPTOR_LATENCY_MS = 20.0
 SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
@@ -62,172 +41,6 @@ STREAM_ROWS = {"rate_hz": "rate (Hz)", "interval_ms_std": "interval σ (ms)",
                "publisher_cpu_share": "publisher CPU (share of one core)",
                "subscriber_cpu_share": "bench subscriber CPU",
                "publisher_rss_mb": "publisher RSS (MB)"}
-
-
-@dataclass
-class Graph:
-    """Node processes on one private domain, plus the in-process client node."""
-
-    domain: int
-    workdir: Path
-    procs: list[subprocess.Popen[bytes]] = field(default_factory=list)
-    subs: list[Any] = field(default_factory=list)
-    context: Any = None
-    client: Any = None
-
-    def env(self) -> dict[str, str]:
-        """Environment of node processes: private domain, localhost, the user's BLAS setting."""
-        env = dict(os.environ, ROS_DOMAIN_ID=str(self.domain), PYTHONUNBUFFERED="1",
-                   ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   ROS_LOG_DIR=str(self.workdir / "ros_log"))
-        env.pop("OPENBLAS_NUM_THREADS", None)
-        return env | ({} if BLAS_THREADS_FROM_USER is None
-                      else {"OPENBLAS_NUM_THREADS": BLAS_THREADS_FROM_USER})
-
-    def start(self, argv: list[str], label: str) -> subprocess.Popen[bytes]:
-        """Start a process; its output goes to a log file in the work directory."""
-        log = open(self.workdir / f"{label}-{len(self.procs)}.log", "wb")  # noqa: SIM115
-        self.procs.append(subprocess.Popen(argv, env=self.env(), stdout=log, cwd=ROOT,
-                                           stderr=subprocess.STDOUT))
-        return self.procs[-1]
-
-    def node(self, exe: str, *extra: str, **params: object) -> subprocess.Popen[bytes]:
-        """Start an installed node executable with parameters (lists of strings, bools)."""
-        def text(v: object) -> str:
-            return ("[" + ", ".join(f"'{x}'" for x in v) + "]" if isinstance(v, list)
-                    else str(v).lower() if isinstance(v, bool) else str(v))
-        args = [a for k, v in params.items() for a in ("-p", f"{k}:={text(v)}")]
-        return self.start([executable(PACKAGES[exe], exe), "--ros-args", *args, *extra], exe)
-
-    def helper(self, mode: str) -> subprocess.Popen[bytes]:
-        """Start one of the trivial floor nodes of this module."""
-        return self.start([sys.executable, "-m", "bench.ros_bench", mode], "helper-" + mode)
-
-    def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], object],
-                  qos: Any = SENSOR_STREAM_QOS, **kwargs: Any) -> None:
-        """A subscription of the client node, destroyed when the enclosing `session` ends."""
-        self.subs.append(self.client.node.create_subscription(msg_type, topic, callback, qos,
-                                                              **kwargs))
-
-    def by_trial(self, msg_type: Any, topic: str, value: Callable[[Any], Any]) -> dict[int, Any]:
-        """``value(msg)`` of each message on ``topic`` by its trial id, as they arrive."""
-        got: dict[int, Any] = {}
-        self.subscribe(msg_type, topic, lambda m: got.__setitem__(int(m.trial_id), value(m)),
-                       EVENT_QOS)
-        return got
-
-    @contextlib.contextmanager
-    def session(self) -> Iterator[None]:
-        """On exit, destroy the subscriptions and stop the processes made inside it."""
-        n_procs, n_subs = len(self.procs), len(self.subs)
-        try:
-            yield
-        finally:
-            while len(self.subs) > n_subs:
-                self.client.node.destroy_subscription(self.subs.pop())
-            self.stop(*self.procs[n_procs:])
-
-    @staticmethod
-    def stop(*procs: subprocess.Popen[bytes]) -> None:
-        """SIGINT, then kill after 10 s."""
-        for proc in procs:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
-
-    def open_client(self) -> None:
-        """rclpy on a private context and domain, and the client node."""
-        import rclpy
-        from rclpy.context import Context
-
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain)
-        self.client = SyncClient("bench_client", self.context, step_s=0.02)
-
-    def close(self) -> None:
-        """Stop every process, then the client."""
-        self.stop(*self.procs)
-        if self.client is not None:
-            self.client.close()
-            self.context.try_shutdown()
-
-    def _client(self, srv_type: Any, name: str, timeout_s: float = 60.0) -> Any:
-        client = self.client.client(srv_type, name)
-        self.client.wait_for_service(client, timeout_s)
-        return client
-
-    def _send(self, client: Any, request: Any, timeout_s: float) -> Any:
-        """One request; raises on timeout or on a reply that says it failed."""
-        res = self.client.call_service(client, request, timeout_s)[0]
-        if not getattr(res, "success", True):
-            raise RuntimeError(f"{client.srv_name} failed: {res.message}")
-        return res
-
-    def call(self, srv_type: Any, name: str, timeout_s: float = 60.0, **fields: Any) -> Any:
-        """One service call, waiting for the service first; raises on timeout or failure."""
-        return self._send(self._client(srv_type, name, timeout_s), srv_type.Request(**fields),
-                          timeout_s)
-
-    def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
-                timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
-        """/biotac_sim/explore with a request_id, sent again (same id) when the reply is
-        lost, so the trials are queued once; returns (response, attempts that timed out)."""
-        from tactile_interfaces.srv import Explore
-
-        request = Explore.Request(object_name=object_name, n_trials=n_trials,
-                                  publish_label=publish_label, request_id=uuid.uuid4().hex)
-        return self.client.call_service(  # type: ignore[no-any-return]
-            self._client(Explore, "/biotac_sim/explore"), request, timeout_s, attempts)
-
-    def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
-        """Round-trip ms of each request, sent one after the other; raises on a failure."""
-        client = self._client(srv_type, name)
-        return [1e3 * t for t in timed_each(lambda r: self._send(client, r, 10.0), requests)]
-
-    def cpu_window(self, procs: dict[str, Any], run: Callable[[], None] | float
-                   ) -> dict[str, float]:
-        """CPU share of each process (of one core; "self" is the bench) while ``run`` runs (a
-        number: while the client spins that long); "window_s" is the wall time."""
-        def pid(p: Any) -> int | str:
-            return p if p == "self" else int(p.pid)
-        c0, t0 = {k: cpu_seconds(pid(p)) for k, p in procs.items()}, time.monotonic()
-        run() if callable(run) else self.client.spin_for(run, 0.005)
-        wall = time.monotonic() - t0
-        return {"window_s": wall,
-                **{k: (cpu_seconds(pid(p)) - c0[k]) / wall for k, p in procs.items()}}
-
-    def wait_for(self, counts: dict[str, int], what: str, publishers: bool = False) -> None:
-        """Spin until each topic has at least its count of subscribers (or publishers)."""
-        node = self.client.node
-        count = node.count_publishers if publishers else node.count_subscribers
-        self.client.spin_until(lambda: all(count(t) >= n for t, n in counts.items()), 60.0, what)
-
-
-def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, Any]:
-    """Run each part on one graph, on a domain that varies with the process id (to dodge a
-    concurrent run); one that fails is recorded with its error, the rest still run; the
-    parts' records are collected in order."""
-    out: dict[str, Any] = {"domain_id": 90 + os.getpid() % 10}
-    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
-        g = Graph(out["domain_id"], Path(tmp))
-        try:
-            g.open_client()
-            for name, fn in parts.items():
-                t = time.monotonic()
-                try:
-                    out[name] = fn(g)
-                except (RuntimeError, TimeoutError, OSError) as exc:
-                    out[name] = {"error": f"{type(exc).__name__}: {exc}"}
-                out[name]["seconds"] = time.monotonic() - t
-        finally:
-            g.close()
-    out["records"] = [r for name in parts for r in out[name].pop("records", [])]
-    return out
 
 
 def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
@@ -289,7 +102,7 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
 
     def task_stream() -> list[float]:
         """A new hybrid task, then the task stream through add_sample: ms per call."""
-        g.call(ResetTask, LEARNER + "reset_task", method="hybrid")
+        g.client.call(ResetTask, LEARNER + "reset_task", method="hybrid")
         return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
             values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
             for i in p.stream])
@@ -299,14 +112,14 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
             for i in range(calls)]
     blocks = (creq[s : s + BLOCK] for s in itertools.cycle(range(0, calls, BLOCK)))
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
-                           g.env().get("OPENBLAS_NUM_THREADS", "unset")}
+                           g.nodes.env.get("OPENBLAS_NUM_THREADS", "unset")}
     with g.session():
         learner, trigger = g.node("transfer_learner_node"), g.helper("trigger")
         table = DescriptorTable(
             values=p.prior.X, names=p.names, blocks=p.names,
             labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
             fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
-        g.call(TrainPriors, LEARNER + "train_priors",
+        g.client.call(TrainPriors, LEARNER + "train_priors",
                descriptor_file=str(table.save(g.workdir / "priors.npz")))
         add_ms = quantiles(task_stream())
         ms = interleaved({
@@ -320,7 +133,7 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
         if big is not None:
             directory = g.workdir / "big-model"
             mp = out["many_priors"] = save_big_learner(p, big, directory)
-            mp["load_models_s"] = timed(lambda: g.call(
+            mp["load_models_s"] = timed(lambda: g.client.call(
                 LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory)))[0]
             adds = task_stream()
             mp["add_sample_ms"] = quantiles(adds)
@@ -471,8 +284,8 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
                  "feature_node_grace0": g.node("texture_features_node", "-r",
                                                f"__node:={NOGRACE_NODE}", grace_s=0.0),
                  "floor_sink": g.helper("sink")}
-        g.wait_for({"/rh/tactile": 3}, "the feature nodes")
-        g.wait_for({DESCRIPTOR_TOPIC: 1, f"/{NOGRACE_NODE}/descriptors": 1},
+        g.client.wait_for_peers({"/rh/tactile": 3}, "the feature nodes")
+        g.client.wait_for_peers({DESCRIPTOR_TOPIC: 1, f"/{NOGRACE_NODE}/descriptors": 1},
                    "the feature nodes' publishers", publishers=True)
         procs["simulator"] = g.node("biotac_sim_node", trials_per_object=100,
                                     explore_objects=["rough ball", "spray", "soap", "apple"],
@@ -503,40 +316,3 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         f"do-nothing subscriber {pct(cpu['floor_sink'])}",
         f"{num(ratio(cpu['feature_node'], cpu['floor_sink']))}×").row())
     return out
-
-
-def _floor_node(mode: str) -> Any:
-    """One of the trivial floor nodes (see the module's docstring)."""
-    import rclpy
-    from std_srvs.srv import Trigger
-    from tactile_common.messages import biotac_all_to_cdr
-
-    from tactile_interfaces.msg import BiotacAll
-
-    node = rclpy.create_node(f"bench_{mode}")
-    if mode == "trigger":
-        node.create_service(Trigger, TRIGGER_SERVICE,
-                            lambda _req, res: Trigger.Response(success=True, message="ok"))
-    elif mode == "sink":
-        node.create_subscription(BiotacAll, "/rh/tactile", lambda _msg: None, SENSOR_STREAM_QOS)
-    else:
-        pub = node.create_publisher(BiotacAll, "/bench/tactile", SENSOR_STREAM_QOS)
-        t0, epoch, sent, frame = time.monotonic(), time.time_ns(), [0], np.zeros((5, 44), np.int16)
-
-        def tick() -> None:  # catches up after a late wake-up, as the simulator does
-            while sent[0] < int((time.monotonic() - t0) * 100.0):
-                pub.publish(biotac_all_to_cdr(epoch + sent[0] * 10_000_000, frame, "rh_distal"))
-                sent[0] += 1
-        node.create_timer(0.01, tick)
-    return node
-
-
-if __name__ == "__main__":
-    from rclpy.executors import MultiThreadedExecutor
-    from tactile_common.node import run_node
-
-    MODE = sys.argv[1]
-    if MODE not in ("trigger", "sink", "pub"):
-        raise SystemExit("usage: python -m bench.ros_bench {trigger,sink,pub}")
-    run_node(lambda: _floor_node(MODE), "bench helper: ", executor=(
-        lambda: MultiThreadedExecutor(num_threads=4)) if MODE == "trigger" else None)

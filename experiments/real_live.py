@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -128,42 +127,26 @@ class LiveGraph:
 
     client: Any
     collected: dict[int, LiveTrial]
-    env: dict[str, str]
-    """Environment of the graph's processes (private domain, localhost discovery)."""
     nodes: Any
-    """The tactile_bringup Supervisor of the feature and learner nodes."""
+    """The tactile_bringup.graph NodeGraph of the feature and learner nodes."""
 
     def check_alive(self) -> None:
         """ExperimentError naming a node process that has exited."""
         dead = {k: v for k, v in self.nodes.poll().items() if v is not None}
         if dead:
-            raise ExperimentError(f"node process(es) exited: {dead} (logs in ROS_LOG_DIR)")
+            raise ExperimentError(f"node process(es) exited: {dead}; their logs end: " + "; ".join(
+                f"{k}: {self.nodes.tail(k)}" for k in dead))
 
 
 @contextmanager
 def live_graph(workdir: Path) -> Iterator[LiveGraph]:
     """Start the feature and learner node processes and a client collecting their
     descriptors by trial id; stop them all on leaving."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.signals import SignalHandlerOptions
-    from tactile_bringup.bringup import executable
-    from tactile_bringup.supervisor import ProcessSpec, Supervisor
-    from tactile_common.client import SyncClient
+    from tactile_bringup.graph import NodeGraph, private_client
     from tactile_common.qos import EVENT_QOS
 
     from tactile_interfaces.msg import TextureDescriptor
 
-    domain = DOMAIN_ID
-    env = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "ROS_LOG_DIR": str(workdir / "ros_log"), "PYTHONUNBUFFERED": "1"}
-    specs = [
-        ProcessSpec("texture_features_node",
-                    (executable("texture_features", "texture_features_node"),), env),
-        ProcessSpec("transfer_learner_node",
-                    (executable("transfer_learner", "transfer_learner_node"), "--ros-args",
-                     "-p", "topic_learning:=none"), env),
-    ]
     collected: dict[int, LiveTrial] = {}
 
     def on_descriptor(msg: Any) -> None:
@@ -171,27 +154,18 @@ def live_graph(workdir: Path) -> Iterator[LiveGraph]:
             np.asarray(msg.values, dtype=np.float64), str(msg.label),
             float(msg.missing_fraction))
 
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = Context()
     # rclpy's own SIGINT handler would only shut the context down and leave this run
     # spinning; without it Ctrl-C raises here and every context manager cleans up.
-    rclpy.init(context=context, domain_id=domain,
-               signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        with Supervisor(specs) as nodes:
-            client = SyncClient("real_live_client", context)
-            try:
-                client.node.create_subscription(
-                    TextureDescriptor, "/texture_features/descriptors", on_descriptor,
-                    EVENT_QOS)
-                client.spin_until(
-                    lambda: client.node.count_publishers("/texture_features/descriptors") > 0,
-                    STARTUP_S, "the feature node's descriptor topic")
-                yield LiveGraph(client, collected, {**os.environ, **env}, nodes)
-            finally:
-                client.close()
-    finally:
-        rclpy.try_shutdown(context=context)
+    with NodeGraph(DOMAIN_ID, workdir, grace_s=5.0) as nodes, private_client(
+            "real_live_client", DOMAIN_ID, signal_handlers=False) as client:
+        nodes.node("texture_features", "texture_features_node")
+        nodes.node("transfer_learner", "transfer_learner_node",
+                   params={"topic_learning": "none"})
+        client.node.create_subscription(TextureDescriptor, "/texture_features/descriptors",
+                                        on_descriptor, EVENT_QOS)
+        client.wait_for_peers({"/texture_features/descriptors": 1},
+                              "the feature node's descriptor topic", True, STARTUP_S)
+        yield LiveGraph(client, collected, nodes)
 
 
 def play(bag: Path, bag_s: float, rate: float, graph: LiveGraph, expected: set[int],
@@ -208,7 +182,7 @@ def play(bag: Path, bag_s: float, rate: float, graph: LiveGraph, expected: set[i
     with open(log, "wb") as out:
         proc = subprocess.Popen(
             [executable("tactile_bags", "bag_replay"), str(bag), "--rate", f"{rate:g}",
-             "--no-clock", "--start-delay", "3"], env=graph.env, stdout=out,
+             "--no-clock", "--start-delay", "3"], env=graph.nodes.env, stdout=out,
             stderr=subprocess.STDOUT)
         try:
             while proc.poll() is None and time.monotonic() < deadline:
@@ -231,13 +205,14 @@ def play(bag: Path, bag_s: float, rate: float, graph: LiveGraph, expected: set[i
 
 def _call(client: Any, srv: Any, name: str, timeout_s: float, attempts: int,
           **fields: Any) -> Any:
-    """One service call; a refused request is an error naming the service."""
-    handle = client.client(srv, name)
-    client.wait_for_service(handle, STARTUP_S)
-    response, _ = client.call_service(handle, srv.Request(**fields), timeout_s, attempts)
-    if not response.success:
-        raise ExperimentError(f"{name} refused: {response.message}")
-    return response
+    """The client's NodeClient.call; a refused request is an ExperimentError naming the
+    service (a reason to stop the run, not a crash)."""
+    from tactile_bringup.graph import RefusedError
+
+    try:
+        return client.call(srv, name, timeout_s, attempts, **fields)
+    except RefusedError as exc:
+        raise ExperimentError(str(exc)) from None
 
 
 def service_repetition(client: Any, data: DescriptorSet, trial_ids: Sequence[int],

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import itertools
 import os
-import signal
 import subprocess
-import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
+
+if TYPE_CHECKING:
+    from tactile_bringup.graph import NodeGraph
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 DATASET = SHARED / "datasets" / "biotac_slide_20_50" / "biotac_slide_20_50.npz"
@@ -44,14 +46,19 @@ def domain_id() -> int:
 
 
 @pytest.fixture
-def ros_env(domain_id: int, tmp_path: Path) -> dict[str, str]:
+def node_graph(domain_id: int, tmp_path: Path) -> Iterator[NodeGraph]:
+    """The test's node processes (tactile_bringup.graph): its domain, logs in tmp_path;
+    every process still running at teardown is stopped (SIGINT, then SIGKILL)."""
+    from tactile_bringup.graph import NodeGraph
+
+    with NodeGraph(domain_id, tmp_path) as graph:
+        yield graph
+
+
+@pytest.fixture
+def ros_env(node_graph: NodeGraph) -> dict[str, str]:
     """Environment for node processes: isolated domain, localhost discovery, own log dir."""
-    env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(domain_id)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_LOG_DIR"] = str(tmp_path / "ros_log")
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
+    return node_graph.env
 
 
 def node_executable(package: str, name: str) -> str:
@@ -65,47 +72,26 @@ def node_executable(package: str, name: str) -> str:
 
 
 @pytest.fixture
-def start_node(
-    ros_env: dict[str, str], tmp_path: Path
-) -> Iterator[Callable[..., subprocess.Popen[bytes]]]:
-    """Start node executables in the test's domain; all are stopped (SIGINT) at teardown."""
-    procs: list[subprocess.Popen[bytes]] = []
-
+def start_node(node_graph: NodeGraph) -> Callable[..., subprocess.Popen[bytes]]:
+    """Start node executables in the test's domain; all are stopped at teardown."""
     def _start(
         package: str, exe: str, *ros_args: str, cli: tuple[str, ...] = ()
     ) -> subprocess.Popen[bytes]:
-        argv = [node_executable(package, exe), *cli]
-        if ros_args:
-            argv += ["--ros-args", *ros_args]
-        log = open(tmp_path / f"{exe}-{len(procs)}.log", "wb")  # noqa: SIM115
-        proc = subprocess.Popen(argv, env=ros_env, stdout=log, stderr=subprocess.STDOUT)
-        procs.append(proc)
-        return proc
-
-    yield _start
-    for proc in procs:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-    deadline = time.monotonic() + 10.0
-    for proc in procs:
         try:
-            proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+            return node_graph.node(package, exe, *ros_args, cli=cli)
+        except FileNotFoundError as exc:
+            pytest.fail(str(exc))
+
+    return _start
 
 
 @pytest.fixture
 def rclpy_context(domain_id: int) -> Iterator[object]:
     """An initialised rclpy context on the test's domain, shut down afterwards."""
-    import rclpy
-    from rclpy.context import Context
+    from tactile_bringup.graph import private_context
 
-    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    context = Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    yield context
-    context.try_shutdown()
+    with private_context(domain_id) as context:
+        yield context
 
 
 @pytest.fixture

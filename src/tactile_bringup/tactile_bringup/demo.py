@@ -31,6 +31,7 @@ from tactile_common.client import SyncClient
 from tactile_common.sim_time import publishes_clock
 
 from tactile_bringup.bringup import executable
+from tactile_bringup.graph import domain_env, private_context
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
 
 PRIOR_OBJECTS = prior_objects()
@@ -265,27 +266,21 @@ def graph_specs(config: DemoConfig, bag: Path, env: dict[str, str]) -> list[Proc
 
 
 def run(config: DemoConfig) -> dict[str, Any]:
-    import rclpy
-
     out = config.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     bag = out / f"demo-{stamp}.bag"
     models = out / "models"
-    env = {
-        "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID", str(40 + os.getpid() % 50)),
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-        "ROS_LOG_DIR": str(out / "ros_log"),
-    }
-    os.environ.update(env)
+    domain = int(os.environ.get("ROS_DOMAIN_ID", str(40 + os.getpid() % 50)))
+    env = domain_env(domain, out / "ros_log")
+    os.environ["ROS_LOG_DIR"] = env["ROS_LOG_DIR"]  # the demo's own rclpy logs beside the nodes'
     specs = graph_specs(config, bag, env)
     trial_s = (config.sliding_duration_s + config.rest_s + 0.6) / config.time_scale
     rng = np.random.default_rng(config.seed)
-    with Supervisor(specs, grace_s=10.0) as graph:
-        _log(f"graph started: {graph.pids()} (domain {env['ROS_DOMAIN_ID']})")
-        rclpy.init()
+    with Supervisor(specs, grace_s=10.0) as graph, private_context(domain) as context:
+        _log(f"graph started: {graph.pids()} (domain {domain})")
+        client = GraphClient(context)
         try:
-            client = GraphClient()
             client.wait_for_services()
             client.warm_up(PRIOR_OBJECTS[0], trial_s)
             _log("services up; exploring the 10 prior objects (labelled)")
@@ -312,10 +307,8 @@ def run(config: DemoConfig) -> dict[str, Any]:
             n_rec = sum(1 for i in client.recognitions if any(i in v for v in test.values()))
             if client.retries:
                 _log(f"{client.retries} call(s) sent again after a lost reply")
-            client.close()
         finally:
-            rclpy.try_shutdown()
-        graph.stop()
+            client.close()
     plot = out / "demo_accuracy.png"
     _plot(table, plot)
     result = {"table": table, "bag": str(bag), "models": str(models), "plot": str(plot),

@@ -13,7 +13,7 @@ import os
 import signal
 import subprocess
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 
@@ -76,18 +76,26 @@ class Supervisor:
 
     def stop(self) -> dict[str, int]:
         """SIGINT every running child, then SIGKILL what outlives the grace period."""
-        for proc in self._procs.values():
-            if proc.poll() is None:
-                _signal_group(proc, signal.SIGINT)
-        deadline = time.monotonic() + self._grace_s
-        for proc in self._procs.values():
-            remaining = max(0.0, deadline - time.monotonic())
-            try:
-                proc.wait(timeout=remaining)
-            except subprocess.TimeoutExpired:
-                _signal_group(proc, signal.SIGKILL)
-                proc.wait()
+        stop_processes(self._procs.values(), self._grace_s)
         return {name: int(p.returncode) for name, p in self._procs.items()}
+
+
+def stop_processes(procs: Iterable[subprocess.Popen[bytes]], grace_s: float) -> None:
+    """SIGINT the process group of each running process, then SIGKILL the groups of those
+    still running once ``grace_s`` has passed (one deadline for all, so stopping a graph
+    takes at most the grace period, not one per process). Each process must lead its own
+    group (started with ``start_new_session``), or another group would be signalled."""
+    procs = list(procs)
+    for proc in procs:
+        if proc.poll() is None:
+            _signal_group(proc, signal.SIGINT)
+    deadline = time.monotonic() + grace_s
+    for proc in procs:
+        try:
+            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            _signal_group(proc, signal.SIGKILL)
+            proc.wait()
 
 
 def _signal_group(proc: subprocess.Popen[bytes], sig: signal.Signals) -> None:
