@@ -4,7 +4,7 @@ Importing the package pins OpenBLAS to one thread unless the caller chose otherw
 (on this project's 2-core machines the learners' small matrices run 5-10x faster
 without BLAS threading; the peers, scikit-learn, get the same setting), and puts the
 checkout's library packages first on sys.path so the library measured is the code of
-this tree (tactile_bringup, whose executable lookup starts the installed nodes, stays the
+this tree (tactile_bringup, whose graph plumbing starts the installed nodes, stays the
 installed one: with the checkout's copy first the busy-machine run lost explore replies).
 Both must happen before numpy or a package is first imported.
 """

@@ -30,6 +30,7 @@ from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 from bench import BLAS_THREADS_FROM_USER
 from bench.common import ROOT, cpu_seconds, timed_each
 
+DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 TRIGGER_SERVICE = "/bench/trigger"
 PACKAGES = {"biotac_sim_node": "biotac_driver_sim", "texture_features_node": "texture_features",
             "transfer_learner_node": "transfer_learner", "bag_recorder": "tactile_bags"}

@@ -20,8 +20,7 @@ from typing import Any
 
 from tactile_common.qos import EVENT_QOS
 
-from bench.harness import Graph, measure
-from bench.ros_bench import DESCRIPTOR_TOPIC
+from bench.harness import DESCRIPTOR_TOPIC, Graph, measure
 from experiments.records import Record, num, pct, verdict
 
 TIME_SCALE = 4.0

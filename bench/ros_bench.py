@@ -20,13 +20,12 @@ import numpy as np
 from tactile_common.qos import EVENT_QOS
 
 from bench.common import interleaved, quantiles, ratio, rss_mb, timed
-from bench.harness import TRIGGER_SERVICE, Graph, measure
+from bench.harness import DESCRIPTOR_TOPIC, TRIGGER_SERVICE, Graph, measure
 from experiments.records import Record, num, pct
 
 if TYPE_CHECKING:
     from bench.learning import Prepared
 
-DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 LEARNER = "/transfer_learner/"
 BLOCK = 25
 """classify and Trigger calls alternate in blocks of this many."""
