@@ -45,7 +45,7 @@ EXHAUSTIVE_BUDGET_S = 20.0
 
 
 @dataclass(frozen=True)
-class Split:
+class TrainTest:
     """Training and test descriptors with their labels."""
 
     X: NDArray[np.float64]
@@ -59,11 +59,11 @@ class Prepared:
     """The data of every learner benchmark, the 10 prior LS-SVMs and the task stream."""
 
     names: tuple[str, ...]
-    prior: Split
-    new: Split
+    prior: TrainTest
+    new: TrainTest
     """Raw descriptors (what the façade and the nodes are given)."""
-    zprior: Split
-    znew: Split
+    zprior: TrainTest
+    znew: TrainTest
     """Standardised on the prior training set (what the library's learners are given)."""
     bank: PriorBank
     stream: NDArray[np.int64]
@@ -73,13 +73,13 @@ class Prepared:
     seconds_to_generate: float
 
 
-def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> Split:
+def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> TrainTest:
     from experiments.datasets import simulated_descriptors
 
     X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
     y = np.asarray(labels, dtype=np.str_)
     train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
-    return Split(X[train], y[train], X[~train], y[~train])
+    return TrainTest(X[train], y[train], X[~train], y[~train])
 
 
 def prepare(seed: int = 0) -> Prepared:
@@ -93,7 +93,7 @@ def prepare(seed: int = 0) -> Prepared:
                                            _split(NEW_OBJECTS, 10, 20, seed + 1)))
     std = Standardizer.fit(prior.X, labels=[str(v) for v in prior.y],
                            metric=LearnerConfig().metric)
-    zprior, znew = (Split(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
+    zprior, znew = (TrainTest(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
                     for s in (prior, new))
     classes = tuple(dict.fromkeys(str(v) for v in new.y))
     by_class = [np.flatnonzero(new.y == c) for c in classes]
