@@ -31,6 +31,7 @@ from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
     VibrationStats,
+    pdc_relaxation,
     quartiles,
     statistics_table,
     vibration_stats,
@@ -49,8 +50,6 @@ def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
 
 PAC_LOW_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.5, 6.0, 10.0)
 DRAG_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (4.0, 8.0, 16.0, 32.0)
-RELAXED_FRACTION_GRID: Final[tuple[float, ...]] = (0.1, 0.2, 0.35, 0.55)
-RELAXATION_TIME_GRID_S: Final[tuple[float, ...]] = (1.0, 2.0, 4.0, 8.0)
 CONTACT_GAIN_GRID: Final[tuple[float, ...]] = (0.0, 0.03, 0.1, 0.3)
 STAGE_SHARE_GRID: Final[tuple[float, ...]] = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
 """Shares of the force fluctuation that the stage imposes whatever the material."""
@@ -182,22 +181,26 @@ def calibrate(
     rounds: int = 3,
     start: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
     real_frames: Sequence[NDArray[np.float64]] | None = None,
+    fit_shapes: bool = True,
 ) -> tuple[FlatSlideSensor, float]:
     """Fit the sensor constants to the real statistics of ``materials`` only.
 
-    Moment matching, a few rounds: gains by the ratio of real to simulated medians (PDC
-    gain on the PDC delta, PAC noise on the 100-1100 Hz power fraction, each electrode's
-    fluid response on its median |delta|), shapes by a small grid (PAC high-pass corner x
-    drag bandwidth on the spectral statistics, force relaxation on the contact statistics,
-    electrode drop gain on the per-electrode medians); each grid point is scored by the sum
-    of ((sim median - real median) / real IQR)². The force fluctuation behind PAC is split
-    into a friction part and a stage part by a grid over the stage's share, its level set
-    by the ratio of PAC RMS medians at each share, the share scored on the pooled PAC RMS
+    Moment matching, a few rounds: gains by the ratio of real to simulated medians (PDC gain
+    on the PDC delta, PAC noise on the 100-1100 Hz power fraction, each electrode's fluid
+    response on its median |delta|), shapes by a small grid (PAC high-pass corner x drag
+    bandwidth on the spectral statistics, electrode drop gain on the per-electrode medians);
+    each grid point is scored by the sum of ((sim median - real median) / real IQR)². The
+    fingertip's compliance and creep come from :func:`calibrate_contact`'s grid (with PDC
+    gain and fluid responses) on the same trials. The force fluctuation behind PAC is split
+    into a friction part and a stage part by a grid over the stage's share, its level set by
+    the ratio of PAC RMS medians at each share, the share scored on the pooled PAC RMS
     quartiles (no material labels: how widely PAC RMS spreads over all the trials). With
     ``real_frames`` (the real trials' offset frames, in ``real``'s order) the PAC noise is
-    instead set by the noise/vibration split of :func:`calibrate_vibration`, which also
-    fits the vibration gain. The trials are drawn once (common random numbers) and only
-    the sensor model re-runs. Returns the constants and the final cost over all statistics.
+    instead set by the noise/vibration split of :func:`calibrate_vibration`, which also fits
+    the vibration gain. The trials are drawn once (common random numbers) and only the
+    sensor model re-runs. With ``fit_shapes`` False the two shape grids (PAC corner x drag
+    bandwidth, electrode drop) are skipped and keep ``start``'s values: a re-fit of the
+    levels only. Returns the constants and the final cost over all statistics.
     """
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
@@ -247,6 +250,8 @@ def calibrate(
 
     vibration = (None if real_frames is None
                  else _real_vibration(real, real_frames, materials))
+    relaxation = (None if real_frames is None else
+                  [pdc_relaxation(real_frames[i]) for i, t in enumerate(real) if t.label in wanted])
     sensor, final = start, math.inf
     for _ in range(rounds):
         sim = simulate(sensor)
@@ -268,23 +273,21 @@ def calibrate(
             electrode_fluid_counts_per_n=tuple(
                 _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid),
         )
-        sensor = min(
-            (sensor.replace(pac_band_hz=(lo, sensor.pac_band_hz[1]), drag_bandwidth_hz=bw)
-             for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
-            key=lambda c: cost(simulate(c), _SPECTRAL),
-        )
+        if fit_shapes:
+            sensor = min(
+                (sensor.replace(pac_band_hz=(lo, sensor.pac_band_hz[1]), drag_bandwidth_hz=bw)
+                 for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
+                key=lambda c: cost(simulate(c), _SPECTRAL),
+            )
+        sensor, _ = _contact_grid(sensor, draws, real_fit, relaxation)
         sensor = stage_split(sensor)
         if vibration is not None:
             sensor, _ = _vibration_split(sensor, draws, *vibration)
-        sensor = min(
-            (sensor.replace(relaxed_fraction=r, relaxation_time_s=tau)
-             for r in RELAXED_FRACTION_GRID for tau in RELAXATION_TIME_GRID_S),
-            key=lambda c: cost(simulate(c), _CONTACT),
-        )
-        sensor = min(
-            (sensor.replace(electrode_contact_gain=g) for g in CONTACT_GAIN_GRID),
-            key=lambda c: electrode_cost(simulate(c)),
-        )
+        if fit_shapes:
+            sensor = min(
+                (sensor.replace(electrode_contact_gain=g) for g in CONTACT_GAIN_GRID),
+                key=lambda c: electrode_cost(simulate(c)),
+            )
         final = cost(simulate(sensor))
         print(f"calibration round: cost {final:.3f}", file=sys.stderr)
     return sensor, final
@@ -309,9 +312,12 @@ def calibrate_spreads(
     exponent_grid: Sequence[float] = STAGE_EXPONENT_GRID,
 ) -> tuple[tuple[float, float, float], list[dict[str, float]]]:
     """The touch-down force spread, relaxation-time spread and stage force exponent whose
-    within-material spreads of PAC RMS and PDC delta (medians over ``materials`` of the
+    within-material spreads of PAC RMS and PDC delta (quartiles over ``materials`` of the
     coefficients of variation, ``WITHIN_MATERIAL_STATISTICS``) are nearest the real ones
-    (sum of squared relative differences).
+    (sum of squared differences relative to the real median): how much the trials of a
+    material vary, and how much that differs from material to material (on the real rig
+    PDC varies little on the foams, much on wood and paper, as a varying relaxation does
+    and a varying touch-down force does not).
 
     Constants of the rig's repeatability, fitted like the sensor's on the calibration half
     only: each grid point re-draws the same trials (same seed, so only the force and
@@ -320,7 +326,7 @@ def calibrate_spreads(
     """
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
-    target = {key: float(np.median(within_material_cv(real_fit, key)))
+    target = {key: quartiles(within_material_cv(real_fit, key))
               for _, key in WITHIN_MATERIAL_STATISTICS}
     scores = []
     for exponent, force, relaxation in itertools.product(exponent_grid, force_grid,
@@ -331,14 +337,112 @@ def calibrate_spreads(
             draw_flat_slide(library[m], rng, force_spread=force,
                             relaxation_spread=relaxation), sensor=cand))[0]
             for m in materials for _ in range(per_material)]
-        got = {key: float(np.median(within_material_cv(sim, key))) for key in target}
-        cost = sum((got[k] / target[k] - 1.0) ** 2 for k in target)
+        got = {key: quartiles(within_material_cv(sim, key)) for key in target}
+        cost = sum(((g - r) / target[k][1]) ** 2 for k in target
+                   for g, r in zip(got[k], target[k], strict=True))
         scores.append({"stage_force_exponent": exponent, "force_spread": force,
-                       "relaxation_spread": relaxation, **got, "cost": cost})
+                       "relaxation_spread": relaxation,
+                       **{k: q[1] for k, q in got.items()},
+                       **{f"{k}_iqr": q[2] - q[0] for k, q in got.items()}, "cost": cost})
         print(f"stage exponent {exponent:g}, force spread {force:.3f}, relaxation spread "
-              f"{relaxation:.2f}: " + ", ".join(f"CV of {k} {got[k]:.3f} (real "
-                                                f"{target[k]:.3f})" for k in target)
+              f"{relaxation:.2f}: " + ", ".join(
+                  f"CV of {k} " + " ".join(f"{v:.3f}" for v in got[k]) + " (real "
+                  + " ".join(f"{v:.3f}" for v in target[k]) + ")" for k in target)
               + f", cost {cost:.3f}", file=sys.stderr)
     best = min(scores, key=lambda row: row["cost"])
     return (best["force_spread"], best["relaxation_spread"],
             best["stage_force_exponent"]), scores
+
+
+SKIN_COMPLIANCE_GRID: Final[tuple[float, ...]] = (0.1, 0.25, 0.5, 1.0, 2.0)
+"""Fingertip compliances (mm/N) the contact fit tries, in series with each sample's."""
+CONTACT_RELAXED_GRID: Final[tuple[float, ...]] = (0.05, 0.1, 0.2)
+CONTACT_TIME_GRID_S: Final[tuple[float, ...]] = (1.0, 2.0, 4.0)
+
+
+def calibrate_contact(
+    real: Sequence[TrialStats], real_frames: Sequence[NDArray[np.float64]],
+    library: ObjectLibrary, materials: Sequence[str],
+    per_material: int = FIT_PER_MATERIAL, seed: int = 0,
+    sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """Fit the fingertip's compliance and creep (how the held press relaxes) on ``materials``.
+
+    For each grid point (fingertip compliance x rigid-sample relaxed fraction x time
+    constant) the PDC gain and each electrode's fluid response are set by the ratio of
+    real to simulated medians, and the point is scored on the contact rows' medians
+    (PDC, largest electrode, count, mean std) plus the pooled quartiles over all the
+    trials of the PDC delta and of its relaxation (``pdc_relaxation``), ((sim - real) /
+    real IQR)²: how widely the press and its relaxation spread over the calibration half,
+    without material labels (a fingertip far more compliant than the samples leaves every
+    material relaxing alike, a stiffer one lets the samples' compliance set it). Only sensor
+    constants move; the samples' compliances are the library's. ``real_frames`` are the
+    real trials' offset frames in ``real``'s order. Returns the constants and one row
+    per grid point.
+    """
+    wanted = set(materials)
+    keep = [i for i, t in enumerate(real) if t.label in wanted]
+    rng = np.random.default_rng(seed)
+    draws = [draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)]
+    return _contact_grid(sensor, draws, [real[i] for i in keep],
+                         [pdc_relaxation(real_frames[i]) for i in keep])
+
+
+def _contact_grid(
+    sensor: FlatSlideSensor, draws: Sequence[FlatSlideDraw], real_fit: Sequence[TrialStats],
+    real_relaxation: Sequence[float] | None,
+) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
+    """:func:`calibrate_contact`'s grid on drawn trials, against the real trials of the
+    calibration half (and their PDC relaxation, when given)."""
+    target = statistics_table(real_fit, real_fit)
+    real_ele = _electrode_medians(real_fit)
+    pooled = {"pdc": np.percentile([t.pdc_delta for t in real_fit], [25, 50, 75])}
+    if real_relaxation is not None:
+        pooled["relaxation"] = np.percentile(real_relaxation, [25, 50, 75])
+
+    def simulate(cand: FlatSlideSensor) -> tuple[list[TrialStats], dict[str, list[float]]]:
+        out: list[TrialStats] = []
+        values: dict[str, list[float]] = {"pdc": [], "relaxation": []}
+        for d in draws:
+            stats, (offsets, _) = compare_real.trial_offsets(sense_flat_slide(d, sensor=cand))
+            out.append(stats)
+            values["pdc"].append(stats.pdc_delta)
+            values["relaxation"].append(pdc_relaxation(offsets))
+        return out, values
+
+    scores, best, best_cost = [], sensor, math.inf
+    for skin, relaxed, tau in itertools.product(SKIN_COMPLIANCE_GRID, CONTACT_RELAXED_GRID,
+                                                CONTACT_TIME_GRID_S):
+        cand = sensor.replace(skin_compliance_mm_per_n=skin, relaxed_fraction=relaxed,
+                              relaxation_time_s=tau)
+        sim, _ = simulate(cand)
+        pdc = float(np.median([t.pdc_delta for t in sim]))
+        fluid = np.asarray(cand.electrode_fluid_counts_per_n) * np.clip(
+            real_ele / np.maximum(_electrode_medians(sim), 1.0), 0.3, 3.0)
+        cand = cand.replace(
+            pdc_gain=_clip("pdc_gain", cand.pdc_gain * target[5]["real_median"] / max(pdc, 1.0)),
+            electrode_fluid_counts_per_n=tuple(
+                _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid))
+        sim, values = simulate(cand)
+        got = [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
+        cost = sum(
+            ((got[i] - target[i]["real_median"])
+             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6)) ** 2 for i in _CONTACT)
+        row: dict[str, float] = {"skin_compliance_mm_per_n": skin, "relaxed_fraction": relaxed,
+                                 "relaxation_time_s": tau, "pdc_gain": cand.pdc_gain}
+        for key, q_real in pooled.items():
+            q = np.percentile(values[key], [25, 50, 75])
+            cost += float(np.sum(((q - q_real) / max(q_real[2] - q_real[0], 1e-6)) ** 2))
+            row.update({f"{key}_q25": float(q[0]), f"{key}_median": float(q[1]),
+                        f"{key}_q75": float(q[2])})
+        row["cost"] = float(cost)
+        scores.append(row)
+        print(f"skin {skin:g} mm/N, relaxed {relaxed:g}, tau {tau:g} s: PDC gain "
+              f"{cand.pdc_gain:.3f}, " + ", ".join(
+                  f"{key} quartiles {row[key + '_q25']:.3g} {row[key + '_median']:.3g} "
+                  f"{row[key + '_q75']:.3g} (real " + " ".join(f"{v:.3g}" for v in q_real)
+                  + ")" for key, q_real in pooled.items()) + f", cost {cost:.3f}",
+              file=sys.stderr)
+        if cost < best_cost:
+            best, best_cost = cand, float(cost)
+    return best, scores

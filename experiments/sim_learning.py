@@ -6,6 +6,7 @@ learner's defaults: the curves of ``sim-vs-real-learning`` (``docs/simulator.md`
 
 from __future__ import annotations
 
+import math
 import zlib
 from dataclasses import replace
 from pathlib import Path
@@ -47,6 +48,18 @@ def simulated_materials_set(
                          "simulator")
 
 
+def between_within_ratios(data: DescriptorSet) -> dict[str, float]:
+    """Per descriptor, the variance of the material means over the mean within-material
+    variance: how far that cue alone tells the materials apart (the ratio does not change
+    when a descriptor is standardised)."""
+    labels = np.asarray(data.labels)
+    groups = [data.X[labels == name] for name in dict.fromkeys(data.labels)]
+    between = np.var([g.mean(axis=0) for g in groups], axis=0, ddof=1)
+    within = np.mean([g.var(axis=0, ddof=1) for g in groups], axis=0)
+    return {name: float(b / w) if w > 0 else math.nan
+            for name, b, w in zip(data.names, between, within, strict=True)}
+
+
 def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict[str, Any]:
     """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
     on the real descriptors and on simulated flat-slide trials of the same 20 materials."""
@@ -66,4 +79,10 @@ def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict
         name: float(np.max(np.abs(np.subtract(curves["sim"][name], curves["real"][name]))))
         for name in curves["real"]
     }
-    return {"reps": reps, "curves": curves, "largest_gap": gaps}
+    ratios = {label: between_within_ratios(data) for label, data in (("real", real),
+                                                                      ("sim", sim))}
+    between_within = {name: {"real": ratios["real"][name], "sim": ratios["sim"][name]}
+                      for name in real.names if math.isfinite(ratios["real"][name])
+                      and math.isfinite(ratios["sim"][name])}
+    return {"reps": reps, "curves": curves, "largest_gap": gaps,
+            "between_within_variance": between_within}

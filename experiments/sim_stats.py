@@ -139,6 +139,21 @@ def high_band_force_slope(frames: NDArray[np.float64]) -> float:
     return float(np.polyfit(np.log(pdc[keep]), np.log(power[keep]), 1)[0])
 
 
+RELAXATION_START_FRAMES: Final[tuple[int, int]] = (30, 100)
+"""0.3-1 s after touch-down: the press before it relaxes (the PDC rise is over)."""
+RELAXATION_END_FRAMES: Final[int] = 100
+"""The last second of the trial."""
+
+
+def pdc_relaxation(frames: NDArray[np.float64]) -> float:
+    """PDC offset over the last second over that at 0.3-1 s (offset frames, (n, 44)): how
+    much of the press the held indentation keeps (about 0 on the real wood, board and
+    paper, a half on the foams and piles)."""
+    start = float(frames[slice(*RELAXATION_START_FRAMES), PDC].mean())
+    end = float(frames[-RELAXATION_END_FRAMES:, PDC].mean())
+    return end / max(start, 1.0)
+
+
 @dataclass(frozen=True)
 class VibrationStats:
     """The label-free statistics of the noise/vibration split of one trial."""

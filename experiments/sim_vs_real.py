@@ -5,6 +5,7 @@ Run from the project root::
     python -m experiments.run sim-vs-real --out results      # or: make experiment NAME=sim-vs-real
     python -m experiments.sim_vs_real --fit                   # re-calibrate the sensor model
     python -m experiments.sim_vs_real --fit-vibration         # only the noise/vibration split
+    python -m experiments.sim_vs_real --fit-contact           # only the fingertip's creep
 
 The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
 materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
@@ -34,7 +35,12 @@ from biotac_driver_sim.objects import materials_library
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA, real_trials
-from experiments.sim_calibration import calibrate, calibrate_spreads, calibrate_vibration
+from experiments.sim_calibration import (
+    calibrate,
+    calibrate_contact,
+    calibrate_spreads,
+    calibrate_vibration,
+)
 from experiments.sim_figures import learning_figure, statistics_figure, trace_figure
 from experiments.sim_learning import LEARNING_REPS, learning_comparison
 from experiments.sim_stats import (
@@ -132,14 +138,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
-    parser.add_argument("--fit", action="store_true",
-                        help="fit the sensor constants on the calibration half and print them")
-    parser.add_argument("--fit-vibration", action="store_true",
-                        help="fit the texture-vibration gain and PAC noise (then the "
-                             "spreads) on the calibration half")
-    parser.add_argument("--fit-spread", action="store_true",
-                        help="fit only the touch-down force and relaxation spreads on the "
-                             "calibration half")
+    for flag, text in (
+        ("--fit", "fit the sensor constants on the calibration half and print them"),
+        ("--fit-vibration", "fit the texture-vibration gain and PAC noise (then the spreads) "
+                            "on the calibration half"),
+        ("--fit-spread", "fit only the touch-down force and relaxation spreads on the "
+                         "calibration half"),
+        ("--fit-contact", "fit only the fingertip's compliance and creep (with the PDC and "
+                          "electrode gains) on the calibration half"),
+        ("--keep-shapes", "with --fit: keep the PAC corner, drag bandwidth and electrode "
+                          "drop, re-fit the levels only"),
+    ):
+        parser.add_argument(flag, action="store_true", help=text)
     parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
     parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS,
                         help="draws of the real-data learning protocol (0: skip it)")
@@ -147,6 +157,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
+        if args.fit_contact:
+            library = materials_library()
+            fit, _ = split(library)
+            real, real_raw, _ = real_trials(args.data)
+            sensor, _ = calibrate_contact(real, real_raw, library, fit, seed=args.seed)
+            print(repr(sensor))
+            return 0
         if args.fit or args.fit_vibration or args.fit_spread:
             library = materials_library()
             fit, _ = split(library)
@@ -154,7 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             sensor = flat_slide.FLAT_SLIDE_SENSOR
             if args.fit:
                 sensor, cost = calibrate(real, library, fit, seed=args.seed,
-                                         rounds=args.rounds, real_frames=real_raw)
+                                         rounds=args.rounds, real_frames=real_raw,
+                                         fit_shapes=not args.keep_shapes)
                 print(f"# cost {cost:.3f} on {', '.join(fit)}")
             elif args.fit_vibration:
                 sensor, _ = calibrate_vibration(real, real_raw, library, fit, seed=args.seed,
@@ -178,6 +196,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"learning, {name}: real {_fmt(result['learning']['curves']['real'][name])}")
             print(f"learning, {name}: sim  {_fmt(result['learning']['curves']['sim'][name])}"
                   f"  (largest gap {gap:.3f})")
+        for name, r in result["learning"]["between_within_variance"].items():
+            print(f"between/within-material variance, {name}: real {r['real']:.2f}, "
+                  f"sim {r['sim']:.2f}")
     print(f"{result['inside_iqr']} of {len(result['statistics'])} simulated medians inside "
           f"the real IQR; wrote {args.out / (NAME + '.json')}")
     return 0

@@ -12,14 +12,21 @@ from biotac_driver_sim.flat_slide import (
     sense_flat_slide,
 )
 from biotac_driver_sim.objects import materials_library
+from tactile_common.layout import PDC
 
 from experiments.compare_real import TRIAL_STATISTICS, trial_offsets
-from experiments.sim_calibration import calibrate, calibrate_spreads, calibrate_vibration
+from experiments.sim_calibration import (
+    calibrate,
+    calibrate_contact,
+    calibrate_spreads,
+    calibrate_vibration,
+)
 from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
     high_band_force_slope,
     pac_flatness,
+    pdc_relaxation,
     split,
     statistics_table,
     vibration_stats,
@@ -77,17 +84,22 @@ def test_within_material_spread_is_one_coefficient_of_variation_per_material():
     assert rows[0]["inside_iqr"] and rows[0]["real_median"] == rows[0]["sim_median"]
 
 
-def test_touch_down_force_spread_sets_the_trial_to_trial_spread_of_pac_rms():
+def test_touch_down_force_spread_sets_the_trial_to_trial_spread_of_pdc_more_than_pac():
+    """The shipped stage part is the same for every press (force exponent 0), so a varying
+    touch-down force spreads PDC far more than PAC RMS, as on the real rig (within-material
+    CV of PDC about twice that of PAC RMS)."""
     library = materials_library()
 
-    def cv(spread):
+    def cv(spread, key):
         rng = np.random.default_rng(3)
         stats = [trial_offsets(sense_flat_slide(draw_flat_slide(
             library["Metal"], rng, force_spread=spread, relaxation_spread=0.0)))[0]
             for _ in range(6)]
-        return within_material_cv(stats, "pac_rms")[0]
+        return within_material_cv(stats, key)[0]
 
-    assert cv(0.2) > 1.3 * cv(0.0)
+    assert cv(0.2, "pdc_delta") > 2.0 * cv(0.0, "pdc_delta")
+    assert cv(0.2, "pac_rms") < 1.6 * cv(0.0, "pac_rms")
+    assert cv(0.2, "pdc_delta") > 3.0 * cv(0.2, "pac_rms")
 
 
 def test_spread_fit_recovers_wide_spreads_from_their_own_trials():
@@ -180,3 +192,35 @@ def test_vibration_fit_tells_a_texture_dominated_band_from_a_noisy_one():
     assert [row["vibration_gain"] for row in table] == [1.0, 6.0]
     assert fitted.vibration_gain == 6.0
     assert table[1]["cost"] < table[0]["cost"]
+
+
+def test_pdc_relaxation_is_the_last_second_over_the_settled_press():
+    frames = np.zeros((800, 44))
+    frames[30:100, PDC] = 60.0
+    frames[-100:, PDC] = 15.0
+    assert pdc_relaxation(frames) == pytest.approx(0.25)
+    frames[30:100, PDC] = 0.0
+    assert pdc_relaxation(frames) == pytest.approx(15.0)  # no press: divided by 1 count
+
+
+def test_contact_fit_tells_a_soft_fingertip_from_a_stiff_one():
+    """Trials of a stiff fingertip (0.1 mm/N: the foam takes nearly all the held
+    indentation and keeps its force while wood's relaxes) and of a compliant one (2 mm/N:
+    the foam relaxes nearly as far as wood) are told apart by the pooled PDC and
+    relaxation quartiles alone, no labels needed (the grid's neighbours can trade with
+    the relaxed fraction, so not to the grid point)."""
+    names = ["Wood hard", "Foam"]
+    library = materials_library()
+    fits = {}
+    for skin in (0.1, 2.0):
+        truth = FLAT_SLIDE_SENSOR.replace(skin_compliance_mm_per_n=skin,
+                                          relaxed_fraction=0.05, relaxation_time_s=2.0)
+        rng = np.random.default_rng(7)
+        pairs = [trial_offsets(sense_flat_slide(draw_flat_slide(library[m], rng),
+                                                sensor=truth)) for m in names for _ in range(4)]
+        fitted, scores = calibrate_contact(
+            [s for s, _ in pairs], [offsets for _, (offsets, _) in pairs], library, names,
+            per_material=4, seed=8)
+        assert len(scores) == 45
+        fits[skin] = fitted.skin_compliance_mm_per_n
+    assert fits[0.1] <= 0.25 and fits[2.0] >= 1.0

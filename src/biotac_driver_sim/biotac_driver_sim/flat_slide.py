@@ -6,7 +6,10 @@ and slid across it in one direction, 6 s or 8 s per trial. A library with
 sample at the start of the window (the thermal transient starts there), is held at a
 fixed indentation while a stage slides it at a constant speed, and the contact force
 relaxes as the skin and fluid creep under that fixed indentation (the real PDC falls by
-about two thirds over a trial). The other four fingers are lifted and rest.
+about two thirds over a trial). The sample is a spring in series with the fingertip: the
+more of the held indentation a compliant sample takes, the less the fingertip's creep
+relaxes the force (the real PDC falls to nothing on wood, board and paper, by a half on
+foams and piles). The other four fingers are lifted and rest.
 
 The surface physics (texture heights, vibration, stick-slip, the contact patch, heat) are
 the in-hand protocol's modules; what differs is the motion, the force history and the
@@ -72,13 +75,15 @@ its PDC offsets of a few tens of counts mean well under the in-hand 0.4-0.7 N)."
 CONTACT_FORCE_SPREAD: Final[float] = 0.1
 """Relative standard deviation of the touch-down force from trial to trial, fitted with
 :data:`RELAXATION_SPREAD` (below) on the within-material spreads of the calibration half."""
-RELAXATION_SPREAD: Final[float] = 0.15
+RELAXATION_SPREAD: Final[float] = 0.0
 """Standard deviation of the log of the relaxation time from trial to trial (how fast the
 press creeps is not the same every time), fitted with the force spread and the stage
 part's force exponent on the within-material spreads of PAC RMS and PDC delta of the
 calibration half (``python -m experiments.sim_vs_real --fit-spread``: force 0-0.2 x
-relaxation 0-0.6 x exponent 0 or 1, 20 trials per odd-numbered material, seed 0;
-simulated median CVs 0.099 and 0.162 against the real 0.093 and 0.167)."""
+relaxation 0-0.6 x exponent 0 or 1, 20 trials per odd-numbered material, seed 0, scored
+on the quartiles over the materials of each coefficient of variation; simulated median
+CVs 0.089 and 0.131 against the real 0.093 and 0.167). 0: with the held press in series a
+varying relaxation spreads PAC RMS more than the real rig's."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -132,9 +137,15 @@ class FlatSlideSensor:
     pdc_noise_counts: float = 1.5
     """White noise of PDC, counts RMS."""
     relaxed_fraction: float = 0.35
-    """Fraction of the touch-down force the contact relaxes towards (fixed indentation)."""
+    """Fraction of the touch-down force the contact relaxes towards on a rigid sample
+    (fixed indentation, all of it taken by the fingertip)."""
     relaxation_time_s: float = 3.0
     """Time constant of that relaxation."""
+    skin_compliance_mm_per_n: float = 1.0
+    """The fingertip's compliance (skin and fluid) at the touch-down force, in series with
+    the sample's ``compliance_mm_per_n``: it decides how much of the held indentation the
+    fingertip takes and so how far its creep relaxes the force (1: the in-hand contact
+    model's ``contact.SKIN_COMPLIANCE_MM_PER_N``)."""
 
     def __post_init__(self) -> None:
         for name, (low, high) in PHYSICAL_RANGES.items():
@@ -171,42 +182,47 @@ PHYSICAL_RANGES: Final[dict[str, tuple[float, float]]] = {
     "pdc_noise_counts": (0.2, 10.0),
     "relaxed_fraction": (0.05, 1.0),
     "relaxation_time_s": (0.3, 30.0),
+    "skin_compliance_mm_per_n": (0.1, 5.0),
 }
 """Bounds a real BioTac's constants lie in: the PAC corners inside the ADC's Nyquist band,
 the drag coupling at most the nominal pressure sensitivity (~63 000 counts/N, see
 ``vibration.PRESSURE_COUNTS_PER_N``), gains within a few times nominal, noise of a
-fraction of a count to tens of counts, relaxation between not at all and to 5 %."""
+fraction of a count to tens of counts, relaxation between not at all and to 5 %, the
+fingertip's compliance from a tenth to a few millimetres per newton (a fluid-filled pad
+indents by millimetres under a newton)."""
 
 FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
     pac_band_hz=(10.0, 1040.0),
-    pac_noise_counts=7.66,
+    pac_noise_counts=7.34,
     drag_counts_per_n=20000.0,
-    drag_fluctuation=0.0928,
-    stage_fluctuation=0.597,
+    drag_fluctuation=0.0,
+    stage_fluctuation=0.694,
     stage_force_exponent=0.0,
     drag_bandwidth_hz=4.0,
-    vibration_gain=6.0,
-    pdc_gain=1.44,
+    vibration_gain=5.0,
+    pdc_gain=1.24,
     electrode_contact_gain=0.03,
     electrode_fluid_counts_per_n=(
-        610.0, 11.2, 43.9, 94.2, 65.1, 66.8, 9.17, 0.2, 0.18, 0.124,
-        908.0, 44.6, 68.3, 163.0, 135.0, 104.0, 8.74, 86.4, 115.0,
+        551.0, 5.23, 37.4, 85.6, 70.7, 60.3, 3.51, 0.00234, 0.00219, 0.00169,
+        846.0, 44.8, 58.8, 182.0, 125.0, 107.0, 3.09, 93.5, 110.0,
     ),
     electrode_noise_counts=3.0,
     pdc_noise_counts=1.5,
-    relaxed_fraction=0.2,
+    relaxed_fraction=0.05,
     relaxation_time_s=2.0,
+    skin_compliance_mm_per_n=1.0,
 )
-"""The calibrated constants: ``python -m experiments.sim_vs_real --fit`` (seed 0, three
-rounds from the previous constants, 6 trials of each odd-numbered real material; cost
-0.234), rounded to three digits, then the split of the 100-1100 Hz PAC power between
-texture vibration and noise by ``--fit-vibration`` (vibration gain 6 of the grid 1-8, PAC
-noise 7.66 keeping the band's power fraction, at the fitted spreads; scored on the
-label-free spectral flatness and power-versus-force slope of that band). The fields no
-fit moves keep their defaults (drag coupling, electrode and PDC noise). The stage's share
-of the force fluctuation came out at 0.9 of the grid: most of the PAC level is common to
-all materials, as in the recordings; its force exponent 0 (the same for every press)
-comes from the spread fit."""
+"""The calibrated constants, for the held press in series (``held_indentation_force``):
+``python -m experiments.sim_vs_real --fit-contact`` (fingertip compliance 1 mm/N,
+``relaxed_fraction`` 0.05, ``relaxation_time_s`` 2 of a grid, seed 0, 6 trials of each
+odd-numbered real material, scored on the contact medians and the pooled quartiles of PDC
+and of its relaxation, no labels), then one round of ``--fit --keep-shapes`` (PDC gain and
+fluid responses by moments, the stage's share 1 of the force fluctuation, vibration gain 5
+and PAC noise 7.34 from the label-free noise/vibration split; cost 0.528), rounded to three
+digits. The PAC corners, drag bandwidth and electrode drop are the previous full ``--fit``
+(three rounds, cost 0.234); the drag coupling and the electrode and PDC noise keep their
+defaults. The stage part's force exponent 0 (the same for every press) comes from the
+spread fit."""
 
 
 @dataclass(frozen=True)
@@ -310,6 +326,22 @@ def _unit_lowpass(white: NDArray[np.float64], bandwidth_hz: float) -> NDArray[np
     return out
 
 
+def held_indentation_force(
+    rigid_relaxation: NDArray[np.float64], skin_compliance: float, sample_compliance: float
+) -> NDArray[np.float64]:
+    """Force over the touch-down force while the indentation is held, sample in series.
+
+    ``rigid_relaxation`` is that ratio on a rigid sample (the fingertip's own relaxation).
+    Quasi-static springs in series: the fingertip's compliance grows as its force on a
+    rigid sample relaxes (``c_s / g(t)``), the sample's stays ``c_m``, and the held
+    indentation ``F0·(c_s + c_m)`` gives ``F(t)/F0 = (c_s + c_m) / (c_s / g(t) + c_m)``:
+    ``g(t)`` on a rigid sample, towards 1 on one much softer than the fingertip."""
+    g = np.maximum(rigid_relaxation, 1e-9)
+    out: NDArray[np.float64] = (skin_compliance + sample_compliance) / (
+        skin_compliance / g + sample_compliance)
+    return out
+
+
 def sense_flat_slide(
     draw: FlatSlideDraw,
     config: SynthesisConfig = DEFAULT_CONFIG,
@@ -318,17 +350,23 @@ def sense_flat_slide(
     """The frames a BioTac with these constants reads during the drawn trial."""
     obj, hand, n_frames, n_pre = draw.obj, draw.hand, draw.n_frames, draw.n_pre
     f = FINGERS.index(SLIDING_FINGER)
-    # force: touch-down value relaxing under the fixed indentation
+    # force: touch-down value relaxing under the fixed indentation (fingertip and sample
+    # in series)
     tt = np.maximum(draw.time_s, 0.0)
-    relax = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
+    rigid = sensor.relaxed_fraction + (1.0 - sensor.relaxed_fraction) * np.exp(
         -tt / (sensor.relaxation_time_s * draw.relaxation_scale)
     )
+    relax = held_indentation_force(rigid, sensor.skin_compliance_mm_per_n,
+                                   obj.compliance_mm_per_n)
     force_t = draw.force0_n * relax
     # force fluctuation while sliding: friction's (material-dependent) and the stage's own
+    # (the friction part follows the force on the sample; the stage part, the rig's own,
+    # follows the fingertip's creep whatever the sample)
     drag = (
-        force_t * (draw.velocity_m_s / draw.speed_m_s)
+        draw.force0_n * (draw.velocity_m_s / draw.speed_m_s)
         * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
-           + sensor.stage_fluctuation
+           * relax
+           + sensor.stage_fluctuation * rigid
            * (CONTACT_FORCE_N / draw.force0_n) ** (1.0 - sensor.stage_force_exponent))
         * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )

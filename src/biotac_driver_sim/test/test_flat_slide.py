@@ -146,6 +146,32 @@ def _pac_rms(name: str, sensor: FlatSlideSensor, n: int = 4) -> float:
     return float(np.median(out))
 
 
+def _pdc_end_over_start(name: str, n: int = 4) -> float:
+    """Median over ``n`` trials of the touching finger's PDC rise over the last second
+    divided by its rise over 0.3-1 s after touch-down."""
+    hand = HandSensors.from_seed(DEFAULT_CONFIG.hand_seed)
+    f = FINGERS.index("ff")
+    out = []
+    for seed in range(n):
+        trial = generate_flat_slide_trial(materials_library()[name], np.random.default_rng(seed))
+        rise = trial.frames[:, f, PDC] - (hand.resting[f, PDC]
+                                          + trial.parameters.drift.offset[f, PDC])
+        out.append(float(rise[-100:].mean() / rise[30:100].mean()))
+    return float(np.median(out))
+
+
+def test_held_press_relaxes_less_on_a_compliant_sample():
+    """The stage holds the indentation: on wood the fingertip takes all of it and its creep
+    relaxes the force almost fully (the real PDC falls to nothing on wood, board and
+    paper); a foam 4 times as compliant as the fingertip takes most of it and keeps a
+    good part of the force (the real PDC stays on foams and piles)."""
+    wood, foam = _pdc_end_over_start("Wood hard"), _pdc_end_over_start("Foam")
+    assert wood < 0.15 and foam > 0.25 and foam > 3.0 * wood
+    g = np.array([1.0, 0.5, 0.1])
+    assert np.allclose(flat_slide.held_indentation_force(g, 1.0, 0.0), g)
+    assert np.allclose(flat_slide.held_indentation_force(g, 1.0, 4.0), 5.0 / (1.0 / g + 4.0))
+
+
 def test_pac_level_is_mostly_common_to_all_materials():
     """The real PAC RMS barely follows the material (100-140 counts for 17 of the 20),
     so the rig's own force fluctuation carries most of it: the grippiest material (Eva)
@@ -181,7 +207,10 @@ def test_texture_vibration_follows_the_relaxing_force():
         pac = signal.sosfiltfilt(sos, trial.frames[:, 0, PAC].astype(float).ravel())
         early, late = pac[100 * 22 : 200 * 22], pac[-150 * 22 :]
         ratios.append(np.sqrt(np.mean(late**2) / np.mean(early**2)))
-    force = lambda t: 0.2 + 0.8 * np.exp(-t / 2.0)  # noqa: E731
+    rigid = lambda t: 0.2 + 0.8 * np.exp(-t / 2.0)  # noqa: E731
+    # cotton (1 mm/N) in series with the fingertip: F/F0 = (c_s + c_m) / (c_s / g + c_m)
+    c_s, c_m = quiet.skin_compliance_mm_per_n, materials_library()["Cotton"].compliance_mm_per_n
+    force = lambda t: (c_s + c_m) / (c_s / rigid(t) + c_m)  # noqa: E731
     expected = np.sqrt(force(6.25) / force(1.5))
     assert np.median(ratios) == pytest.approx(expected, abs=0.15)
 
