@@ -4,6 +4,9 @@ Here there is no `ros2 launch`; this is the small part of it the project needs: 
 runs in its own process group, a Ctrl-C or SIGTERM to the supervisor is forwarded to every
 child, and a child that does not exit within the grace period is killed. If any child dies,
 the others are stopped too, so a broken graph never keeps running half-alive.
+A child inherits an ignored SIGINT (a background job of a non-interactive shell has
+one) unless it installs its own handler, as every rclpy node does; such a child is killed
+after the grace period.
 """
 
 from __future__ import annotations

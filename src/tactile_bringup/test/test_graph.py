@@ -7,7 +7,10 @@ import time
 from tactile_bringup.graph import NodeGraph, param_args
 
 PY = sys.executable
-LOOP = "import sys, time\nprint('ready', flush=True)\nwhile True: time.sleep(0.05)"
+LOOP = ("import signal, time\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+        "print('ready', flush=True)\nwhile True: time.sleep(0.05)")
+"""A stand-in node: SIGINT's default handler set explicitly, as rclpy sets its own (a
+background job of a non-interactive shell, how CI may start pytest, inherits it ignored)."""
 
 
 def _wait_ready(graph: NodeGraph, name: str) -> None:

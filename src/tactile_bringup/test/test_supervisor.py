@@ -18,8 +18,12 @@ def test_stop_interrupts_every_child(tmp_path):
     # Each child marks itself ready once inside its loop: a SIGINT sent while a child is
     # still starting Python (a slow host can take longer than any fixed sleep) would test
     # the interpreter's start-up, not the supervisor.
-    loop = ("import pathlib, sys, time\npathlib.Path(sys.argv[1]).touch()\n"
-            "while True: time.sleep(0.05)")
+    # The default SIGINT handler is set explicitly: a child of a background job of a
+    # non-interactive shell (how CI may start pytest) inherits SIGINT ignored, as the
+    # project's nodes would too but for the handler rclpy installs.
+    loop = ("import pathlib, signal, sys, time\n"
+            "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            "pathlib.Path(sys.argv[1]).touch()\nwhile True: time.sleep(0.05)")
     marks = [tmp_path / f"p{i}.ready" for i in range(3)]
     specs = [ProcessSpec(name=f"p{i}", argv=(PY, "-c", loop, str(marks[i]))) for i in range(3)]
     with Supervisor(specs, grace_s=30.0) as sup:
@@ -31,7 +35,7 @@ def test_stop_interrupts_every_child(tmp_path):
         codes = sup.stop()
     # Python exits on SIGINT with KeyboardInterrupt: a non-zero code, not a kill.
     assert set(codes) == {"p0", "p1", "p2"}
-    assert all(code not in (0, -signal.SIGKILL) for code in codes.values())
+    assert all(code not in (0, -signal.SIGKILL) for code in codes.values()), codes
 
 
 def test_child_ignoring_sigint_is_killed_after_grace():
