@@ -6,6 +6,7 @@ Run from the project root::
     python -m experiments.sim_vs_real --fit                   # re-calibrate the sensor model
     python -m experiments.sim_vs_real --fit-vibration         # only the noise/vibration split
     python -m experiments.sim_vs_real --fit-contact           # only the fingertip's creep
+    python -m experiments.sim_vs_real --fit-spectrum          # only the PAC spectrum's shape
 
 The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
 materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
@@ -43,6 +44,7 @@ from experiments.sim_calibration import (
 )
 from experiments.sim_figures import learning_figure, statistics_figure, trace_figure
 from experiments.sim_learning import LEARNING_REPS, learning_comparison
+from experiments.sim_spectrum import calibrate_spectrum
 from experiments.sim_stats import (
     NAME,
     split,
@@ -146,6 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                          "calibration half"),
         ("--fit-contact", "fit only the fingertip's compliance and creep (with the PDC and "
                           "electrode gains) on the calibration half"),
+        ("--fit-spectrum", "fit only the PAC high-pass corner and the force fluctuation's "
+                           "bandwidth (its level kept at the PAC RMS) on the calibration half"),
         ("--keep-shapes", "with --fit: keep the PAC corner, drag bandwidth and electrode "
                           "drop, re-fit the levels only"),
     ):
@@ -157,11 +161,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
-        if args.fit_contact:
+        if args.fit_contact or args.fit_spectrum:
             library = materials_library()
             fit, _ = split(library)
             real, real_raw, _ = real_trials(args.data)
-            sensor, _ = calibrate_contact(real, real_raw, library, fit, seed=args.seed)
+            sensor = (calibrate_contact(real, real_raw, library, fit, seed=args.seed)[0]
+                      if args.fit_contact
+                      else calibrate_spectrum(real, library, fit, seed=args.seed)[0])
             print(repr(sensor))
             return 0
         if args.fit or args.fit_vibration or args.fit_spread:

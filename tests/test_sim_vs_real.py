@@ -21,6 +21,7 @@ from experiments.sim_calibration import (
     calibrate_spreads,
     calibrate_vibration,
 )
+from experiments.sim_spectrum import calibrate_spectrum
 from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
@@ -86,7 +87,7 @@ def test_within_material_spread_is_one_coefficient_of_variation_per_material():
 
 def test_touch_down_force_spread_sets_the_trial_to_trial_spread_of_pdc_more_than_pac():
     """The shipped stage part is the same for every press (force exponent 0), so a varying
-    touch-down force spreads PDC far more than PAC RMS, as on the real rig (within-material
+    touch-down force spreads PDC more than PAC RMS, as on the real rig (within-material
     CV of PDC about twice that of PAC RMS)."""
     library = materials_library()
 
@@ -98,8 +99,8 @@ def test_touch_down_force_spread_sets_the_trial_to_trial_spread_of_pdc_more_than
         return within_material_cv(stats, key)[0]
 
     assert cv(0.2, "pdc_delta") > 2.0 * cv(0.0, "pdc_delta")
-    assert cv(0.2, "pac_rms") < 1.6 * cv(0.0, "pac_rms")
-    assert cv(0.2, "pdc_delta") > 3.0 * cv(0.2, "pac_rms")
+    assert cv(0.2, "pac_rms") < 2.0 * cv(0.0, "pac_rms")  # the texture's share goes as sqrt(F)
+    assert cv(0.2, "pdc_delta") > 2.0 * cv(0.2, "pac_rms")
 
 
 def test_spread_fit_recovers_wide_spreads_from_their_own_trials():
@@ -224,3 +225,18 @@ def test_contact_fit_tells_a_soft_fingertip_from_a_stiff_one():
         assert len(scores) == 45
         fits[skin] = fitted.skin_compliance_mm_per_n
     assert fits[0.1] <= 0.25 and fits[2.0] >= 1.0
+
+
+def test_spectrum_fit_keeps_pac_rms_and_finds_a_wide_band_again():
+    """Trials whose force fluctuation is wide (16 Hz, a 10 Hz high-pass) are fitted back to
+    a wide band from the shipped 6 Hz one, each grid point at the PAC RMS of the target."""
+    names = ["Cork", "Felt"]
+    truth = FLAT_SLIDE_SENSOR.replace(pac_band_hz=(10.0, 1040.0), drag_bandwidth_hz=16.0)
+    target = _stats(names, truth, seed=3, n=3)
+    fitted, rows = calibrate_spectrum(target, materials_library(), names, per_material=3,
+                                      seed=4)
+    assert len(rows) == 24
+    assert fitted.drag_bandwidth_hz >= 8.0
+    rms = float(np.median([t.pac_rms for t in target]))
+    assert all(abs(np.log(r["pac_rms"] / rms)) < np.log(1.5) for r in rows
+               if r["drag_bandwidth_hz"] >= 4.0)

@@ -192,13 +192,13 @@ fingertip's compliance from a tenth to a few millimetres per newton (a fluid-fil
 indents by millimetres under a newton)."""
 
 FLAT_SLIDE_SENSOR: Final[FlatSlideSensor] = FlatSlideSensor(
-    pac_band_hz=(10.0, 1040.0),
+    pac_band_hz=(6.0, 1040.0),
     pac_noise_counts=7.34,
     drag_counts_per_n=20000.0,
     drag_fluctuation=0.0,
-    stage_fluctuation=0.694,
+    stage_fluctuation=0.281,
     stage_force_exponent=0.0,
-    drag_bandwidth_hz=4.0,
+    drag_bandwidth_hz=6.0,
     vibration_gain=5.0,
     pdc_gain=1.24,
     electrode_contact_gain=0.03,
@@ -219,10 +219,12 @@ odd-numbered real material, scored on the contact medians and the pooled quartil
 and of its relaxation, no labels), then one round of ``--fit --keep-shapes`` (PDC gain and
 fluid responses by moments, the stage's share 1 of the force fluctuation, vibration gain 5
 and PAC noise 7.34 from the label-free noise/vibration split; cost 0.528), rounded to three
-digits. The PAC corners, drag bandwidth and electrode drop are the previous full ``--fit``
-(three rounds, cost 0.234); the drag coupling and the electrode and PDC noise keep their
-defaults. The stage part's force exponent 0 (the same for every press) comes from the
-spread fit."""
+digits, then the PAC high-pass corner and the fluctuation's bandwidth by ``--fit-spectrum``
+(6 Hz and 6 Hz of a 4 x 6 grid, the stage level re-set to the PAC RMS at each point: 0.281;
+scored on the spectral medians, cost 0.058 against 0.494 at the former 10 Hz and 4 Hz). The
+electrode drop is the previous full ``--fit`` (three rounds, cost 0.234); the drag coupling
+and the electrode and PDC noise keep their defaults. The stage part's force exponent 0 (the
+same for every press) comes from the spread fit."""
 
 
 @dataclass(frozen=True)
