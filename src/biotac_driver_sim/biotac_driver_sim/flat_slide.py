@@ -9,7 +9,8 @@ relaxes as the skin and fluid creep under that fixed indentation (the real PDC f
 about two thirds over a trial). The sample is a spring in series with the fingertip: the
 more of the held indentation a compliant sample takes, the less the fingertip's creep
 relaxes the force (the real PDC falls to nothing on wood, board and paper, by a half on
-foams and piles). The other four fingers are lifted and rest.
+foams and piles), and a sample that creeps (its ``creep_fraction``) gives way too. The
+other four fingers are lifted and rest.
 
 The surface physics (texture heights, vibration, stick-slip, the contact patch, heat) are
 the in-hand protocol's modules; what differs is the motion, the force history and the
@@ -84,6 +85,10 @@ relaxation 0-0.6 x exponent 0 or 1, 20 trials per odd-numbered material, seed 0,
 on the quartiles over the materials of each coefficient of variation; simulated median
 CVs 0.089 and 0.131 against the real 0.093 and 0.167). 0: with the held press in series a
 varying relaxation spreads PAC RMS more than the real rig's."""
+SAMPLE_CREEP_TIME_S: Final[float] = 2.0
+"""Retardation time of the sample's creep under the held press (its ``creep_fraction``):
+a few seconds, the short-term creep of polymer foams, textiles and polypropylene at low
+stress; longer-term creep adds little within an 8 s trial."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -329,18 +334,28 @@ def _unit_lowpass(white: NDArray[np.float64], bandwidth_hz: float) -> NDArray[np
 
 
 def held_indentation_force(
-    rigid_relaxation: NDArray[np.float64], skin_compliance: float, sample_compliance: float
+    rigid_relaxation: NDArray[np.float64], skin_compliance: float, sample_compliance: float,
+    sample_creep: NDArray[np.float64] | float = 1.0,
 ) -> NDArray[np.float64]:
     """Force over the touch-down force while the indentation is held, sample in series.
 
     ``rigid_relaxation`` is that ratio on a rigid sample (the fingertip's own relaxation).
     Quasi-static springs in series: the fingertip's compliance grows as its force on a
-    rigid sample relaxes (``c_s / g(t)``), the sample's stays ``c_m``, and the held
-    indentation ``F0·(c_s + c_m)`` gives ``F(t)/F0 = (c_s + c_m) / (c_s / g(t) + c_m)``:
-    ``g(t)`` on a rigid sample, towards 1 on one much softer than the fingertip."""
+    rigid sample relaxes (``c_s / g(t)``), the sample's as it creeps (``c_m·k(t)``,
+    ``sample_creep``; 1: an elastic sample), and the held indentation ``F0·(c_s + c_m)``
+    gives ``F(t)/F0 = (c_s + c_m) / (c_s / g(t) + c_m·k(t))``: ``g(t)`` on a rigid sample,
+    towards ``1/k(t)`` on one much softer than the fingertip."""
     g = np.maximum(rigid_relaxation, 1e-9)
     out: NDArray[np.float64] = (skin_compliance + sample_compliance) / (
-        skin_compliance / g + sample_compliance)
+        skin_compliance / g + sample_compliance * np.asarray(sample_creep))
+    return out
+
+
+def sample_creep(time_s: NDArray[np.float64], creep_fraction: float) -> NDArray[np.float64]:
+    """The sample's compliance over its touch-down value after ``time_s`` under the press:
+    grows by ``creep_fraction`` with :data:`SAMPLE_CREEP_TIME_S` (one retardation time)."""
+    out: NDArray[np.float64] = 1.0 + creep_fraction * (
+        1.0 - np.exp(-np.maximum(time_s, 0.0) / SAMPLE_CREEP_TIME_S))
     return out
 
 
@@ -359,7 +374,8 @@ def sense_flat_slide(
         -tt / (sensor.relaxation_time_s * draw.relaxation_scale)
     )
     relax = held_indentation_force(rigid, sensor.skin_compliance_mm_per_n,
-                                   obj.compliance_mm_per_n)
+                                   obj.compliance_mm_per_n,
+                                   sample_creep(tt, obj.creep_fraction))
     force_t = draw.force0_n * relax
     # force fluctuation while sliding: friction's (material-dependent) and the stage's own
     # (the friction part follows the force on the sample; the stage part, the rig's own,

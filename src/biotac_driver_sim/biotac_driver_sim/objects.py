@@ -109,6 +109,10 @@ class ObjectSpec:
     friction: Friction
     compliance_mm_per_n: float
     thermal_effusivity: float
+    creep_fraction: float = 0.0
+    """How far the material's compliance grows under a held load within a few seconds
+    (viscoelastic creep, over its instantaneous value); used by the flat slide's held
+    press, 0 for a library that does not give it."""
 
 
 class ObjectLibrary(Mapping[str, ObjectSpec]):
@@ -356,7 +360,7 @@ def _parse_object(entry: Any, index: int, source: str) -> ObjectSpec:
         entry,
         required={"name", "geometry", "surface", "friction", "compliance_mm_per_n",
                   "thermal_effusivity"},
-        optional={"role", "description"},
+        optional={"role", "description", "creep_fraction"},
     )
     name = _string(where, "name", data["name"]).strip()
     if not name or len(name) > MAX_NAME_LENGTH:
@@ -376,6 +380,8 @@ def _parse_object(entry: Any, index: int, source: str) -> ObjectSpec:
         thermal_effusivity=_number(
             where, "thermal_effusivity", data["thermal_effusivity"], 1.0, 40000.0
         ),
+        creep_fraction=_number(where, "creep_fraction", data.get("creep_fraction", 0.0),
+                               0.0, 1.0),
     )
 
 

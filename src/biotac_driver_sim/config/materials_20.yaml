@@ -17,6 +17,13 @@
 #   compliance_mm_per_n  indentation per newton of a 5-10 mm layer of the material under
 #                        a fingertip: foams and piles 1-6, cork 0.3, boards and plastics
 #                        <= 0.05, metal 0.005
+#   creep_fraction       how far the compliance grows within a few seconds under a held
+#                        light load (short-term viscoelastic creep over the instantaneous
+#                        compliance; typical magnitudes of the material kind): flexible
+#                        PU foams and fibre assemblies (felt, terry, woven cotton, mesh)
+#                        0.3, closed-cell EVA 0.2, PU-coated fake leather 0.15, EPS, cork
+#                        and polypropylene 0.1, paper 0.05, wood and fibre board 0.03,
+#                        steel 0; set once from those ranges, not fitted to the recordings
 #   thermal_effusivity   sqrt(k rho c) from handbook conductivity, density and heat
 #                        capacity of the bulk material (air-filled textiles and foams
 #                        30-150, paper ~250, wood ~400, polypropylene ~600, steel ~7500)
@@ -37,6 +44,7 @@ objects:
       anisotropy: 0.5
     friction: {static: 0.7, kinetic: 0.55, stick_slip: 0.4}
     compliance_mm_per_n: 1.0
+    creep_fraction: 0.3
     thermal_effusivity: 100
   - name: Cotton
     role: new
@@ -50,6 +58,7 @@ objects:
       anisotropy: 0.6
     friction: {static: 0.6, kinetic: 0.5, stick_slip: 0.2}
     compliance_mm_per_n: 1.0
+    creep_fraction: 0.3
     thermal_effusivity: 120
   - name: Bath towel
     role: prior
@@ -62,6 +71,7 @@ objects:
       correlation_length_mm: 0.5
     friction: {static: 0.65, kinetic: 0.55, stick_slip: 0.2}
     compliance_mm_per_n: 4.0
+    creep_fraction: 0.3
     thermal_effusivity: 70
   - name: Leather fake
     role: new
@@ -75,6 +85,7 @@ objects:
       patchiness: 0.3
     friction: {static: 1.0, kinetic: 0.8, stick_slip: 0.5}
     compliance_mm_per_n: 0.3
+    creep_fraction: 0.15
     thermal_effusivity: 400
   - name: Polypropileno
     role: prior
@@ -87,6 +98,7 @@ objects:
       correlation_length_mm: 0.5
     friction: {static: 0.5, kinetic: 0.4, stick_slip: 0.4}
     compliance_mm_per_n: 0.03
+    creep_fraction: 0.1
     thermal_effusivity: 600
   - name: Felt
     role: new
@@ -98,6 +110,7 @@ objects:
       correlation_length_mm: 0.1
     friction: {static: 0.7, kinetic: 0.6, stick_slip: 0.1}
     compliance_mm_per_n: 2.0
+    creep_fraction: 0.3
     thermal_effusivity: 80
   - name: Soft material 2
     role: prior
@@ -110,6 +123,7 @@ objects:
       correlation_length_mm: 0.3
     friction: {static: 1.0, kinetic: 0.8, stick_slip: 0.4}
     compliance_mm_per_n: 3.0
+    creep_fraction: 0.3
     thermal_effusivity: 150
   - name: Paper 2
     role: new
@@ -121,6 +135,7 @@ objects:
       correlation_length_mm: 0.05
     friction: {static: 0.5, kinetic: 0.42, stick_slip: 0.1}
     compliance_mm_per_n: 0.03
+    creep_fraction: 0.05
     thermal_effusivity: 250
   - name: Polypropileno smooth
     role: prior
@@ -132,6 +147,7 @@ objects:
       correlation_length_mm: 1.0
     friction: {static: 0.45, kinetic: 0.35, stick_slip: 0.5}
     compliance_mm_per_n: 0.02
+    creep_fraction: 0.1
     thermal_effusivity: 600
   - name: Polypropylene thin
     role: new
@@ -143,6 +159,7 @@ objects:
       correlation_length_mm: 1.0
     friction: {static: 0.45, kinetic: 0.35, stick_slip: 0.5}
     compliance_mm_per_n: 0.1
+    creep_fraction: 0.1
     thermal_effusivity: 600
   - name: Soft material 1
     role: prior
@@ -155,6 +172,7 @@ objects:
       correlation_length_mm: 0.4
     friction: {static: 1.0, kinetic: 0.8, stick_slip: 0.3}
     compliance_mm_per_n: 4.0
+    creep_fraction: 0.3
     thermal_effusivity: 120
   - name: Cork
     role: new
@@ -168,6 +186,7 @@ objects:
       patchiness: 0.3
     friction: {static: 0.75, kinetic: 0.6, stick_slip: 0.3}
     compliance_mm_per_n: 0.3
+    creep_fraction: 0.1
     thermal_effusivity: 120
   - name: Eva
     role: prior
@@ -180,6 +199,7 @@ objects:
       correlation_length_mm: 0.3
     friction: {static: 1.0, kinetic: 0.85, stick_slip: 0.4}
     compliance_mm_per_n: 1.5
+    creep_fraction: 0.2
     thermal_effusivity: 90
   - name: Paper 1
     role: new
@@ -191,6 +211,7 @@ objects:
       correlation_length_mm: 0.05
     friction: {static: 0.5, kinetic: 0.4, stick_slip: 0.2}
     compliance_mm_per_n: 0.03
+    creep_fraction: 0.05
     thermal_effusivity: 250
   - name: Fiber board
     role: prior
@@ -202,6 +223,7 @@ objects:
       correlation_length_mm: 0.1
     friction: {static: 0.55, kinetic: 0.45, stick_slip: 0.2}
     compliance_mm_per_n: 0.02
+    creep_fraction: 0.03
     thermal_effusivity: 390
   - name: Wood hard
     role: new
@@ -215,6 +237,7 @@ objects:
       anisotropy: 0.6
     friction: {static: 0.5, kinetic: 0.4, stick_slip: 0.3}
     compliance_mm_per_n: 0.01
+    creep_fraction: 0.03
     thermal_effusivity: 420
   - name: Styrofoam
     role: prior
@@ -227,6 +250,7 @@ objects:
       correlation_length_mm: 0.5
     friction: {static: 0.6, kinetic: 0.5, stick_slip: 0.3}
     compliance_mm_per_n: 0.8
+    creep_fraction: 0.1
     thermal_effusivity: 30
   - name: Sponge soft
     role: new
@@ -239,6 +263,7 @@ objects:
       correlation_length_mm: 0.4
     friction: {static: 1.1, kinetic: 0.9, stick_slip: 0.3}
     compliance_mm_per_n: 6.0
+    creep_fraction: 0.3
     thermal_effusivity: 40
   - name: Foam
     role: prior
@@ -251,6 +276,7 @@ objects:
       correlation_length_mm: 0.3
     friction: {static: 1.0, kinetic: 0.85, stick_slip: 0.3}
     compliance_mm_per_n: 4.0
+    creep_fraction: 0.3
     thermal_effusivity: 40
   - name: Metal
     role: new
@@ -264,4 +290,5 @@ objects:
       anisotropy: 0.8
     friction: {static: 0.4, kinetic: 0.28, stick_slip: 0.7}
     compliance_mm_per_n: 0.005
+    creep_fraction: 0
     thermal_effusivity: 7500

@@ -232,3 +232,28 @@ def test_stage_part_need_not_follow_the_touch_down_force():
         pdc = [float(np.median(t.frames[:, f, PDC] - rest[PDC])) for t in trials]
         assert pac[1] / pac[0] == pytest.approx(expected, rel=0.1), exponent
         assert pdc[1] / pdc[0] == pytest.approx(1.5, rel=0.15)
+
+
+def test_a_creeping_sample_gives_way_under_the_held_press():
+    """The sample's creep (``creep_fraction``) lowers the held force on a compliant sample
+    (most while the sample takes a large share of the indentation, before the fingertip
+    has crept) and leaves a rigid one as the fingertip alone relaxes it."""
+    t = np.array([0.0, 1.0, 4.0, 8.0])
+    rigid = 0.05 + 0.95 * np.exp(-t / 2.0)
+    for c_m, creep in ((4.0, 0.3), (0.01, 0.0)):
+        elastic = flat_slide.held_indentation_force(rigid, 1.0, c_m)
+        creeping = flat_slide.held_indentation_force(
+            rigid, 1.0, c_m, flat_slide.sample_creep(t, creep))
+        assert creeping[0] == pytest.approx(1.0)
+        ratio = creeping / elastic
+        if creep:
+            assert np.all(ratio[1:] < 0.95)
+            k = 1.0 + creep * (1.0 - np.exp(-8.0 / flat_slide.SAMPLE_CREEP_TIME_S))
+            expected = (1.0 / rigid[-1] + c_m) / (1.0 / rigid[-1] + c_m * k)
+            assert ratio[-1] == pytest.approx(expected)
+        else:
+            assert np.allclose(ratio, 1.0)
+    library = materials_library()
+    assert library["Foam"].creep_fraction > library["Wood hard"].creep_fraction
+    assert library["Metal"].creep_fraction == 0.0
+    assert all(o.creep_fraction == 0.0 for o in shipped_library().values())

@@ -80,6 +80,7 @@ def test_user_objects_load_from_yaml_and_merge(tmp_path, library, base_object):
         (lambda o: o.update(compliance_mm_per_n="soft"), "compliance_mm_per_n", "must be a number"),
         (lambda o: o["friction"].update(static=True), "friction.static", "must be a number"),
         (lambda o: o.update(thermal_effusivity=-5), "thermal_effusivity", "must be in"),
+        (lambda o: o.update(creep_fraction=1.5), "creep_fraction", "must be in"),
         (lambda o: o["surface"].update(anisotropy=1.5), "surface.anisotropy", "must be in"),
         (
             lambda o: o["surface"]["components"][0].update(period_mm=0),
