@@ -11,8 +11,8 @@ from __future__ import annotations
 import itertools
 import math
 import sys
-from collections.abc import Sequence
-from typing import Final
+from collections.abc import Iterable, Sequence
+from typing import Any, Final
 
 import numpy as np
 from biotac_driver_sim.flat_slide import (
@@ -31,6 +31,7 @@ from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
     VibrationStats,
+    electrode_medians,
     pdc_relaxation,
     quartiles,
     statistics_table,
@@ -43,26 +44,42 @@ FIT_PER_MATERIAL: Final[int] = 6
 """Simulated trials per calibration material at each step of the sensor fit (``--fit``)."""
 
 
-def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
-    out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
-    return out
-
-
 PAC_LOW_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.5, 6.0, 10.0)
+"""PAC high-pass corners the shape fits try (the data sheet's is 10 Hz)."""
 DRAG_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (4.0, 8.0, 16.0, 32.0)
 CONTACT_GAIN_GRID: Final[tuple[float, ...]] = (0.0, 0.03, 0.1, 0.3)
 STAGE_SHARE_GRID: Final[tuple[float, ...]] = (0.0, 0.25, 0.5, 0.75, 0.9, 1.0)
 """Shares of the force fluctuation that the stage imposes whatever the material."""
-_SPECTRAL: Final[tuple[int, ...]] = (1, 2, 3, 4)
+SPECTRAL_ROWS: Final[tuple[int, ...]] = (1, 2, 3, 4)
 """Rows of TRIAL_STATISTICS the band-pass and drag bandwidth are chosen on (mean
 frequency and the three band fractions)."""
-_CONTACT: Final[tuple[int, ...]] = (5, 6, 7, 8)
+CONTACT_ROWS: Final[tuple[int, ...]] = (5, 6, 7, 8)
 """Rows the force relaxation is chosen on (PDC, largest electrode, count, mean std)."""
 
 
-def _clip(name: str, value: float) -> float:
+def clip_to_range(name: str, value: float) -> float:
+    """``value`` clipped to sensor field ``name``'s ``PHYSICAL_RANGES``."""
     low, high = flat_slide.PHYSICAL_RANGES[name]
     return float(np.clip(value, low, high))
+
+
+def simulate_stats(draws: Sequence[FlatSlideDraw], sensor: FlatSlideSensor) -> list[TrialStats]:
+    """The statistics of the drawn trials as ``sensor`` reads them (the draws fixed: common
+    random numbers, so only the sensor model differs between candidates)."""
+    return [compare_real.trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
+
+
+def trial_medians(stats: Sequence[TrialStats]) -> list[float]:
+    """The median of each ``TRIAL_STATISTICS`` row over ``stats``."""
+    return [float(np.median([value(t) for t in stats])) for _, value in TRIAL_STATISTICS]
+
+
+def median_z(got: Sequence[float], target: Sequence[dict[str, Any]], rows: Iterable[int]
+             ) -> list[float]:
+    """(simulated median - real median) / real IQR of each of ``rows`` (``statistics_table``
+    rows of the real trials as ``target``): every fit's score is the sum of their squares."""
+    return [(got[i] - target[i]["real_median"])
+            / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6) for i in rows]
 
 
 def _friction_scale(library: ObjectLibrary, materials: Sequence[str]) -> float:
@@ -77,8 +94,8 @@ def with_stage_share(
     """The drag constants giving relative force fluctuation ``level`` on a material of
     typical friction, ``share`` of it from the stage (independent of the material)."""
     return sensor.replace(
-        stage_fluctuation=_clip("stage_fluctuation", share * level),
-        drag_fluctuation=_clip("drag_fluctuation", (1.0 - share) * level / friction_scale),
+        stage_fluctuation=clip_to_range("stage_fluctuation", share * level),
+        drag_fluctuation=clip_to_range("drag_fluctuation", (1.0 - share) * level / friction_scale),
     )
 
 
@@ -205,7 +222,7 @@ def calibrate(
     wanted = set(materials)
     real_fit = [t for t in real if t.label in wanted]
     target = statistics_table(real_fit, real_fit)
-    real_ele = _electrode_medians(real_fit)
+    real_ele = electrode_medians(real_fit)
     ele_iqr = np.subtract(*np.percentile([t.electrode_delta for t in real_fit], [75, 25], 0))
     rng = np.random.default_rng(seed)
     draws: list[FlatSlideDraw] = [
@@ -213,22 +230,14 @@ def calibrate(
     ]
 
     def simulate(sensor: FlatSlideSensor) -> list[TrialStats]:
-        return [compare_real.trial_offsets(sense_flat_slide(d, sensor=sensor))[0] for d in draws]
-
-    def medians(sim: Sequence[TrialStats]) -> list[float]:
-        return [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
+        return simulate_stats(draws, sensor)
 
     def cost(sim: Sequence[TrialStats], rows: Sequence[int] | None = None) -> float:
-        got = medians(sim)
         use = range(len(target)) if rows is None else rows
-        return float(sum(
-            ((got[i] - target[i]["real_median"])
-             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6)) ** 2
-            for i in use
-        ))
+        return float(sum(z ** 2 for z in median_z(trial_medians(sim), target, use)))
 
     def electrode_cost(sim: Sequence[TrialStats]) -> float:
-        return float(np.mean(((_electrode_medians(sim) - real_ele) / (ele_iqr + 1.0)) ** 2))
+        return float(np.mean(((electrode_medians(sim) - real_ele) / (ele_iqr + 1.0)) ** 2))
 
     friction_scale = _friction_scale(library, materials)
     pac_target = np.array([target[0][k] for k in ("real_q25", "real_median", "real_q75")])
@@ -239,7 +248,7 @@ def calibrate(
         best, best_cost = sensor, math.inf
         for share in STAGE_SHARE_GRID:
             cand = with_stage_share(sensor, share, level, friction_scale)
-            got = medians(simulate(cand))[0]
+            got = trial_medians(simulate(cand))[0]
             cand = with_stage_share(sensor, share, level * target[0]["real_median"] / got,
                                     friction_scale)
             q = np.percentile([t.pac_rms for t in simulate(cand)], [25, 50, 75])
@@ -255,8 +264,8 @@ def calibrate(
     sensor, final = start, math.inf
     for _ in range(rounds):
         sim = simulate(sensor)
-        got = medians(sim)
-        sim_ele = _electrode_medians(sim)
+        got = trial_medians(sim)
+        sim_ele = electrode_medians(sim)
         fluid = np.asarray(sensor.electrode_fluid_counts_per_n)
         fluid = np.where(
             (sim_ele > 1.0) & (fluid != 0.0),
@@ -265,19 +274,19 @@ def calibrate(
         )
         noise = sensor.pac_noise_counts
         if vibration is None:
-            noise = _clip("pac_noise_counts", noise * math.sqrt(
+            noise = clip_to_range("pac_noise_counts", noise * math.sqrt(
                 target[4]["real_median"] / max(got[4], 1e-6)))
         sensor = sensor.replace(
-            pdc_gain=_clip("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
+            pdc_gain=clip_to_range("pdc_gain", sensor.pdc_gain * target[5]["real_median"] / got[5]),
             pac_noise_counts=noise,
             electrode_fluid_counts_per_n=tuple(
-                _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid),
+                clip_to_range("electrode_fluid_counts_per_n", float(v)) for v in fluid),
         )
         if fit_shapes:
             sensor = min(
                 (sensor.replace(pac_band_hz=(lo, sensor.pac_band_hz[1]), drag_bandwidth_hz=bw)
                  for lo in PAC_LOW_GRID_HZ for bw in DRAG_BANDWIDTH_GRID_HZ),
-                key=lambda c: cost(simulate(c), _SPECTRAL),
+                key=lambda c: cost(simulate(c), SPECTRAL_ROWS),
             )
         sensor, _ = _contact_grid(sensor, draws, real_fit, relaxation)
         sensor = stage_split(sensor)
@@ -395,7 +404,7 @@ def _contact_grid(
     """:func:`calibrate_contact`'s grid on drawn trials, against the real trials of the
     calibration half (and their PDC relaxation, when given)."""
     target = statistics_table(real_fit, real_fit)
-    real_ele = _electrode_medians(real_fit)
+    real_ele = electrode_medians(real_fit)
     pooled = {"pdc": np.percentile([t.pdc_delta for t in real_fit], [25, 50, 75])}
     if real_relaxation is not None:
         pooled["relaxation"] = np.percentile(real_relaxation, [25, 50, 75])
@@ -418,16 +427,14 @@ def _contact_grid(
         sim, _ = simulate(cand)
         pdc = float(np.median([t.pdc_delta for t in sim]))
         fluid = np.asarray(cand.electrode_fluid_counts_per_n) * np.clip(
-            real_ele / np.maximum(_electrode_medians(sim), 1.0), 0.3, 3.0)
+            real_ele / np.maximum(electrode_medians(sim), 1.0), 0.3, 3.0)
         cand = cand.replace(
-            pdc_gain=_clip("pdc_gain", cand.pdc_gain * target[5]["real_median"] / max(pdc, 1.0)),
+            pdc_gain=clip_to_range("pdc_gain",
+                                   cand.pdc_gain * target[5]["real_median"] / max(pdc, 1.0)),
             electrode_fluid_counts_per_n=tuple(
-                _clip("electrode_fluid_counts_per_n", float(v)) for v in fluid))
+                clip_to_range("electrode_fluid_counts_per_n", float(v)) for v in fluid))
         sim, values = simulate(cand)
-        got = [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
-        cost = sum(
-            ((got[i] - target[i]["real_median"])
-             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6)) ** 2 for i in _CONTACT)
+        cost = sum(z ** 2 for z in median_z(trial_medians(sim), target, CONTACT_ROWS))
         row: dict[str, float] = {"skin_compliance_mm_per_n": skin, "relaxed_fraction": relaxed,
                                  "relaxation_time_s": tau, "pdc_gain": cand.pdc_gain}
         for key, q_real in pooled.items():

@@ -17,17 +17,24 @@ from collections.abc import Sequence
 from typing import Final
 
 import numpy as np
-from biotac_driver_sim.flat_slide import FlatSlideSensor, draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.flat_slide import FlatSlideSensor, draw_flat_slide
 from biotac_driver_sim.objects import ObjectLibrary
 
 from biotac_driver_sim import flat_slide
-from experiments import compare_real
 from experiments.compare_real import TRIAL_STATISTICS, TrialStats
-from experiments.sim_calibration import _SPECTRAL, FIT_PER_MATERIAL, _clip
+from experiments.sim_calibration import (
+    FIT_PER_MATERIAL,
+    PAC_LOW_GRID_HZ,
+    SPECTRAL_ROWS,
+    clip_to_range,
+    median_z,
+    simulate_stats,
+    trial_medians,
+)
 from experiments.sim_stats import statistics_table
 
-SPECTRUM_LOW_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.5, 6.0, 10.0)
-"""PAC high-pass corners the spectrum fit tries (the data sheet's is 10 Hz)."""
+SPECTRUM_LOW_GRID_HZ: Final[tuple[float, ...]] = PAC_LOW_GRID_HZ
+"""PAC high-pass corners the spectrum fit tries: the sensor fit's."""
 SPECTRUM_BANDWIDTH_GRID_HZ: Final[tuple[float, ...]] = (2.0, 3.0, 4.0, 6.0, 8.0, 16.0)
 """Bandwidths of the force fluctuation (stage and friction) the spectrum fit tries."""
 
@@ -47,8 +54,7 @@ def calibrate_spectrum(
     draws = [draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)]
 
     def simulate(cand: FlatSlideSensor) -> list[float]:
-        sim = [compare_real.trial_offsets(sense_flat_slide(d, sensor=cand))[0] for d in draws]
-        return [float(np.median([value(t) for t in sim])) for _, value in TRIAL_STATISTICS]
+        return trial_medians(simulate_stats(draws, cand))
 
     rows, best, best_cost = [], sensor, float("inf")
     for low, bandwidth in itertools.product(SPECTRUM_LOW_GRID_HZ, SPECTRUM_BANDWIDTH_GRID_HZ):
@@ -56,18 +62,17 @@ def calibrate_spectrum(
                               drag_bandwidth_hz=bandwidth)
         scale = target[0]["real_median"] / max(simulate(cand)[0], 1e-6)
         cand = cand.replace(
-            stage_fluctuation=_clip("stage_fluctuation", cand.stage_fluctuation * scale),
-            drag_fluctuation=_clip("drag_fluctuation", cand.drag_fluctuation * scale))
+            stage_fluctuation=clip_to_range("stage_fluctuation", cand.stage_fluctuation * scale),
+            drag_fluctuation=clip_to_range("drag_fluctuation", cand.drag_fluctuation * scale))
         got = simulate(cand)
-        z = [(got[i] - target[i]["real_median"])
-             / max(target[i]["real_q75"] - target[i]["real_q25"], 1e-6) for i in _SPECTRAL]
-        cost = float(np.sum(np.square(z)))
+        z = median_z(got, target, SPECTRAL_ROWS)
+        cost = float(sum(zi ** 2 for zi in z))
         rows.append({"pac_low_hz": low, "drag_bandwidth_hz": bandwidth,
                      "stage_fluctuation": cand.stage_fluctuation, "pac_rms": got[0],
-                     **{TRIAL_STATISTICS[i][0]: got[i] for i in _SPECTRAL}, "cost": cost})
+                     **{TRIAL_STATISTICS[i][0]: got[i] for i in SPECTRAL_ROWS}, "cost": cost})
         print(f"PAC high-pass {low:g} Hz, bandwidth {bandwidth:g} Hz: stage "
               f"{cand.stage_fluctuation:.3f}, PAC RMS {got[0]:.1f}, "
-              + ", ".join(f"{got[i]:.3g} ({zi:+.2f} IQR)" for i, zi in zip(_SPECTRAL, z,
+              + ", ".join(f"{got[i]:.3g} ({zi:+.2f} IQR)" for i, zi in zip(SPECTRAL_ROWS, z,
                                                                           strict=True))
               + f", cost {cost:.3f}", file=sys.stderr)
         if cost < best_cost:

@@ -87,7 +87,8 @@ def within_material_table(
             for name, key in which]
 
 
-def _electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
+def electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
+    """Median |delta| of each electrode over ``stats``."""
     out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
     return out
 
