@@ -46,6 +46,7 @@ from biotac_driver_sim.config import SynthesisConfig
 from experiments.datasets import DescriptorSet, simulated_descriptors
 from experiments.methods import default_methods, variants
 from experiments.protocol import Protocol, Split, draw_split, train_priors
+from experiments.results_io import write_json
 from experiments.suite import RunContext, rep_streams, sim_choose, simulator_data
 
 NAME: Final[str] = "one-shot-limit"
@@ -222,10 +223,7 @@ def run(out: Path, reps: int, seed: int = 0) -> dict[str, Any]:
         "seconds": time.perf_counter() - t0,
     }
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{NAME}.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
-    tmp.replace(path)
+    write_json(out, NAME, result)
     return result
 
 

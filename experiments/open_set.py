@@ -23,7 +23,6 @@ at t = 1, 3, 10).
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 import zlib
@@ -50,6 +49,7 @@ from experiments.errors import ExperimentError, ProtocolError
 from experiments.methods import default_methods
 from experiments.progress import ProgressBar
 from experiments.protocol import Protocol, draw_split, train_priors
+from experiments.results_io import write_json
 from experiments.suite import (
     RunContext,
     real_choose,
@@ -310,10 +310,7 @@ def roc_figure(result: dict[str, Any], path: Path) -> Path:
 def write(result: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """``<out>/<name>.json`` (atomically) and its ROC figure."""
     out.mkdir(parents=True, exist_ok=True)
-    js = out / f"{result['name']}.json"
-    tmp = js.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
-    tmp.replace(js)
+    js = write_json(out, result["name"], result)
     return js, roc_figure(result, out / f"{result['name']}.png")
 
 

@@ -32,7 +32,6 @@ difference; live and offline curves).
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import signal
 import subprocess
@@ -66,6 +65,7 @@ from transfer_learner.learner import TransferLearner
 from experiments.datasets import DescriptorSet, real_dataset_path
 from experiments.errors import ExperimentError, ProtocolError
 from experiments.protocol import Protocol, Split, draw_split
+from experiments.results_io import write_json
 from experiments.suite import CurveSpec, RunContext, real_choose, rep_streams, run_curves
 
 NAME = "real-live"
@@ -424,10 +424,7 @@ def write(result: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """``<out>/real-live.json`` (atomically) and its figure."""
     from experiments.plots import live_offline_figure
 
-    js = out / f"{NAME}.json"
-    tmp = js.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
-    tmp.replace(js)
+    js = write_json(out, NAME, result)
     return js, live_offline_figure(result, out / f"{NAME}.png")
 
 

@@ -12,7 +12,6 @@ learner's many small matrix products run several times faster that way on few co
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -26,6 +25,7 @@ from experiments import open_set
 from experiments.errors import DatasetMissingError, ExperimentError, UnknownExperimentError
 from experiments.plots import confusion_figure, curve_figure
 from experiments.protocol import Protocol
+from experiments.results_io import write_json
 from experiments.suite import (
     CURVE_SPECS,
     EXPERIMENTS,
@@ -50,10 +50,7 @@ def write_result(result: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """Write ``<name>.json`` and ``<name>.png`` into out."""
     out.mkdir(parents=True, exist_ok=True)
     name = str(result["name"])
-    js = out / f"{name}.json"
-    tmp = js.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
-    tmp.replace(js)
+    js = write_json(out, name, result)
     png = out / f"{name}.png"
     if name == "fig4":
         confusion_figure(result, png)

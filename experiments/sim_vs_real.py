@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 import time
 from collections.abc import Sequence
@@ -36,6 +35,7 @@ from biotac_driver_sim.objects import materials_library
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA, real_trials
+from experiments.results_io import write_json
 from experiments.sim_calibration import (
     calibrate,
     calibrate_contact,
@@ -112,10 +112,7 @@ def run(
         "figures": [p.name for p in figures],
         "seconds": time.perf_counter() - t0,
     }
-    path = out / f"{NAME}.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
-    tmp.replace(path)
+    write_json(out, NAME, result)
     return result
 
 
