@@ -19,7 +19,6 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -37,31 +36,25 @@ PACKAGES = {"biotac_sim_node": "biotac_driver_sim", "texture_features_node": "te
 """The package of each node executable the benchmarks start."""
 
 
-@dataclass
-class Graph:
-    """Node processes on one private domain, plus the in-process client node."""
+class Graph(NodeGraph):
+    """The node processes of one private domain, and the bench process's client node."""
 
-    domain: int
-    workdir: Path
-    subs: list[Any] = field(default_factory=list)
-    client: Any = None
-    """The NodeClient of the bench process, once open_client ran."""
-    nodes: NodeGraph = field(init=False)
-    _closing: contextlib.ExitStack = field(default_factory=contextlib.ExitStack)
-
-    def __post_init__(self) -> None:
+    def __init__(self, domain: int, workdir: Path) -> None:
         # Importing bench pinned OpenBLAS to one thread; the nodes get the caller's setting.
-        self.nodes = NodeGraph(self.domain, self.workdir,
-                               {"OPENBLAS_NUM_THREADS": BLAS_THREADS_FROM_USER})
+        super().__init__(domain, workdir, {"OPENBLAS_NUM_THREADS": BLAS_THREADS_FROM_USER})
+        self.subs: list[Any] = []
+        self.client: Any = None
+        """The NodeClient of the bench process, once open_client ran."""
+        self._closing = contextlib.ExitStack()
 
-    def node(self, exe: str, *extra: str, **params: object) -> subprocess.Popen[bytes]:
+    def run(self, exe: str, *ros_args: str, **params: object) -> subprocess.Popen[bytes]:
         """Start an installed node executable with parameters (lists of strings, bools)."""
-        return self.nodes.node(PACKAGES[exe], exe, *extra, params=params)
+        return self.node(PACKAGES[exe], exe, *ros_args, params=params)
 
     def helper(self, mode: str) -> subprocess.Popen[bytes]:
         """Start one of the trivial floor nodes of this module."""
-        return self.nodes.start([sys.executable, "-m", "bench.harness", mode], "helper-" + mode,
-                                cwd=ROOT)
+        return self.start([sys.executable, "-m", "bench.harness", mode], "helper-" + mode,
+                          cwd=ROOT)
 
     def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], object],
                   qos: Any = SENSOR_STREAM_QOS, **kwargs: Any) -> None:
@@ -79,13 +72,13 @@ class Graph:
     @contextlib.contextmanager
     def session(self) -> Iterator[None]:
         """On exit, destroy the subscriptions and stop the processes made inside it."""
-        n_procs, n_subs = len(self.nodes.procs), len(self.subs)
+        n_procs, n_subs = len(self.procs), len(self.subs)
         try:
             yield
         finally:
             while len(self.subs) > n_subs:
                 self.client.node.destroy_subscription(self.subs.pop())
-            self.nodes.stop(list(self.nodes.procs.values())[n_procs:])
+            self.stop(list(self.procs.values())[n_procs:])
 
     def open_client(self) -> None:
         """The client node, on an rclpy context of its own on the graph's domain."""
@@ -94,14 +87,8 @@ class Graph:
 
     def close(self) -> None:
         """Stop every process, then the client."""
-        self.nodes.stop()
+        self.stop()
         self._closing.close()
-
-    def explore(self, object_name: str, n_trials: int, publish_label: bool = True,
-                timeout_s: float = 10.0, attempts: int = 3) -> tuple[Any, int]:
-        """The client's NodeClient.explore: queued once however many attempts it takes."""
-        return self.client.explore(  # type: ignore[no-any-return]
-            object_name, n_trials, publish_label, timeout_s, attempts)
 
     def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
         """Round-trip ms of each request, sent one after the other; raises on a failure."""

@@ -43,7 +43,6 @@ EXHAUSTIVE_BUDGET_S = 20.0
 """Exhaustive selection at a size is skipped once the previous size took longer than this."""
 
 
-
 @dataclass(frozen=True)
 class TrainTest:
     """Training and test descriptors with their labels."""
@@ -146,17 +145,17 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     res = interleaved({"core": core, "facade": lambda: {"total": timed(via_facade)[0]}}, repeats)
     seg = {k: 1e3 * float(np.median([s[k] for s in res["core"]])) for k in res["core"][0]}
     lib, fac = (quantiles([s["total"] for s in res[k]], 1e3) for k in ("core", "facade"))
-    speedup, paper = ratio(PAPER_TRANSFER_MS, lib["median"]), "vs the paper's 360 ms"
+    speedup = ratio(PAPER_TRANSFER_MS, lib["median"])
+    rows = [("library (HybridLearner.learn_one × 120)", lib),
+            ("library, process CPU time", {"median": seg["cpu"]}),
+            ("façade (TransferLearner.add_sample × 120: standardise, predict, learn)", fac)]
     return {
         "repeats": repeats, "samples": int(p.stream.shape[0]), "priors": p.bank.n_priors,
         "classes": M, "core_segments_median_ms": seg,
-        "table": [{"path": "library (HybridLearner.learn_one × 120)", "median": lib["median"],
-                   "p10": lib["p10"], "p90": lib["p90"], paper: f"{num(speedup)}×"},
-                  {"path": "library, process CPU time", "median": seg["cpu"], "p10": "",
-                   "p90": "", paper: ""},
-                  {"path": "façade (TransferLearner.add_sample × 120: standardise, predict, "
-                   "learn)", "median": fac["median"], "p10": fac["p10"], "p90": fac["p90"],
-                   paper: f"{num(ratio(PAPER_TRANSFER_MS, fac['median']))}×"}],
+        "table": [{"path": path, "median": q["median"], "p10": q.get("p10", ""),
+                   "p90": q.get("p90", ""), "vs the paper's 360 ms":
+                   f"{num(ratio(PAPER_TRANSFER_MS, q['median']))}×" if "p10" in q else ""}
+                  for path, q in rows],
         "records": [Record(
             "Transfer step (Multi-KT, 12 classes, 10 priors, to t = 10)",
             f"≤ {num(GOAL_TRANSFER_MS)} ms",

@@ -40,10 +40,10 @@ BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() <
 def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, object]
                  ) -> dict[str, Any]:
     """Feature node and learner, then (once they subscribe) the simulator."""
-    procs = {"feature_node": g.node("texture_features_node", **node_params),
-             "learner": g.node("transfer_learner_node", **node_params)}
+    procs = {"feature_node": g.run("texture_features_node", **node_params),
+             "learner": g.run("transfer_learner_node", **node_params)}
     g.client.wait_for_peers({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
-    procs["simulator"] = g.node("biotac_sim_node", **{**SIM, **sim_extra})
+    procs["simulator"] = g.run("biotac_sim_node", **{**SIM, **sim_extra})
     return procs
 
 
@@ -107,7 +107,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
             if sum(i not in got for i in ids) >= in_flight:
                 g.client.executor.spin_once(timeout_sec=0.02)
                 continue
-            res, lost = g.explore(objects[len(ids) % len(objects)], 1, True)
+            res, lost = g.client.explore(objects[len(ids) % len(objects)], 1, True)
             counts["lost"] += lost
             if res.success:
                 ids.extend(res.trial_ids)
@@ -119,12 +119,12 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
     with g.session():
         got = g.by_trial(TextureDescriptor, DESCRIPTOR_TOPIC, lambda m: m)
         procs = _start_graph(g, {}, {})
-        procs["bag_recorder"] = g.node("bag_recorder", use_sim_time=True,
+        procs["bag_recorder"] = g.run("bag_recorder", use_sim_time=True,
                                        path=str(g.workdir / "busy.bag"))
         g.client.wait_for_peers({"/rh/tactile": 2, "/exploration/trial": 2},
                    "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
-            res, _ = g.explore("spray", 1, False)
+            res, _ = g.client.explore("spray", 1, False)
             try:
                 g.client.spin_until(lambda first=int(res.trial_ids[0]): first in got, 15.0,
                                     "a warm-up descriptor")
@@ -132,7 +132,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
             except TimeoutError:
                 continue
         got.clear()
-        procs["busy_loop"] = g.nodes.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
+        procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")
         cpu = g.cpu_window(procs, explore_all)
         status = g.client.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)

@@ -106,7 +106,8 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
 
 
 class SVCRefit:
-    """scikit-learn's SVC refit on all samples so far, predicting with the previous fit first."""
+    """What add_sample does, done by refitting scikit-learn's SVC on all samples so far (the
+    prediction is the previous fit's)."""
 
     def __init__(self) -> None:
         self.X: list[NDArray[np.float64]] = []
@@ -114,15 +115,15 @@ class SVCRefit:
         self.clf: Any = None
 
     def learn_one(self, x: NDArray[np.float64], label: str, return_prediction: bool) -> None:
-        """What add_sample does, done by refitting."""
+        """Predict with the last fit (if asked and there is one), then refit on all."""
         from sklearn.svm import SVC
 
-        if self.clf is not None and return_prediction:
+        if return_prediction and self.clf is not None:
             self.clf.predict(x[None, :])
         self.X.append(x)
         self.y.append(label)
-        self.clf = SVC(kernel="rbf").fit(np.asarray(self.X), self.y) if len(set(self.y)) > 1 \
-            else None
+        if len(set(self.y)) > 1:
+            self.clf = SVC(kernel="rbf").fit(np.asarray(self.X), self.y)
 
 
 def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:

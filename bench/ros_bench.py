@@ -62,26 +62,25 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
 def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]:
     """A learner state with the big synthetic prior group, saved with the library's store.
 
-    The façade trains its 10 priors on the same standardised data as the synthetic
-    group, so its support, kernel and C are the group's; its prior arrays are replaced
-    by the group's and the state goes through the store's decoder (validated).
+    The façade trains its 10 priors on the same standardised data as the synthetic group,
+    so its support, kernel and C are the group's; its prior models are replaced by them.
     """
-    from transfer_learner.codec import decode, encode
+    from dataclasses import replace
+
     from transfer_learner.learner import TransferLearner
     from transfer_learner.store import save_state
 
     learner = TransferLearner()
     learner.train_priors(p.prior.X, [str(v) for v in p.prior.y], names=p.names)
-    arrays, meta = encode(learner.snapshot())
-    if not (np.allclose(arrays["priors.support"], model.support)
-            and np.isclose(meta["priors"]["gamma"], model.kernel.gamma)
-            and np.isclose(meta["priors"]["C"], model.C)):
+    state = learner.snapshot()
+    assert state.priors is not None
+    mine = state.priors.model
+    if not (np.allclose(mine.support, model.support) and np.isclose(mine.C, model.C)
+            and np.isclose(mine.kernel.gamma, model.kernel.gamma)):
         raise RuntimeError("the synthetic prior group does not share the façade's priors")
-    arrays.update({"priors.alpha": model.alpha, "priors.bias": model.bias,
-                   "priors.classes": np.asarray(model.classes, dtype=np.str_),
-                   "priors.loo_auc": model.loo_auc, "priors.loo_auc_z": model.loo_auc_z})
-    meta["priors"]["result"]["priors"] = list(model.classes)
-    save_s, _ = timed(lambda: save_state(decode(arrays, meta), directory))
+    priors = replace(state.priors, model=model,
+                     result=replace(state.priors.result, priors=model.classes))
+    save_s, _ = timed(lambda: save_state(replace(state, priors=priors), directory))
     return {"priors": model.n_classes, "save_s": save_s,
             "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20,
             "bank_arrays_mb": sum(a.nbytes for a in (model.alpha, model.support, model.bias))
@@ -111,9 +110,9 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
             for i in range(calls)]
     blocks = (creq[s : s + BLOCK] for s in itertools.cycle(range(0, calls, BLOCK)))
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
-                           g.nodes.env.get("OPENBLAS_NUM_THREADS", "unset")}
+                           g.env.get("OPENBLAS_NUM_THREADS", "unset")}
     with g.session():
-        learner, trigger = g.node("transfer_learner_node"), g.helper("trigger")
+        learner, trigger = g.run("transfer_learner_node"), g.helper("trigger")
         table = DescriptorTable(
             values=p.prior.X, names=p.names, blocks=p.names,
             labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
@@ -208,7 +207,7 @@ def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[st
 def _sim(g: Graph, scale: float, window_s: float) -> dict[str, Any]:
     """The simulator exploring at ``scale``, measured on /rh/tactile."""
     with g.session():
-        sim = g.node("biotac_sim_node", explore_objects=["rough ball", "spray", "soap"],
+        sim = g.run("biotac_sim_node", explore_objects=["rough ball", "spray", "soap"],
                      trials_per_object=1000, time_scale=scale)
         return _measure_stream(g, sim, "/rh/tactile", window_s)
 
@@ -279,14 +278,14 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         g.subscribe(ExplorationTrial, "/exploration/trial", on_trial, EVENT_QOS)
         got = {k: g.by_trial(TextureDescriptor, topic, lambda _m: time.time_ns()) for k, topic
                in (("shipped", DESCRIPTOR_TOPIC), ("grace_0", f"/{NOGRACE_NODE}/descriptors"))}
-        procs = {"feature_node": g.node("texture_features_node"),
-                 "feature_node_grace0": g.node("texture_features_node", "-r",
+        procs = {"feature_node": g.run("texture_features_node"),
+                 "feature_node_grace0": g.run("texture_features_node", "-r",
                                                f"__node:={NOGRACE_NODE}", grace_s=0.0),
                  "floor_sink": g.helper("sink")}
         g.client.wait_for_peers({"/rh/tactile": 3}, "the feature nodes")
         g.client.wait_for_peers({DESCRIPTOR_TOPIC: 1, f"/{NOGRACE_NODE}/descriptors": 1},
                    "the feature nodes' publishers", publishers=True)
-        procs["simulator"] = g.node("biotac_sim_node", trials_per_object=100,
+        procs["simulator"] = g.run("biotac_sim_node", trials_per_object=100,
                                     explore_objects=["rough ball", "spray", "soap", "apple"],
                                     sliding_duration_s=1.0, rest_s=0.3)
         g.client.spin_until(lambda: len(got["shipped"]) >= 1, 60.0, "the first descriptor")

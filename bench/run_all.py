@@ -6,12 +6,11 @@ keeps the others from the previous results/bench.json (each section records the 
 comes from, so the document can be regenerated from partial runs). A section that fails
 is recorded with its error and the rest still run; the exit status is 1 then.
 
-The document is bench/performance_template.md, plain `string.Template` text. ``$summary``
+The document is bench/performance_template.md, plain `string.Template` text: ``$summary``
 is every section's records as one table, ``$runs`` the run each section comes from; every
-other field names a value of the results by its path, joined by ``_``
-(``$transfer_step_core_ms_median``): a number is printed with 3 significant digits (as a
-percentage when its path says share, fraction or accuracy), a list of flat rows as a table.
-A field the results do not hold prints as "–".
+other field names a value of the results by its path joined by ``_``
+(``$transfer_step_core_ms_median``): a number with 3 significant digits (a percentage when
+its path says share, fraction or accuracy), a list of flat rows as a table, "–" if absent.
 """
 
 # ruff: noqa: RUF001, RUF002 -- the document is typeset (dashes)
@@ -47,11 +46,8 @@ def _json_safe(value: Any) -> Any:
         return {str(k): _json_safe(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
         return [_json_safe(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, str):
-        value = value.item()
-    if isinstance(value, float) and (value != value or value in (float("inf"), float("-inf"))):
-        return str(value)
-    return value
+    value = value.item() if hasattr(value, "item") and not isinstance(value, str) else value
+    return str(value) if isinstance(value, float) and not abs(value) < float("inf") else value
 
 
 def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
@@ -65,6 +61,9 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     results: dict[str, Any] = {}
     state: dict[str, Any] = {}
 
+    def n(quick_value: Any, full_value: Any) -> Any:
+        return quick_value if quick else full_value
+
     def prepared() -> learning.Prepared:
         if "prepared" not in state:
             state["prepared"] = learning.prepare()
@@ -73,18 +72,16 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         return prep
 
     def scale() -> dict[str, Any]:
-        out, state["big"] = learning.prior_scale(prepared(), 3 if quick else 7,
-                                                    2 if quick else 5)
+        out, state["big"] = learning.prior_scale(prepared(), n(3, 7), n(2, 5))
         return out
 
     jobs: dict[str, Callable[[], dict[str, Any]]] = {
-        "simulator_core": lambda: cores.simulator(2 if quick else 5, 1000 if quick else 5000),
-        "features_core": lambda: cores.descriptor(50 if quick else 300),
-        "online_update": lambda: online.online_updates(prepared(), 3 if quick else 15),
-        "transfer_step": lambda: learning.transfer_step(prepared(), 5 if quick else 30),
-        "task_growth": lambda: online.task_growth(prepared(), (100, 300) if quick
-                                                  else (100, 300, 1000)),
-        "prior_training": lambda: learning.prior_training(prepared(), 2 if quick else 7),
+        "simulator_core": lambda: cores.simulator(n(2, 5), n(1000, 5000)),
+        "features_core": lambda: cores.descriptor(n(50, 300)),
+        "online_update": lambda: online.online_updates(prepared(), n(3, 15)),
+        "transfer_step": lambda: learning.transfer_step(prepared(), n(5, 30)),
+        "task_growth": lambda: online.task_growth(prepared(), n((100, 300), (100, 300, 1000))),
+        "prior_training": lambda: learning.prior_training(prepared(), n(2, 7)),
         "prior_scale": scale,
         "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
         "load": lambda: load.run(quick)}
@@ -145,14 +142,15 @@ def runs(results: dict[str, Any], sections: tuple[str, ...]) -> str:
     """Which run each section comes from (a partial run replaces only its sections)."""
     rows = []
     for s in sections:
-        run = results.get(s, {}).get("run", {})
+        run = results.get(s, {}).get("run")
+        result = "–" if not run else results[s].get("error", "quick (harness check)"
+                                                    if run["quick"] else "ok")
+        run = run or {}
         rows.append({"section": s, "started (UTC)": run.get("started_utc", "not run"),
                      "command": f"`{run['command']}`" if "command" in run else "–",
                      "commit": run.get("commit"), "seconds": run.get("seconds"),
                      "load average at start, end": f"{run.get('loadavg_start')}, "
-                     f"{run.get('loadavg_end')}" if run else "–",
-                     "result": results[s].get("error", "quick (harness check)"
-                                              if run.get("quick") else "ok") if run else "–"})
+                     f"{run.get('loadavg_end')}" if run else "–", "result": result})
     return table(rows)
 
 

@@ -120,7 +120,7 @@ def test_a_reply_that_never_comes_ends_each_client_call_within_its_timeout(
         exc, took = _timed(lambda: demo.call("get_status", object_name="apple", n_trials=1))
         assert isinstance(exc, RuntimeError) and "did not answer" in str(exc), exc
         assert took < 3 * 1.0 + 3.0 and demo.retries == 2
-        exc, took = _timed(lambda: bench.explore("apple", 1, timeout_s=1.0, attempts=2))
+        exc, took = _timed(lambda: bench.client.explore("apple", 1, timeout_s=1.0, attempts=2))
         assert isinstance(exc, TimeoutError) and took < 2 * 1.0 + 3.0, (exc, took)
     finally:
         bench.close()
@@ -229,7 +229,7 @@ def test_the_bench_client_retries_a_lost_explore_reply_with_the_same_request_id(
     bench = Graph(domain_id, tmp_path)
     bench.open_client()
     try:
-        res, lost = bench.explore("soap", 2, timeout_s=1.0)
+        res, lost = bench.client.explore("soap", 2, timeout_s=1.0)
     finally:
         bench.close()
     assert res.success and lost >= 1 and list(res.trial_ids) == [0, 1]
