@@ -67,6 +67,7 @@ from experiments.errors import ExperimentError, ProtocolError
 from experiments.protocol import Protocol, Split, draw_split
 from experiments.results_io import write_json
 from experiments.suite import CurveSpec, RunContext, real_choose, rep_streams, run_curves
+from tactile_common import topics
 
 NAME = "real-live"
 FINGER = "ff"
@@ -161,9 +162,9 @@ def live_graph(workdir: Path) -> Iterator[LiveGraph]:
         nodes.node("texture_features", "texture_features_node")
         nodes.node("transfer_learner", "transfer_learner_node",
                    params={"topic_learning": "none"})
-        client.node.create_subscription(TextureDescriptor, "/texture_features/descriptors",
+        client.node.create_subscription(TextureDescriptor, topics.DESCRIPTORS,
                                         on_descriptor, EVENT_QOS)
-        client.wait_for_peers({"/texture_features/descriptors": 1},
+        client.wait_for_peers({topics.DESCRIPTORS: 1},
                               "the feature node's descriptor topic", True, STARTUP_S)
         yield LiveGraph(client, collected, nodes)
 

@@ -42,6 +42,7 @@ from rosbags.rosbag2 import (
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 from rosbags.typesys.store import Typestore
+from tactile_common.topics import DESCRIPTORS, JOINT_STATES, RECOGNITION, TACTILE, TRIAL
 from tactile_common.typestore import tactile_typestore
 
 Storage = Literal["sqlite3", "mcap"]
@@ -90,12 +91,12 @@ class TopicSpec:
 
 
 GRAPH_TOPICS: Final[Mapping[str, TopicSpec]] = {
-    "/rh/tactile": TopicSpec("tactile_interfaces/msg/BiotacAll", sensor=True),
-    "/joint_states": TopicSpec("sensor_msgs/msg/JointState", sensor=True),
-    "/exploration/trial": TopicSpec("tactile_interfaces/msg/ExplorationTrial", sensor=False),
-    "/texture_features/descriptors": TopicSpec(
+    TACTILE: TopicSpec("tactile_interfaces/msg/BiotacAll", sensor=True),
+    JOINT_STATES: TopicSpec("sensor_msgs/msg/JointState", sensor=True),
+    TRIAL: TopicSpec("tactile_interfaces/msg/ExplorationTrial", sensor=False),
+    DESCRIPTORS: TopicSpec(
         "tactile_interfaces/msg/TextureDescriptor", sensor=False),
-    "/transfer_learner/recognition": TopicSpec(
+    RECOGNITION: TopicSpec(
         "tactile_interfaces/msg/TextureRecognition", sensor=False),
 }
 """What the graph records by default: the tactile stream, joints, trials, results."""

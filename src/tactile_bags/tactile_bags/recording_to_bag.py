@@ -60,6 +60,9 @@ from tactile_common.recordings import (
     parse_stamp_ns,
     read_csv_recording,
 )
+from tactile_common.topics import CLOCK as CLOCK_TOPIC
+from tactile_common.topics import TACTILE as TACTILE_TOPIC
+from tactile_common.topics import TRIAL as TRIAL_TOPIC
 from tactile_common.typestore import (
     BIOTAC_ALL,
     EXPLORATION_TRIAL,
@@ -69,9 +72,6 @@ from tactile_common.typestore import (
 
 from tactile_bags.bags import STORAGES, BagError, BagRecorder, TopicSpec
 
-TACTILE_TOPIC: Final[str] = "/rh/tactile"
-TRIAL_TOPIC: Final[str] = "/exploration/trial"
-CLOCK_TOPIC: Final[str] = "/clock"
 CLOCK: Final[str] = "rosgraph_msgs/msg/Clock"
 FRAME_ID: Final[str] = "rh_distal"
 DEFAULT_GAP_S: Final[float] = 1.0

@@ -19,6 +19,7 @@ import rclpy.utilities
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from tactile_common.topics import CLOCK
 
 from tactile_bags.bags import (
     DEFAULT_CLOCK_HZ,
@@ -57,7 +58,7 @@ class BagReplayNode(Node):
         }
         self._clock_pacer: ClockPacer | None = None
         if clock_hz is not None:
-            clock_pub = self.create_publisher(Clock, "/clock", 10)
+            clock_pub = self.create_publisher(Clock, CLOCK, 10)
 
             def _publish_clock(stamp_ns: int) -> None:
                 msg = Clock()

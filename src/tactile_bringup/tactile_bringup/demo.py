@@ -33,6 +33,7 @@ from tactile_common.sim_time import publishes_clock
 from tactile_bringup.bringup import executable
 from tactile_bringup.graph import domain_env, private_context
 from tactile_bringup.supervisor import ProcessSpec, Supervisor
+from tactile_common import topics
 
 PRIOR_OBJECTS = prior_objects()
 """The paper's 10 prior spheres, as the shipped object library marks them."""
@@ -108,9 +109,9 @@ class GraphClient(SyncClient):
         self.descriptors: dict[int, Any] = {}
         self.recognitions: dict[int, Any] = {}
         self.node.create_subscription(
-            TextureDescriptor, "/texture_features/descriptors", self._on_descriptor, events)
+            TextureDescriptor, topics.DESCRIPTORS, self._on_descriptor, events)
         self.node.create_subscription(
-            TextureRecognition, "/transfer_learner/recognition", self._on_recognition, events)
+            TextureRecognition, topics.RECOGNITION, self._on_recognition, events)
         lt = "/transfer_learner/"
         self.goal_types = {"explore_object": ExploreObject, "fit_priors": FitPriors,
                            "recognize_object": RecognizeObject}
@@ -146,8 +147,8 @@ class GraphClient(SyncClient):
             except TimeoutError:
                 raise RuntimeError(f"action server {name} did not appear") from None
         # Explore only once every node listens: a trial event sent before is lost to it.
-        for topic, count in (("/rh/tactile", 2), ("/exploration/trial", 2),
-                             ("/texture_features/descriptors", 3)):
+        for topic, count in ((topics.TACTILE, 2), (topics.TRIAL, 2),
+                             (topics.DESCRIPTORS, 3)):
             try:
                 self.spin_until(partial(self._subscribed, topic, count),
                                 max(0.0, deadline - time.monotonic()), topic)

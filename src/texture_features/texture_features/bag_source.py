@@ -17,13 +17,14 @@ from tactile_bags.bags import BagError, bag_topics, read_bag
 from tactile_common.errors import MessageTypesError
 from tactile_common.typestore import BIOTAC_ALL, EXPLORATION_TRIAL, tactile_typestore
 
+from tactile_common import topics
 from texture_features.assembler import AssemblerConfig, AssemblerStats, TrialAssembler
 from texture_features.errors import SourceFormatError, TextureFeaturesError
 from texture_features.messages import event_from_exploration_trial, frame_from_biotac_all_cdr
 from texture_features.trial import TrialWindow
 
-TACTILE_TOPIC: Final[str] = "/rh/tactile"
-TRIAL_TOPIC: Final[str] = "/exploration/trial"
+TACTILE_TOPIC: Final[str] = topics.TACTILE
+TRIAL_TOPIC: Final[str] = topics.TRIAL
 
 
 def read_bag_trials(

@@ -25,6 +25,7 @@ from rclpy.serialization import deserialize_message
 from tactile_common.node import declare_parameters, described, diagnostics, float_range, run_node
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
+from tactile_common import topics
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 from texture_features.assembler import AssemblerConfig, TrialAssembler
 from texture_features.descriptors import DEFAULT_BLOCKS, DescriptorConfig, descriptor_names
@@ -41,7 +42,7 @@ class TextureFeaturesNode(Node):
         p = declare_parameters(self, [
             ("blocks", list(DEFAULT_BLOCKS), described(
                 "Descriptor blocks, in the library's order (docs/features.md).")),
-            ("tactile_topic", "/rh/tactile", described("BiotacAll stream to read.")),
+            ("tactile_topic", topics.TACTILE, described("BiotacAll stream to read.")),
             ("grace_s", 0.01, float_range(
                 0.0, 5.0, "How long after a trial's end late frames are still waited for.")),
             ("max_trial_s", 60.0, float_range(
@@ -53,7 +54,7 @@ class TextureFeaturesNode(Node):
             grace_s=float(p["grace_s"]), max_trial_s=float(p["max_trial_s"])), source="live")
         events = EVENT_QOS
         self._pub = self.create_publisher(TextureDescriptor, "~/descriptors", events)
-        self._diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         # Raw: the frame is read straight from the CDR bytes (biotac_all_from_cdr), without
         # building six message objects per frame; other encodings take the message path.
         # No default event handlers: a best-effort volatile reader matches every writer, so
@@ -63,7 +64,7 @@ class TextureFeaturesNode(Node):
             BiotacAll, str(p["tactile_topic"]), self._on_frame,
             SENSOR_STREAM_QOS, raw=True,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
-        self.create_subscription(ExplorationTrial, "/exploration/trial", self._on_event, events)
+        self.create_subscription(ExplorationTrial, topics.TRIAL, self._on_event, events)
         self.create_timer(0.05, self._on_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._newest_stamp_ns: int | None = None
         self._newest_arrival_ns = 0

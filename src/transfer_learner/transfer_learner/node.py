@@ -44,6 +44,7 @@ from tactile_common.qos import EVENT_QOS
 from texture_features.errors import TextureFeaturesError
 from texture_features.table import DescriptorTable
 
+from tactile_common import topics
 from tactile_interfaces.msg import TextureDescriptor, TextureRecognition
 from tactile_interfaces.srv import (
     AddSample,
@@ -126,10 +127,10 @@ class TransferLearnerNode(Node):
         self._recognition_pub = self.create_publisher(
             TextureRecognition, ns + "recognition", events)
         self.create_subscription(
-            TextureDescriptor, "/texture_features/descriptors", self._on_descriptor, events,
+            TextureDescriptor, topics.DESCRIPTORS, self._on_descriptor, events,
             callback_group=mutating,
         )
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, 10)
         period = float(self.get_parameter("diagnostics_period_s").value)
         self.create_timer(period, self._publish_diagnostics, callback_group=reading)
         self.get_logger().info(f"ready: phase {self._learner.phase}")
