@@ -21,6 +21,15 @@ from experiments.sim_calibration import (
     calibrate_spreads,
     calibrate_vibration,
 )
+from experiments.sim_sessions import (
+    block_spread,
+    block_variance,
+    press_response,
+    press_spread,
+    r_squared,
+    simulated_press,
+    trend_share,
+)
 from experiments.sim_spectrum import calibrate_spectrum
 from experiments.sim_stats import (
     VIBRATION_STATISTICS,
@@ -240,3 +249,31 @@ def test_spectrum_fit_keeps_pac_rms_and_finds_a_wide_band_again():
     rms = float(np.median([t.pac_rms for t in target]))
     assert all(abs(np.log(r["pac_rms"] / rms)) < np.log(1.5) for r in rows
                if r["drag_bandwidth_hz"] >= 4.0)
+
+
+def test_session_block_arithmetic_on_a_known_block_effect():
+    """Two blocks of three trials whose means differ by 2: the ratio, the block variance
+    net of the within spread, the trend share and the press spread are the hand values."""
+    values = np.array([0.0, 1.0, 2.0, 2.0, 3.0, 4.0])
+    blocks = np.array([0, 0, 0, 1, 1, 1])
+    between, within = block_spread(values, blocks)
+    assert between == pytest.approx(2.0)  # block means 1 and 3
+    assert within == pytest.approx(1.0)
+    assert block_variance(values, blocks) == pytest.approx(2.0 - 1.0 / 3.0)
+    # each block is a straight line in its recording order: the trend explains all of it
+    assert trend_share(values, blocks, np.array([0, 1, 2, 0, 1, 2])) == pytest.approx(1.0)
+    assert trend_share(values, blocks, np.array([0, 2, 1, 1, 0, 2])) == pytest.approx(0.25)
+    assert r_squared(np.array([1.0, 3.0, 5.0]), np.array([0.0, 1.0, 2.0])) == pytest.approx(1.0)
+    # a response of 0.5 per log factor needs twice the missing spread; none when sim has it
+    assert press_spread(0.0730, 0.0034, 0.5) == pytest.approx(2.0 * np.sqrt(0.0696))
+    assert press_spread(0.01, 0.02, 0.9) == 0.0
+
+
+def test_simulated_press_responds_to_the_touch_down_force():
+    """The press the calibration reads (log PDC 0.3-1 s) follows the touch-down force
+    nearly one for one, and the same seed gives the same trials."""
+    a, blocks = simulated_press(("Eva", "Cork"), 2, 5)
+    b, _ = simulated_press(("Eva", "Cork"), 2, 5)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(blocks, [0, 0, 1, 1])
+    assert 0.6 < press_response(("Eva", "Cork"), 2, 5) < 1.2
