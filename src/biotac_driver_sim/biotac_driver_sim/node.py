@@ -40,6 +40,7 @@ from biotac_driver_sim.explore_action import ExploreObjectServer
 from biotac_driver_sim.goals import MAX_ACTIVE_GOALS, ExploreGoals
 from biotac_driver_sim.objects import load_library
 from biotac_driver_sim.stream import ExplorationScheduler, Tick
+from tactile_common import topics
 from tactile_interfaces.msg import BiotacAll, ExplorationTrial
 from tactile_interfaces.srv import Explore
 
@@ -72,11 +73,10 @@ class BiotacSimNode(Node):
         self._goals = ExploreGoals(self._scheduler, self._scale)
         self._tactile_pub = self.create_publisher(
             BiotacAll, f"/{prefix}/tactile", SENSOR_STREAM_QOS)
-        self._joint_pub = self.create_publisher(JointState, "/joint_states", SENSOR_STREAM_QOS)
+        self._joint_pub = self.create_publisher(JointState, topics.JOINT_STATES, SENSOR_STREAM_QOS)
         self._trial_pub = self.create_publisher(
-            ExplorationTrial, "/exploration/trial",
-            EVENT_QOS)
-        self._clock_pub = (self.create_publisher(Clock, "/clock", 10)
+            ExplorationTrial, topics.TRIAL, EVENT_QOS)
+        self._clock_pub = (self.create_publisher(Clock, topics.CLOCK, 10)
                            if publishes_clock(self._scale) else None)
         # One /clock per frame when the rate asks for at least that many (the old behaviour).
         self._clock_every_frame = p["clock_rate_hz"] >= FRAME_RATE_HZ * self._scale
