@@ -1,6 +1,6 @@
-"""Online learning benchmarks: one update against SGDClassifier.partial_fit and against
-refitting (scikit-learn's SVC, the earlier batch Multi-KT), add_sample's cost as the task
-grows, the exact learner's drift from a fresh solve, and classify's cost.
+"""Online learning benchmarks: one update against SGDClassifier.partial_fit, add_sample's
+cost as the task grows (against refitting scikit-learn's SVC and the earlier batch
+Multi-KT), the exact learner's drift from a fresh solve, and classify's cost.
 
 Same data and stream as the other learner benchmarks (bench.learning.Prepared);
 contenders interleaved repetition by repetition.
@@ -11,12 +11,13 @@ contenders interleaved repetition by repetition.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridLearner
+from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridConfig, HybridLearner
 from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
 
@@ -31,15 +32,23 @@ GOAL_VS_SVC_REFIT = 10.0
 GOAL_WORST_MS_AT_1000 = 15.0
 """Worst add_sample (predict, then learn) of 100 once the task holds 1000 samples."""
 DRIFT_UPDATES = 1000
+WINDOW = 100
+"""add_sample calls timed once the task holds n samples."""
 Step = tuple[Any, Callable[[int], object]]
 """A learner and one update of it with sample i."""
 
 
-def _steps(p: Prepared) -> dict[str, tuple[str, Callable[[], Step]]]:
-    """The three online updates compared: name -> (label, a fresh learner and its step)."""
+def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
+    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
+
+    Each repetition replays the stream from scratch; the first sample of every class
+    (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
+    following updates (t = 2..10, known classes) is timed on its own. The test accuracy
+    is that of the last repetition's learners, which have learned the whole stream.
+    """
     from sklearn.linear_model import SGDClassifier
 
-    Z, classes = p.znew.X, np.asarray(p.classes)
+    M, Z = len(p.classes), p.znew.X
 
     def hybrid() -> Step:
         h = HybridLearner(p.bank)
@@ -55,52 +64,36 @@ def _steps(p: Prepared) -> dict[str, tuple[str, Callable[[], Step]]]:
 
     def sgd() -> Step:  # scikit-learn's online linear classifier in its passive-aggressive form
         clf = SGDClassifier(loss="hinge", penalty=None, learning_rate="pa1", eta0=1.0)
-        return clf, lambda i: clf.partial_fit(Z[i : i + 1], [p.labels[i]], classes=classes)
+        return clf, lambda i: clf.partial_fit(Z[i : i + 1], [p.labels[i]],
+                                              classes=np.asarray(p.classes))
 
-    return {"hybrid": ("HybridLearner.learn_one + ensure_fit (exact Multi-KT)", hybrid),
-            "no_transfer_pa": ("KernelPA.learn_one (RBF)", pa),
-            "sklearn_sgd_partial_fit": ("SGDClassifier(hinge, pa1).partial_fit", sgd)}
+    def replay(make: Callable[[], Step]) -> tuple[list[float], Any]:
+        learner, step = make()
+        for i in p.stream[:M]:
+            step(int(i))
+        return timed_each(step, p.stream[M:]), learner
 
-
-def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
-    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit, and
-    add_sample against refitting.
-
-    Each repetition replays the stream from scratch; the first sample of every class
-    (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
-    following updates (t = 2..10, known classes) is timed on its own. The test accuracy
-    is that of the last repetition's learners, which have learned the whole stream.
-    """
-    M, steps = len(p.classes), _steps(p)
-
-    def replay(make: Callable[[], Step]) -> Callable[[], tuple[list[float], Any]]:
-        def once() -> tuple[list[float], Any]:
-            learner, step = make()
-            for i in p.stream[:M]:
-                step(int(i))
-            return timed_each(step, p.stream[M:]), learner
-        return once
-
+    steps = {"hybrid": ("HybridLearner.learn_one + ensure_fit (exact Multi-KT)", hybrid),
+             "no_transfer_pa": ("KernelPA.learn_one (RBF)", pa),
+             "sklearn_sgd_partial_fit": ("SGDClassifier(hinge, pa1).partial_fit", sgd)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = interleaved({k: replay(make) for k, (_, make) in steps.items()}, repeats)
+        res = interleaved({k: partial(replay, make) for k, (_, make) in steps.items()}, repeats)
     us = {k: 1e6 * float(np.median([np.median(t) for t, _ in v])) for k, v in res.items()}
-    sgd_us, rows = us["sklearn_sgd_partial_fit"], []
+    speed = {k: ratio(us["sklearn_sgd_partial_fit"], v) for k, v in us.items()}
+    rows = []
     for key, (label, _) in steps.items():
         pooled = quantiles([t for times, _ in res[key] for t in times], 1e6)
         predicted = np.asarray(res[key][-1][1].predict(p.znew.X_test))
         rows.append({"update": label, "median of repeat medians (µs)": us[key],
                      "p10": pooled["p10"], "p90": pooled["p90"], "p99": pooled["p99"],
-                     "speed vs partial_fit": f"{num(ratio(sgd_us, us[key]))}×",
+                     "speed vs partial_fit": f"{num(speed[key])}×",
                      "test accuracy after t = 10": pct(np.mean(predicted == p.new.y_test))})
-    vs_refit = _vs_refit(p, max(3, repeats // 3))
     return {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
-            "classes": M, "descriptor_dim": int(p.znew.X.shape[1]), "table": rows,
-            "vs_refit": vs_refit, "records": vs_refit.pop("records") + [Record(
+            "classes": M, "descriptor_dim": int(Z.shape[1]), "table": rows, "records": [Record(
                 label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
-                f"{num(us[key])} µs", f"partial_fit {num(sgd_us)} µs",
-                f"{num(ratio(sgd_us, us[key]))}× faster",
-                ratio(sgd_us, us[key]) >= GOAL_UPDATE_SPEEDUP).row()
+                f"{num(us[key])} µs", f"partial_fit {num(us['sklearn_sgd_partial_fit'])} µs",
+                f"{num(speed[key])}× faster", speed[key] >= GOAL_UPDATE_SPEEDUP).row()
                 for key, label in (("hybrid", "Online update, hybrid"),
                                    ("no_transfer_pa", "Online update, no-transfer PA"))]}
 
@@ -124,45 +117,6 @@ class SVCRefit:
         self.y.append(label)
         if len(set(self.y)) > 1:
             self.clf = SVC(kernel="rbf").fit(np.asarray(self.X), self.y)
-
-
-def _vs_refit(p: Prepared, repeats: int) -> dict[str, Any]:
-    """Predict-then-learn (what add_sample does) over the paper-sized stream, per call.
-
-    The exact learner (its refit of the previous sample's λ search included, since the
-    prediction reads the model), the earlier default (Multi-KT re-solved from scratch on all
-    samples, no class weights: the batch solve it equals) and scikit-learn's SVC refit on
-    all samples so far, interleaved; medians over all calls of all repetitions.
-    """
-    cfg = HybridLearner(p.bank).config
-    makers: dict[str, tuple[str, Callable[[], Any]]] = {
-        "exact": ("exact online Multi-KT (HybridLearner, shipped)", lambda: HybridLearner(p.bank)),
-        "batch_refit": ("Multi-KT re-solved on all samples (the earlier default)",
-                        lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
-        "svc_refit": ("scikit-learn SVC refit on all samples", SVCRefit)}
-    def run(make: Callable[[], Any]) -> Callable[[], list[float]]:
-        return lambda: list(_learn_ms(make(), p.znew.X, p.labels, p.stream))
-
-    res = interleaved({k: run(make) for k, (_, make) in makers.items()}, repeats)
-    q = {k: quantiles([t for times in v for t in times]) for k, v in res.items()}
-    med = {k: v["median"] for k, v in q.items()}
-    speedup, n = ratio(med["svc_refit"], med["exact"]), int(p.stream.shape[0])
-    return {"samples": n, "repeats": repeats, "table": [
-        {"add_sample (predict, then learn)": label, "median": q[k]["median"], "p90": q[k]["p90"],
-         "p99": q[k]["p99"]} for k, (label, _) in makers.items()], "records": [Record(
-            f"add_sample at the paper's task size (n = 1..{n}, {len(p.classes)} classes)",
-            f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",
-            f"{num(med['exact'])} ms median", f"SVC refit {num(med['svc_refit'])} ms, batch "
-            f"Multi-KT {num(med['batch_refit'])} ms", f"{num(speedup)}× faster",
-            speedup >= GOAL_VS_SVC_REFIT).row()]}
-
-
-def _learn_ms(learner: Any, X: NDArray[np.float64], labels: list[str], indices: Iterable[int],
-              predict: bool = True) -> NDArray[np.float64]:
-    """ms of each learn_one of the samples ``indices`` (modulo the store), with the prediction
-    add_sample makes unless ``predict`` is False."""
-    return 1e3 * np.asarray(timed_each(lambda i: learner.learn_one(
-        X[i % len(labels)], labels[i % len(labels)], return_prediction=predict), indices))
 
 
 def _drift(h: HybridLearner) -> dict[str, float]:
@@ -201,44 +155,76 @@ def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner
     return big
 
 
-def task_growth(p: Prepared, sizes: tuple[int, ...] = (100, 300, 1000)) -> dict[str, Any]:
-    """Per-sample cost of predict-then-learn (what add_sample does) once the task holds n,
-    the drift after DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
+def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1000)
+                ) -> dict[str, Any]:
+    """add_sample's cost (predict, then learn) as the task grows, the drift after
+    DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
 
-    The exact learner first holds n samples and learns one more (untimed), then the next
-    100, each timed (mean, median, worst), then 20 without the prediction; the batch
-    re-solve it replaces is timed on 3. Samples: the new training samples cycled with
-    small jitter (timing only).
+    Over the paper's task (n = 1..120 from an empty task, ``repeats`` interleaved
+    repetitions, medians over all calls): the exact learner (its refit of the previous
+    sample's λ search included, since the prediction reads the model), the earlier default
+    (Multi-KT re-solved from scratch on all samples, no class weights: the batch solve it
+    equals) and scikit-learn's SVC refit on all samples so far. Once the task holds n
+    (``sizes``): the exact learner learns one more (untimed), then the next WINDOW, each
+    timed, then 20 without the prediction; the batch re-solve is timed on 3. Samples: the
+    stream, then the new training samples cycled with small jitter (timing only).
     """
-    rng = np.random.default_rng(0)
-    window, big = 100, max(sizes)
-    total = max(big, DRIFT_UPDATES) + 1 + window
-    idx = np.resize(p.stream, total)
-    X = p.znew.X[idx] + 0.05 * rng.standard_normal((total, p.znew.X.shape[1]))
-    labels = [p.labels[i] for i in idx]
+    rng, big, m = np.random.default_rng(0), max(sizes), int(p.stream.shape[0])
+    idx = np.resize(p.stream, max(big, DRIFT_UPDATES) + 21 + WINDOW)
+    X, labels = p.znew.X[idx], [p.labels[i] for i in idx]
+    X[m:] += 0.05 * rng.standard_normal((len(idx) - m, X.shape[1]))
+    cfg = HybridConfig()
+    makers: dict[str, tuple[str, Callable[[], Any]]] = {
+        "exact": ("exact online Multi-KT (HybridLearner, shipped)", lambda: HybridLearner(p.bank)),
+        "batch_refit": ("Multi-KT re-solved on all samples (the earlier default)",
+                        lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
+        "svc_refit": ("scikit-learn SVC refit on all samples", SVCRefit)}
+
+    def learn_ms(learner: Any, start: int, stop: int, predict: bool = True) -> list[float]:
+        """ms of each learn_one of samples start..stop-1, with add_sample's prediction."""
+        return [1e3 * t for t in timed_each(lambda i: learner.learn_one(
+            X[i], labels[i], return_prediction=predict), range(start, stop))]
+
+    def held(key: str, n: int) -> Any:
+        learner = makers[key][1]()
+        if n:
+            learner.partial_fit(X[:n], labels[:n])
+        return learner
+
+    def paper_task(key: str) -> list[float]:
+        return learn_ms(held(key, 0), 0, m)
+
+    paper = interleaved({k: partial(paper_task, k) for k in makers}, repeats)
+    q = {k: quantiles([t for times in v for t in times]) for k, v in paper.items()}
+    med = {k: v["median"] for k, v in q.items()}
     rows, worst, batch_ms = [], float("nan"), float("nan")
     for n in sizes:
-        h = HybridLearner(p.bank)
-        h.partial_fit(X[:n], labels[:n])
-        batch = BatchMultiKT(p.bank, h.config.multikt, h.config.C)
-        batch.partial_fit(X[:n], labels[:n])
-        add = _learn_ms(h, X, labels, range(n, n + 1 + window))[1:]  # the first untimed
-        learn_only = _learn_ms(h, X, labels, range(n + 1 + window, n + 21 + window), False)
-        worst, batch_ms = float(np.max(add)), float(np.median(_learn_ms(
-            batch, X, labels, range(n, n + 3))))
+        h, batch = held("exact", n), held("batch_refit", n)
+        add = learn_ms(h, n, n + 1 + WINDOW)[1:]  # the first untimed
+        learn_only = learn_ms(h, n + 1 + WINDOW, n + 21 + WINDOW, False)
+        worst, batch_ms = max(add), float(np.median(learn_ms(batch, n, n + 3)))
         rows.append({"n": str(n), "median": float(np.median(add)), "mean": float(np.mean(add)),
                      "worst of 100": worst,
                      "system update only (median)": float(np.median(learn_only)),
                      "batch re-solve (earlier default)": batch_ms,
                      "factor (MB)": FACTOR_BYTES_PER_N2 * n * n / 1e6})
-    h = HybridLearner(p.bank)
-    h.partial_fit(X[:DRIFT_UPDATES], labels[:DRIFT_UPDATES])
+    h = held("exact", DRIFT_UPDATES)
     drift = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
     largest = max(v for k, v in drift.items() if k not in ("updates", "refactors"))
     classify = [{"n": str(n), "classify (ms)": 1e3 * float(np.median(timed_each(
         _padded(h, n, rng).decision_function, [X[:1]] * 50)))} for n in (100, 1000, 10_000)]
-    return {"window": window, "table": rows, "drift": drift, "classify": classify, "records": [
-        Record(f"add_sample at n = {big} task samples, worst of {window}",
+    speedup = ratio(med["svc_refit"], med["exact"])
+    return {"window": WINDOW, "table": rows, "drift": drift, "classify": classify,
+            "paper": {"samples": m, "repeats": repeats, "table": [
+                {"add_sample (predict, then learn)": label, "median": q[k]["median"],
+                 "p90": q[k]["p90"], "p99": q[k]["p99"]} for k, (label, _) in makers.items()]},
+            "records": [
+        Record(f"add_sample at the paper's task size (n = 1..{m}, {len(p.classes)} classes)",
+               f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",
+               f"{num(med['exact'])} ms median", f"SVC refit {num(med['svc_refit'])} ms, batch "
+               f"Multi-KT {num(med['batch_refit'])} ms", f"{num(speedup)}× faster",
+               speedup >= GOAL_VS_SVC_REFIT).row(),
+        Record(f"add_sample at n = {big} task samples, worst of {WINDOW}",
                f"≤ {num(GOAL_WORST_MS_AT_1000)} ms", f"{num(worst)} ms",
                f"batch re-solve {num(batch_ms)} ms", "", worst <= GOAL_WORST_MS_AT_1000).row(),
         Record(f"Drift from a fresh solve after {DRIFT_UPDATES} updates", "≤ 1e-8 relative",
