@@ -1,12 +1,11 @@
 """`make bench`: every performance figure of the project beside its peer or floor.
 
-Importing the package pins OpenBLAS to one thread unless the caller chose otherwise
-(on this project's 2-core machines the learners' small matrices run 5-10x faster
-without BLAS threading; the peers, scikit-learn, get the same setting), and puts the
-checkout's library packages first on sys.path so the library measured is the code of
-this tree (tactile_bringup, whose graph plumbing starts the installed nodes, stays the
-installed one: with the checkout's copy first the busy-machine run lost explore replies).
-Both must happen before numpy or a package is first imported.
+Importing the package, before numpy or a package is first imported, pins OpenBLAS to one
+thread unless the caller chose otherwise (on 2 cores the learners' small matrices run 5-10x
+faster without BLAS threading; scikit-learn, the peers, gets the same), and puts the
+checkout's library packages first on sys.path so the library measured is this tree's
+(tactile_bringup, which starts the installed nodes, stays the installed one: with the
+checkout's copy first the busy-machine run lost explore replies).
 """
 
 import os

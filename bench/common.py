@@ -7,7 +7,7 @@ import os
 import platform
 import subprocess
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -18,14 +18,18 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 
-def quantiles(values: Sequence[float], scale: float = 1.0) -> dict[str, float]:
-    """Median, p10, p90, p99 and min of a sample, times ``scale`` (1e3: seconds to ms)."""
-    arr = scale * np.asarray(values, dtype=np.float64)
-    if arr.size == 0:
-        raise ValueError("no values to summarise")
+def quantiles(values: Iterable[Any], scale: float = 1.0) -> dict[str, float]:
+    """Median, p10, p90, p99 and min of a sample (numbers or lists of them, pooled), times
+    ``scale`` (1e3: seconds to ms)."""
+    arr = scale * np.concatenate([np.ravel(np.asarray(v, dtype=np.float64)) for v in values])
     p10, p50, p90, p99 = np.percentile(arr, [10, 50, 90, 99])
     return {"median": float(p50), "p10": float(p10), "p90": float(p90), "p99": float(p99),
             "min": float(arr.min())}
+
+
+def pick(q: Mapping[str, float], *keys: str) -> dict[str, float]:
+    """The named quantiles of ``q``: the columns of a table row."""
+    return {k: q[k] for k in keys}
 
 
 def ratio(numerator: float, denominator: float) -> float:
@@ -54,11 +58,8 @@ def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
 
 
 def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
-    """Call each run once untimed (warm-up), then ``repeats`` times alternating between them.
-
-    Alternating A, B, A, B... means a contender and its peer see the same machine load;
-    each call returns its own measurement.
-    """
+    """Each run's result, called once untimed (warm-up), then ``repeats`` times alternating
+    between them (A, B, A, B...) so a contender and its peer see the same machine load."""
     for run in runs.values():
         run()
     out: dict[str, list[T]] = {name: [] for name in runs}
@@ -66,6 +67,15 @@ def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, 
         for name, run in runs.items():
             out[name].append(run())
     return out
+
+
+def contest(runs: Mapping[str, Callable[[], T]], repeats: int, scale: float = 1.0,
+            values: Callable[[T], Any] = lambda r: r
+            ) -> tuple[dict[str, list[T]], dict[str, dict[str, float]]]:
+    """`interleaved`, and the `quantiles` of each run's ``values(result)`` (a number or a
+    list) pooled over its repetitions: a contender and its peer as every section compares them."""
+    res = interleaved(runs, repeats)
+    return res, {k: quantiles([values(r) for r in v], scale) for k, v in res.items()}
 
 
 def cpu_seconds(pid: int | str) -> float:

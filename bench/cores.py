@@ -1,13 +1,12 @@
-"""The core computations on process CPU time: the simulator's trials and the descriptor.
+"""The core computations on process CPU time (their cost whatever else runs on the machine;
+wall batches are shown too): the simulator's trials and the descriptor.
 
 ``simulator``: whole trials (5 BioTacs, 2.2 kHz PAC, joints) of every shipped object as
-simulated seconds per CPU second (real time is 1x), and ExplorationScheduler.tick (the
-100 Hz stream with its trials), which bounds the node's time_scale from the library side.
-``descriptor``: compute_descriptor per trial per finger on 800 random frames (8 s, ADC
-counts), default and all blocks, 1 and 2 sliding fingers, beside a textbook numpy Hjorth
-of PAC and the 19 electrodes (``np.var`` of the signal and its differences), the least any
-Hjorth descriptor of the window must compute. CPU time is the computation's cost whatever
-else runs on the machine; wall batches are shown too.
+simulated seconds per CPU second, and ExplorationScheduler.tick (the 100 Hz stream), which
+bounds the node's time_scale from the library side. ``descriptor``: compute_descriptor per
+trial per finger on 800 random frames, beside a textbook numpy Hjorth of PAC and the 19
+electrodes (``np.var`` of the signal and its differences), the least any Hjorth descriptor
+of the window must compute.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
@@ -85,10 +84,8 @@ def textbook_hjorth(window: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def descriptor(reps: int = 200, frames: int = 800, seed: int = 0) -> dict[str, Any]:
-    """ms per trial per finger for each configuration and finger count, with the floor.
-
-    Each row: a warm-up call, then batches of 10 calls (best and median wall batch, mean CPU).
-    """
+    """ms per trial per finger for each configuration and finger count, with the floor: a
+    warm-up call, then batches of 10 calls (best and median wall batch, mean CPU)."""
     rng = np.random.default_rng(seed)
     rows: list[dict[str, Any]] = []
     for label, config in (("default", fd.DEFAULT_CONFIG), ("textbook Hjorth (floor)", None),

@@ -1,12 +1,8 @@
-"""The harness of every ROS 2 benchmark: one private graph, its bench client, the floors.
-
-Every node runs as its own process (tactile_bringup.graph: the installed executables, as
-`ros2 run` starts them) on a private ROS_DOMAIN_ID in 90-99, discovery limited to this
-machine; the bench process hosts one client node (its NodeClient); CPU and memory come
-from /proc. Every wait is bounded. The floors are trivial nodes (``python -m
-bench.harness MODE``): ``trigger`` a Trigger service on the learner's executor type (round
-trip and memory floor), ``sink`` a do-nothing sensor-QoS subscriber, ``pub`` a BiotacAll at
-100 Hz, published as CDR bytes by the simulator's encoder.
+"""The harness of every ROS 2 benchmark: one private graph (tactile_bringup.graph: each node
+its installed executable in a process, on a ROS_DOMAIN_ID in 90-99, every wait bounded), its
+bench client, the floors: trivial nodes (``python -m bench.harness MODE``), ``trigger`` a
+Trigger service on the learner's executor type (round trip and memory floor), ``sink`` a
+do-nothing sensor-QoS subscriber, ``pub`` a BiotacAll at 100 Hz as the simulator encodes it.
 """
 
 from __future__ import annotations
@@ -23,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tactile_bringup.graph import NodeGraph, private_client
+from tactile_bringup.bringup import NODES
+from tactile_bringup.graph import NodeClient, NodeGraph, private_client
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
 
 from bench import BLAS_THREADS_FROM_USER
@@ -31,21 +28,18 @@ from bench.common import ROOT, cpu_seconds, timed_each
 
 DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 TRIGGER_SERVICE = "/bench/trigger"
-PACKAGES = {"biotac_sim_node": "biotac_driver_sim", "texture_features_node": "texture_features",
-            "transfer_learner_node": "transfer_learner", "bag_recorder": "tactile_bags"}
+PACKAGES = {exe: package for package, exe in (*NODES, ("tactile_bags", "bag_recorder"))}
 """The package of each node executable the benchmarks start."""
 
 
 class Graph(NodeGraph):
     """The node processes of one private domain, and the bench process's client node."""
 
-    def __init__(self, domain: int, workdir: Path) -> None:
+    def __init__(self, domain: int, workdir: Path, client: NodeClient) -> None:
         # Importing bench pinned OpenBLAS to one thread; the nodes get the caller's setting.
         super().__init__(domain, workdir, {"OPENBLAS_NUM_THREADS": BLAS_THREADS_FROM_USER})
+        self.client: Any = client
         self.subs: list[Any] = []
-        self.client: Any = None
-        """The NodeClient of the bench process, once open_client ran."""
-        self._closing = contextlib.ExitStack()
 
     def run(self, exe: str, *ros_args: str, **params: object) -> subprocess.Popen[bytes]:
         """Start an installed node executable with parameters (lists of strings, bools)."""
@@ -80,16 +74,6 @@ class Graph(NodeGraph):
                 self.client.node.destroy_subscription(self.subs.pop())
             self.stop(list(self.procs.values())[n_procs:])
 
-    def open_client(self) -> None:
-        """The client node, on an rclpy context of its own on the graph's domain."""
-        self.client = self._closing.enter_context(
-            private_client("bench_client", self.domain, step_s=0.02))
-
-    def close(self) -> None:
-        """Stop every process, then the client."""
-        self.stop()
-        self._closing.close()
-
     def timed_calls(self, srv_type: Any, name: str, requests: list[Any]) -> list[float]:
         """Round-trip ms of each request, sent one after the other; raises on a failure."""
         client = self.client.ready(srv_type, name)
@@ -100,13 +84,22 @@ class Graph(NodeGraph):
                    ) -> dict[str, float]:
         """CPU share of each process (of one core; "self" is the bench) while ``run`` runs (a
         number: while the client spins that long); "window_s" is the wall time."""
-        def pid(p: Any) -> int | str:
-            return p if p == "self" else int(p.pid)
-        c0, t0 = {k: cpu_seconds(pid(p)) for k, p in procs.items()}, time.monotonic()
+        pids = {k: p if p == "self" else int(p.pid) for k, p in procs.items()}
+        c0, t0 = {k: cpu_seconds(pid) for k, pid in pids.items()}, time.monotonic()
         run() if callable(run) else self.client.spin_for(run, 0.005)
         wall = time.monotonic() - t0
-        return {"window_s": wall,
-                **{k: (cpu_seconds(pid(p)) - c0[k]) / wall for k, p in procs.items()}}
+        return {"window_s": wall, **{k: (cpu_seconds(pid) - c0[k]) / wall
+                                     for k, pid in pids.items()}}
+
+
+@contextlib.contextmanager
+def graph(domain: int, workdir: Path) -> Iterator[Graph]:
+    """A Graph with its client node (on an rclpy context of its own); on leaving, every
+    process is stopped, then the client closed."""
+    with private_client("bench_client", domain, step_s=0.02) as client:
+        g = Graph(domain, workdir, client)
+        with g:
+            yield g
 
 
 def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, Any]:
@@ -114,19 +107,15 @@ def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, An
     concurrent run); one that fails is recorded with its error, the rest still run; the
     parts' records are collected in order."""
     out: dict[str, Any] = {"domain_id": 90 + os.getpid() % 10}
-    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp:
-        g = Graph(out["domain_id"], Path(tmp))
-        try:
-            g.open_client()
-            for name, fn in parts.items():
-                t = time.monotonic()
-                try:
-                    out[name] = fn(g)
-                except (RuntimeError, TimeoutError, OSError) as exc:
-                    out[name] = {"error": f"{type(exc).__name__}: {exc}"}
-                out[name]["seconds"] = time.monotonic() - t
-        finally:
-            g.close()
+    with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp, graph(
+            out["domain_id"], Path(tmp)) as g:
+        for name, fn in parts.items():
+            t = time.monotonic()
+            try:
+                out[name] = fn(g)
+            except (RuntimeError, TimeoutError, OSError) as exc:
+                out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            out[name]["seconds"] = time.monotonic() - t
     out["records"] = [r for name in parts for r in out[name].pop("records", [])]
     return out
 

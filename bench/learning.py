@@ -1,9 +1,6 @@
-"""Learner benchmarks: the shared data and stream, the paper's transfer step, prior training,
-prior selection with 10 to 100,000 prior models (time, memory, accuracy vs exhaustive).
-
-Every contender runs on the same standardised simulated descriptors (`prepare`) and the
-same sample stream, and contenders are interleaved repetition by repetition so a busy
-machine slows them alike.
+"""Learner benchmarks: the data and stream every contender runs on (`prepare`), the paper's
+transfer step, prior training, prior selection with 10 to 100,000 prior models (time,
+memory, accuracy vs exhaustive); contenders interleaved so a busy machine slows them alike.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, minus, Greek)
@@ -25,7 +22,7 @@ from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
 from transfer_learner.standardize import Standardizer
 
-from bench.common import interleaved, quantiles, ratio, rss_mb, timed
+from bench.common import contest, ratio, rss_mb, timed
 from experiments.records import Record, num, pct
 from transfer_learner import lssvm
 
@@ -107,17 +104,14 @@ def prepare(seed: int = 0) -> Prepared:
 def describe(p: Prepared) -> dict[str, Any]:
     """The data's sizes, for the document."""
     return {"seconds_to_generate": p.seconds_to_generate, "descriptor_dim": len(p.names),
-            **{f"{part}_{split}": int(a.shape[0])
-               for part, s in (("prior", p.prior), ("new", p.new))
-               for split, a in (("train", s.X), ("test", s.X_test))}}
+            **{f"{part}_{split}": len(y) for part, s in (("prior", p.prior), ("new", p.new))
+               for split, y in (("train", s.y), ("test", s.y_test))}}
 
 
 def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
-    """The paper's transfer step (Multi-KT for 12 classes with 10 priors, then t = 2..10).
-
-    Library core (HybridLearner.learn_one, timed by segment) and the façade the node calls
-    (TransferLearner.add_sample: standardisation, validation, prediction before update).
-    """
+    """The paper's transfer step (Multi-KT for 12 classes with 10 priors, then t = 2..10):
+    the library (HybridLearner.learn_one, timed by segment) and the façade the node calls
+    (TransferLearner.add_sample: standardisation, validation, prediction before update)."""
     M, Z = len(p.classes), p.znew.X
     facade = TransferLearner(LearnerConfig())
     facade.train_priors(p.prior.X, [str(v) for v in p.prior.y])
@@ -137,14 +131,14 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
         return {"total": t3 - t0, "first_samples": t1 - t0, "multikt": t2 - t1,
                 "updates": t3 - t2, "cpu": time.process_time() - c0}
 
-    def via_facade() -> None:
+    def via_facade() -> dict[str, float]:
         facade.reset_task("hybrid")
-        for i in p.stream:
-            facade.add_sample(p.new.X[i], p.labels[i])
+        return {"total": timed(lambda: [facade.add_sample(p.new.X[i], p.labels[i])
+                                        for i in p.stream])[0]}
 
-    res = interleaved({"core": core, "facade": lambda: {"total": timed(via_facade)[0]}}, repeats)
+    res, q = contest({"core": core, "facade": via_facade}, repeats, 1e3, lambda r: r["total"])
     seg = {k: 1e3 * float(np.median([s[k] for s in res["core"]])) for k in res["core"][0]}
-    lib, fac = (quantiles([s["total"] for s in res[k]], 1e3) for k in ("core", "facade"))
+    lib, fac = q["core"], q["facade"]
     speedup = ratio(PAPER_TRANSFER_MS, lib["median"])
     rows = [("library (HybridLearner.learn_one × 120)", lib),
             ("library, process CPU time", {"median": seg["cpu"]}),
@@ -189,48 +183,42 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
             gammas=gammas, cs=cs, selection="kfold").fit(Z, y)),
         "sklearn_kernelridge_gridsearchcv": ("KernelRidge in GridSearchCV, same 5 folds",
                                              lambda: krr.fit(Z, Y))}
-    times = interleaved({k: partial(timed, fit) for k, (_, fit) in contenders.items()}, repeats)
-    out: dict[str, Any] = {"samples": int(Z.shape[0]), "priors": len(classes), "repeats": repeats,
-                           "grid": {"cs": cs, "points": len(gammas) * len(cs)}, "table": []}
-    peer_s = float(np.median([t for t, _ in times["sklearn_kernelridge_gridsearchcv"]]))
+    times, q = contest({k: partial(timed, fit) for k, (_, fit) in contenders.items()}, repeats,
+                       values=lambda r: r[0])
+    peer, rows, acc = "sklearn_kernelridge_gridsearchcv", [], {}
     for name, (label, _) in contenders.items():
         m = times[name][-1][1]
         if name.startswith("lssvm"):
-            acc, chosen = float(np.mean(m.predict(Zt) == yt)), (m.gamma_, m.C_, m.score_)
+            predicted, chosen = m.predict(Zt), (m.gamma_, m.C_, m.score_)
         else:
-            acc = float(np.mean(classes[np.argmax(m.predict(Zt), axis=1)] == yt))
+            predicted = classes[np.argmax(m.predict(Zt), axis=1)]
             chosen = (m.best_params_["gamma"], 1.0 / m.best_params_["alpha"], m.best_score_)
-        x = out[name] = {"seconds": quantiles([t for t, _ in times[name]]), "test_accuracy": acc,
-                         "chosen": chosen}
-        x["speedup"] = ratio(peer_s, x["seconds"]["median"])
-        out["table"].append({"contender": label, "median s": x["seconds"]["median"],
-                             "p90 s": x["seconds"]["p90"], "speed": f"{num(x['speedup'])}×",
-                             "test accuracy": pct(acc), "selection accuracy": pct(chosen[2]),
-                             "γ chosen": chosen[0], "C chosen": chosen[1]})
-    a, peer = out["lssvm_loo"], out["sklearn_kernelridge_gridsearchcv"]
-    out["records"] = [Record(
-        "Prior training + (γ, C) search, 10 priors × 30", "faster, ≥ accuracy",
-        f"{num(a['seconds']['median'])} s, test accuracy {pct(a['test_accuracy'])}",
-        f"KernelRidge+GridSearchCV {num(peer_s)} s, {pct(peer['test_accuracy'])}",
-        f"{num(a['speedup'])}× faster",
-        bool(a["speedup"] > 1.0 and a["test_accuracy"] >= peer["test_accuracy"])).row()]
-    return out
+        acc[name] = float(np.mean(predicted == yt))
+        rows.append({"contender": label, "median s": q[name]["median"], "p90 s": q[name]["p90"],
+                     "speed": f"{num(ratio(q[peer]['median'], q[name]['median']))}×",
+                     "test accuracy": pct(acc[name]), "selection accuracy": pct(chosen[2]),
+                     "γ chosen": chosen[0], "C chosen": chosen[1]})
+    mine, theirs = q["lssvm_loo"]["median"], q[peer]["median"]
+    return {"samples": int(Z.shape[0]), "priors": len(classes), "repeats": repeats,
+            "grid": {"cs": cs, "points": len(gammas) * len(cs)}, "table": rows, "records": [Record(
+                "Prior training + (γ, C) search, 10 priors × 30", "faster, ≥ accuracy",
+                f"{num(mine)} s, test accuracy {pct(acc['lssvm_loo'])}",
+                f"KernelRidge+GridSearchCV {num(theirs)} s, {pct(acc[peer])}",
+                f"{num(ratio(theirs, mine))}× faster",
+                mine < theirs and acc["lssvm_loo"] >= acc[peer]).row()]}
 
 
 def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -> LSSVMModel:
     """One LS-SVM group of ``n_priors`` priors: the 10 real ones first, then random problems.
 
-    How the many priors are made (cheaply, and not all useless): every prior is an
-    LS-SVM on the same support set, the 300 standardised prior training descriptors,
-    with the same kernel and C as the 10 real priors, so one eigendecomposition solves
-    them all (``U diag(1/(s + 1/C)) Uᵀ Y`` for 100,000 target columns at once). The
-    10 real priors are the one-vs-all models of the 10 prior objects; each synthetic
-    prior is a "random label problem": a random union of 1-3 prior objects against
-    the rest, with a random 0-30 % of the labels flipped. They are functions of real
-    texture classes, so some are informative for new objects and many are redundant or
-    noisy; each carries its exact LOO AUC, so the library's reliability filter applies
-    as for trained priors. The bank of K priors is the 10 real ones plus the first
-    K - 10 synthetic ones.
+    Every prior is an LS-SVM on the same support set (the 300 standardised prior training
+    descriptors) with the real priors' kernel and C, so one eigendecomposition solves them
+    all (``U diag(1/(s + 1/C)) Uᵀ Y`` for 100,000 target columns at once). The 10 real
+    priors are the one-vs-all models of the prior objects; each synthetic one is a random
+    label problem (a random union of 1-3 prior objects against the rest, a random 0-30 % of
+    the labels flipped). Being functions of real texture classes, some are informative for
+    new objects and many redundant or noisy; each carries its exact LOO AUC, so the
+    library's reliability filter applies as for trained priors.
     """
     real = p.bank.groups[0]
     classes = np.unique(p.prior.y)
@@ -239,15 +227,13 @@ def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -
     system = lssvm.EigenSystem(real.kernel(real.support))
     n, K = real.support.shape[0], n_priors
     alpha, bias, auc, z = np.empty((n, K)), np.empty(K), np.empty(K), np.empty(K)
-    names: list[str] = []
+    names = [str(c) for c in classes][:K]
     for start in range(0, K, block):
         m = min(block, K - start)
         Y = np.empty((n, m))
-        for j in range(m):
-            g = start + j
+        for j, g in enumerate(range(start, start + m)):
             if g < len(classes):
                 Y[:, j] = np.where(onehot[:, g], 1.0, -1.0)
-                names.append(str(classes[g]))
                 continue
             members = rng.choice(len(classes), size=int(rng.integers(1, 4)), replace=False)
             Y[:, j] = np.where(onehot[:, members].any(axis=1), 1.0, -1.0)
@@ -261,33 +247,28 @@ def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -
 
 def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
                 sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
-    """Selection time/memory per bank size; accuracy at t = 1, top-k vs exhaustive, over
-    ``task_draws`` choices of the first sample per class.
-
-    Selection is the shipped hybrid's Multi-KT on the first sample of each new class.
-    Returns the results and the largest synthetic prior group (for the ROS memory test).
-    """
+    """Selection (the shipped hybrid's Multi-KT on the first sample of each new class) time
+    and memory per bank size; accuracy at t = 1, top-k vs exhaustive, over ``task_draws``
+    choices of those samples. Also returns the largest prior group (for the ROS section)."""
     rss0, (synth_s, big), rss_big = rss_mb(), timed(lambda: synthesise(p, max(sizes))), rss_mb()
     rng, y, base = np.random.default_rng(1), p.new.y, LearnerConfig().hybrid
-    streams = [np.asarray(rng.permutation([int(rng.choice(np.flatnonzero(y == c)))
-                                           for c in p.classes]), dtype=np.int64)
+    streams = [rng.permutation([int(rng.choice(np.flatnonzero(y == c))) for c in p.classes])
                for _ in range(task_draws)]
 
     def select(bank: PriorBank, stream: NDArray[np.int64], top_k: int | None
                ) -> tuple[float, float]:
         """(seconds, test accuracy right after) of the selection on ``stream``."""
-        def learn() -> HybridLearner:
-            h = HybridLearner(bank, replace(base, multikt=replace(base.multikt, top_k=top_k)))
-            for i in stream:
-                h.learn_one(p.znew.X[i], p.labels[i])
-            h.lambdas()
-            return h
-        seconds, h = timed(learn)
-        return seconds, float(np.mean(np.asarray(h.predict(p.znew.X_test)) == p.new.y_test))
+        t0 = time.perf_counter()
+        h = HybridLearner(bank, replace(base, multikt=replace(base.multikt, top_k=top_k)))
+        for i in stream:
+            h.learn_one(p.znew.X[i], p.labels[i])
+        h.lambdas()
+        return time.perf_counter() - t0, float(np.mean(np.asarray(h.predict(p.znew.X_test))
+                                                       == p.new.y_test))
 
     rows: list[dict[str, Any]] = []
     gaps: list[float] = []
-    exhaustive_ms: float | str = 0.0
+    exhaustive_ms = 0.0
     for k in sizes:
         g = LSSVMModel(  # the first k priors of the big group (array views, no copies)
             big.kernel, big.C, big.support, big.alpha[:, :k], big.bias[:k], big.classes[:k],
@@ -301,20 +282,18 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
             times.append(select(bank, streams[0], 50)[0])
         select_ms, floor_ms = 1e3 * float(np.median(times)), 1e3 * float(np.median(floor))
         top = float(np.mean([select(bank, s, 50)[1] for s in streams]))
-        full: float | None = None  # exhaustive, while within the budget
-        if isinstance(exhaustive_ms, float) and exhaustive_ms < 1e3 * EXHAUSTIVE_BUDGET_S:
-            every = [select(bank, s, None) for s in streams]
-            full = float(np.mean([acc for _, acc in every]))
-            exhaustive_ms = 1e3 * float(np.median([dt for dt, _ in every]))
+        full: float | None = None  # exhaustive, while the last size run took less than the budget
+        if exhaustive_ms < 1e3 * EXHAUSTIVE_BUDGET_S:
+            seconds, accuracies = zip(*[select(bank, s, None) for s in streams], strict=True)
+            exhaustive_ms, full = 1e3 * float(np.median(seconds)), float(np.mean(accuracies))
             gaps.append(top - full)
-        else:
-            exhaustive_ms = "not run"
         bank_mb = (g.alpha.nbytes + g.support.nbytes + g.bias.nbytes) / 2**20
         rows.append({"priors": f"{k:,}", "eligible": f"{k if ok is None else int(ok.sum()):,}",
                      "bank MB": bank_mb, "select ms (top-50)": select_ms,
                      "floor: evaluate all ms": floor_ms,
                      "over floor": f"{num(ratio(select_ms, floor_ms))}×",
-                     "exhaustive ms": exhaustive_ms, "accuracy top-50": pct(top),
+                     "exhaustive ms": "not run" if full is None else exhaustive_ms,
+                     "accuracy top-50": pct(top),
                      "accuracy exhaustive": pct(full)})
     k = sizes[-1]
     return {

@@ -1,12 +1,11 @@
 """The graph under load: what /clock and sim time cost, and whether a busy machine loses trials.
 
 ``sim_time_cpu``: simulator + feature node + learner at time_scale 4, CPU from /proc over a
-window, in three configurations: the feature node and the learner on ``use_sim_time`` with
-/clock at its bounded rate, the same graph as it ships (no node on sim time), and /clock on
-every frame as before it was bounded. ``busy_graph``: the graph at time_scale 4 with the bag
-recorder and one extra process spinning a core (a bounded busy loop that ends itself), 100
-explorations requested through the service (each with a request_id, retried on a lost
-reply): how many of their descriptors arrive.
+window, with the feature node and the learner on ``use_sim_time`` (/clock at its bounded
+rate), as the graph ships (no node on sim time), and with /clock on every frame as before it
+was bounded. ``busy_graph``: the graph at time_scale 4 with the bag recorder and a process
+spinning a core (a busy loop that ends itself), explorations requested through the service
+(each with a request_id, retried on a lost reply): how many of their descriptors arrive.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign)
@@ -137,18 +136,18 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         cpu = g.cpu_window(procs, explore_all)
         status = g.client.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
     received = [i for i in ids if i in got]
+    lost = n_explorations - len(received)
     return {
         "explorations_requested": n_explorations, "descriptors_received": len(received),
-        "lost_trials": n_explorations - len(received),
+        "lost_trials": lost,
         "descriptors_with_lost_frames": sum(got[i].missing_fraction > 0 for i in received),
         "replies_lost_and_retried": counts["lost"], "refused": counts["refused"],
         "learner_prior_samples": int(status.n_prior_samples), "wall_s": cpu.pop("window_s"),
         "cpu": ", ".join(f"{k.replace('_', ' ')} {pct(v)}" for k, v in cpu.items()),
-        "verdict": verdict(len(received) == n_explorations),
-        "records": [Record("Trials lost on a busy machine (recorder + a core spinning)", "0",
-                           f"{n_explorations - len(received)} of {n_explorations}",
-                           f"{counts['lost']} replies lost and retried", "–",
-                           len(received) == n_explorations).row()]}
+        "verdict": verdict(lost == 0), "records": [Record(
+            "Trials lost on a busy machine (recorder + a core spinning)", "0",
+            f"{lost} of {n_explorations}", f"{counts['lost']} replies lost and retried", "–",
+            lost == 0).row()]}
 
 
 def run(quick: bool = False) -> dict[str, Any]:

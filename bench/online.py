@@ -1,9 +1,7 @@
-"""Online learning benchmarks: one update against SGDClassifier.partial_fit, add_sample's
-cost as the task grows (against refitting scikit-learn's SVC and the earlier batch
-Multi-KT), the exact learner's drift from a fresh solve, and classify's cost.
-
-Same data and stream as the other learner benchmarks (bench.learning.Prepared);
-contenders interleaved repetition by repetition.
+"""Online learning benchmarks on bench.learning's data and stream: one update against
+SGDClassifier.partial_fit, add_sample's cost as the task grows (against refitting
+scikit-learn's SVC and the earlier batch Multi-KT), the exact learner's drift from a fresh
+solve, and classify's cost.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, dashes, Greek)
@@ -21,7 +19,7 @@ from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridConfig, HybridLea
 from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
 
-from bench.common import interleaved, quantiles, ratio, timed_each
+from bench.common import contest, pick, ratio, timed_each
 from bench.learning import Prepared
 from experiments.paper_hybrid import BatchMultiKT
 from experiments.records import Record, num, pct
@@ -41,10 +39,9 @@ Step = tuple[Any, Callable[[int], object]]
 def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
     """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
 
-    Each repetition replays the stream from scratch; the first sample of every class
-    (t = 1, including Multi-KT for the hybrid) is learned untimed, then each of the
-    following updates (t = 2..10, known classes) is timed on its own. The test accuracy
-    is that of the last repetition's learners, which have learned the whole stream.
+    Each repetition replays the stream from scratch: the first sample of every class (t = 1,
+    with Multi-KT for the hybrid) untimed, then each update of t = 2..10 timed on its own.
+    The test accuracy is the last repetition's learners', after the whole stream.
     """
     from sklearn.linear_model import SGDClassifier
 
@@ -78,15 +75,15 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
              "sklearn_sgd_partial_fit": ("SGDClassifier(hinge, pa1).partial_fit", sgd)}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = interleaved({k: partial(replay, make) for k, (_, make) in steps.items()}, repeats)
+        res, pooled = contest({k: partial(replay, make) for k, (_, make) in steps.items()},
+                              repeats, 1e6, lambda r: r[0])
     us = {k: 1e6 * float(np.median([np.median(t) for t, _ in v])) for k, v in res.items()}
     speed = {k: ratio(us["sklearn_sgd_partial_fit"], v) for k, v in us.items()}
     rows = []
     for key, (label, _) in steps.items():
-        pooled = quantiles([t for times, _ in res[key] for t in times], 1e6)
         predicted = np.asarray(res[key][-1][1].predict(p.znew.X_test))
         rows.append({"update": label, "median of repeat medians (µs)": us[key],
-                     "p10": pooled["p10"], "p90": pooled["p90"], "p99": pooled["p99"],
+                     **pick(pooled[key], "p10", "p90", "p99"),
                      "speed vs partial_fit": f"{num(speed[key])}×",
                      "test accuracy after t = 10": pct(np.mean(predicted == p.new.y_test))})
     return {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
@@ -160,14 +157,12 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     """add_sample's cost (predict, then learn) as the task grows, the drift after
     DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
 
-    Over the paper's task (n = 1..120 from an empty task, ``repeats`` interleaved
-    repetitions, medians over all calls): the exact learner (its refit of the previous
-    sample's λ search included, since the prediction reads the model), the earlier default
-    (Multi-KT re-solved from scratch on all samples, no class weights: the batch solve it
-    equals) and scikit-learn's SVC refit on all samples so far. Once the task holds n
-    (``sizes``): the exact learner learns one more (untimed), then the next WINDOW, each
-    timed, then 20 without the prediction; the batch re-solve is timed on 3. Samples: the
-    stream, then the new training samples cycled with small jitter (timing only).
+    Over the paper's task (n = 1..120, ``repeats`` interleaved repetitions): the exact
+    learner (with the refit of the previous sample's λ search: the prediction reads the
+    model), the earlier default (Multi-KT re-solved on all samples, no class weights: the
+    batch solve it equals) and scikit-learn's SVC refit on all samples. Once the task holds n
+    (``sizes``): one more sample untimed, the next WINDOW timed, 20 without the prediction;
+    the batch re-solve on 3. Samples: the stream, then cycled with small jitter.
     """
     rng, big, m = np.random.default_rng(0), max(sizes), int(p.stream.shape[0])
     idx = np.resize(p.stream, max(big, DRIFT_UPDATES) + 21 + WINDOW)
@@ -194,8 +189,7 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     def paper_task(key: str) -> list[float]:
         return learn_ms(held(key, 0), 0, m)
 
-    paper = interleaved({k: partial(paper_task, k) for k in makers}, repeats)
-    q = {k: quantiles([t for times in v for t in times]) for k, v in paper.items()}
+    _, q = contest({k: partial(paper_task, k) for k in makers}, repeats)
     med = {k: v["median"] for k, v in q.items()}
     rows, worst, batch_ms = [], float("nan"), float("nan")
     for n in sizes:
@@ -216,8 +210,8 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     speedup = ratio(med["svc_refit"], med["exact"])
     return {"window": WINDOW, "table": rows, "drift": drift, "classify": classify,
             "paper": {"samples": m, "repeats": repeats, "table": [
-                {"add_sample (predict, then learn)": label, "median": q[k]["median"],
-                 "p90": q[k]["p90"], "p99": q[k]["p99"]} for k, (label, _) in makers.items()]},
+                {"add_sample (predict, then learn)": label, **pick(q[k], "median", "p90", "p99")}
+                for k, (label, _) in makers.items()]},
             "records": [
         Record(f"add_sample at the paper's task size (n = 1..{m}, {len(p.classes)} classes)",
                f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",

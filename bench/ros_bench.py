@@ -1,10 +1,6 @@
-"""The ROS section of `make bench`: the learner node, the simulator's stream, the feature node.
-
-On the harness of bench.harness (one private graph, its floor nodes). Measured: the
-learner's service round trips and memory (classify and Trigger calls interleaved in blocks
-of 25 so both see the same load; given the large synthetic prior group of the prior_scale
-section, the node loads it through load_models and is measured again), the simulator's
-/rh/tactile stream and the feature node.
+"""The ROS section of `make bench`, on bench.harness: the learner node's round trips and
+memory (also with prior_scale's large prior group, loaded through load_models), the
+simulator's /rh/tactile stream and the feature node.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, sigma)
@@ -13,17 +9,20 @@ from __future__ import annotations
 
 import itertools
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tactile_common.qos import EVENT_QOS
 
-from bench.common import interleaved, quantiles, ratio, rss_mb, timed
+from bench.common import contest, quantiles, ratio, rss_mb, timed
 from bench.harness import DESCRIPTOR_TOPIC, TRIGGER_SERVICE, Graph, measure
 from experiments.records import Record, num, pct
 
 if TYPE_CHECKING:
+    from transfer_learner.lssvm import LSSVMModel
+
     from bench.learning import Prepared
 
 LEARNER = "/transfer_learner/"
@@ -42,13 +41,13 @@ STREAM_ROWS = {"rate_hz": "rate (Hz)", "interval_ms_std": "interval σ (ms)",
                "publisher_rss_mb": "publisher RSS (MB)"}
 
 
-def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
+def run(p: Prepared, big: LSSVMModel | None, quick: bool = False) -> dict[str, Any]:
     """The ROS section: the learner's round trips, the stream, the feature node."""
-    state: dict[str, float | None] = {}
+    trigger_ms: list[float] = []  # the learner part's Trigger p50, the floor of one hop
 
     def learner(g: Graph) -> dict[str, Any]:
         out = round_trips(g, p, 100 if quick else 500, big)
-        state["trigger_ms"] = out["trigger_floor_ms"]["median"]
+        trigger_ms.append(out["trigger_floor_ms"]["median"])
         return out
 
     return measure({
@@ -56,17 +55,13 @@ def run(p: Prepared, big: Any | None, quick: bool = False) -> dict[str, Any]:
         "stream": lambda g: simulator_stream(g, 4.0 if quick else 10.0),
         "time_scale": lambda g: time_scale_sweep(g, 3.0 if quick else 4.0),
         "descriptors": lambda g: descriptor_latency(
-            g, 30.0 if quick else 45.0, 6 if quick else 15, state.get("trigger_ms"))})
+            g, 30.0 if quick else 45.0, 6 if quick else 15, next(iter(trigger_ms), None))})
 
 
-def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]:
-    """A learner state with the big synthetic prior group, saved with the library's store.
-
-    The façade trains its 10 priors on the same standardised data as the synthetic group,
-    so its support, kernel and C are the group's; its prior models are replaced by them.
-    """
-    from dataclasses import replace
-
+def save_big_learner(p: Prepared, model: LSSVMModel, directory: Path) -> dict[str, Any]:
+    """A learner state with the big prior group, saved with the library's store: the façade
+    trains its 10 priors on the same standardised data as the group (so its support, kernel
+    and C are the group's), then its prior models are replaced by the group's."""
     from transfer_learner.learner import TransferLearner
     from transfer_learner.store import save_state
 
@@ -81,18 +76,16 @@ def save_big_learner(p: Prepared, model: Any, directory: Path) -> dict[str, Any]
     priors = replace(state.priors, model=model,
                      result=replace(state.priors.result, priors=model.classes))
     save_s, _ = timed(lambda: save_state(replace(state, priors=priors), directory))
+    arrays = (model.alpha, model.support, model.bias)
     return {"priors": model.n_classes, "save_s": save_s,
             "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20,
-            "bank_arrays_mb": sum(a.nbytes for a in (model.alpha, model.support, model.bias))
-            / 2**20}
+            "bank_arrays_mb": sum(a.nbytes for a in arrays) / 2**20}
 
 
-def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str, Any]:
-    """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many priors.
-
-    ``calls`` (a multiple of the block size) classify and as many Trigger calls, after a block
-    of each untimed.
-    """
+def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> dict[str, Any]:
+    """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many
+    priors. ``calls`` (a multiple of BLOCK) classify and as many Trigger calls, interleaved
+    in blocks so both see the same load, after a block of each untimed."""
     from std_srvs.srv import Trigger
     from texture_features.table import DescriptorTable
 
@@ -104,6 +97,9 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
         return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
             values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
             for i in p.stream])
+
+    def classify(requests: list[Any]) -> list[float]:
+        return g.timed_calls(Classify, LEARNER + "classify", requests)
 
     X, n = p.new.X_test, len(p.prior.y)
     creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
@@ -118,33 +114,30 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
             labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
             fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
         g.client.call(TrainPriors, LEARNER + "train_priors",
-               descriptor_file=str(table.save(g.workdir / "priors.npz")))
+                      descriptor_file=str(table.save(g.workdir / "priors.npz")))
         add_ms = quantiles(task_stream())
-        ms = interleaved({
-            "classify": lambda: g.timed_calls(Classify, LEARNER + "classify", next(blocks)),
-            "trigger": lambda: g.timed_calls(Trigger, TRIGGER_SERVICE,
-                                             [Trigger.Request()] * BLOCK)}, calls // BLOCK)
-        c, t = (quantiles(list(itertools.chain(*ms[k]))) for k in ("classify", "trigger"))
+        _, q = contest({"classify": lambda: classify(next(blocks)), "trigger": lambda:
+                        g.timed_calls(Trigger, TRIGGER_SERVICE, [Trigger.Request()] * BLOCK)},
+                       calls // BLOCK)
+        c, t = q["classify"], q["trigger"]
         out["classify_ms"], out["trigger_floor_ms"] = c, t
-        out["rss_mb"] = {"learner_10_priors": rss_mb(learner.pid),
-                         "floor_trigger_node": rss_mb(trigger.pid)}
+        mine, bare = rss_mb(learner.pid), rss_mb(trigger.pid)
+        out["rss_mb"] = {"learner_10_priors": mine, "floor_trigger_node": bare}
         if big is not None:
             directory = g.workdir / "big-model"
             mp = out["many_priors"] = save_big_learner(p, big, directory)
             mp["load_models_s"] = timed(lambda: g.client.call(
                 LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory)))[0]
             adds = task_stream()
-            mp["add_sample_ms"] = quantiles(adds)
-            mp["first_repeat_add_sample_ms"] = adds[len(p.classes)]
-            mp["classify_ms"] = quantiles(g.timed_calls(Classify, LEARNER + "classify",
-                                                        creq[:100]))
+            mp["add_sample_ms"], mp["first_repeat_add_sample_ms"] = quantiles(adds), adds[len(
+                p.classes)]
+            mp["classify_ms"] = quantiles(classify(creq[:100]))
             mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
     p50, p99 = ratio(c["median"], t["median"]), ratio(c["p99"], t["p99"])
     out["classify_over_floor_p50"], out["classify_over_floor_p99"] = p50, p99
     out["table"] = [{"call": label, "p50": q["median"], "p90": q["p90"], "p99": q["p99"]}
                     for label, q in (("classify", c), ("Trigger (floor, same executor type)", t),
                                      ("add_sample (the 120-sample task stream)", add_ms))]
-    mine, bare = out["rss_mb"]["learner_10_priors"], out["rss_mb"]["floor_trigger_node"]
     out["records"] = [
         Record("classify service round trip", "–",
                f"p50 {num(c['median'])} ms, p99 {num(c['p99'])} ms",
@@ -164,10 +157,8 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: Any | None) -> dict[str,
 def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[str, Any]:
     """After the first message and a 1 s warm-up, record ``window_s`` with the publisher's CPU:
     rate, receipt jitter, lateness against the stamp, frames lost (stamp gaps, 10 ms a frame).
-
-    A sensor-QoS subscriber counts, since a RELIABLE one (also subscribed: what it receives
-    and its QoS events are returned) is not matched with the best-effort stream at all.
-    """
+    A sensor-QoS subscriber counts: a RELIABLE one (also subscribed: what it receives and its
+    QoS events are returned) is not matched with the best-effort stream at all."""
     from rclpy.event_handler import SubscriptionEventCallbacks
     from texture_features.messages import stamp_to_ns
 
@@ -208,7 +199,7 @@ def _sim(g: Graph, scale: float, window_s: float) -> dict[str, Any]:
     """The simulator exploring at ``scale``, measured on /rh/tactile."""
     with g.session():
         sim = g.run("biotac_sim_node", explore_objects=["rough ball", "spray", "soap"],
-                     trials_per_object=1000, time_scale=scale)
+                    trials_per_object=1000, time_scale=scale)
         return _measure_stream(g, sim, "/rh/tactile", window_s)
 
 
@@ -254,20 +245,13 @@ def time_scale_sweep(g: Graph, window_s: float) -> dict[str, Any]:
 
 def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
                        trigger_ms: float | None) -> dict[str, Any]:
-    """Trial end → descriptor, for the feature node as shipped and with grace_s 0; CPU shares.
-
-    Latency: from the bench client's receipt of the trial's end event to its receipt of the
-    descriptor. The simulator runs short trials (1 s slides, 0.3 s rest) at time_scale 1;
-    the do-nothing sensor-QoS subscriber beside them is the CPU floor of reading the stream;
-    ``trigger_ms`` (a Trigger round trip) is the floor of one hop.
-    """
+    """Trial end → descriptor (the bench client's receipts of the trial's end event and of
+    the descriptor), for the feature node as shipped and with grace_s 0, on short trials at
+    time_scale 1; CPU shares beside a do-nothing sensor-QoS subscriber (the floor of reading
+    the stream); ``trigger_ms`` (a Trigger round trip) is the floor of one hop."""
     from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
 
-    ends: dict[int, int] = {}  # trial id -> receipt of its end event
-
-    def on_trial(msg: Any) -> None:
-        if msg.phase == ExplorationTrial.PHASE_END:
-            ends[int(msg.trial_id)] = time.time_ns()
+    topics = {"shipped": DESCRIPTOR_TOPIC, "grace_0": f"/{NOGRACE_NODE}/descriptors"}
 
     def until_enough() -> None:
         g.client.spin_until(lambda: len(got["shipped"]) - first >= n_trials, max_wait_s,
@@ -275,16 +259,17 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         g.client.spin_for(0.3, 0.005)
 
     with g.session():
-        g.subscribe(ExplorationTrial, "/exploration/trial", on_trial, EVENT_QOS)
-        got = {k: g.by_trial(TextureDescriptor, topic, lambda _m: time.time_ns()) for k, topic
-               in (("shipped", DESCRIPTOR_TOPIC), ("grace_0", f"/{NOGRACE_NODE}/descriptors"))}
+        ends = g.by_trial(ExplorationTrial, "/exploration/trial", lambda m: time.time_ns()
+                          if m.phase == ExplorationTrial.PHASE_END else None)  # end receipts
+        got = {k: g.by_trial(TextureDescriptor, t, lambda _m: time.time_ns())
+               for k, t in topics.items()}
         procs = {"feature_node": g.run("texture_features_node"),
                  "feature_node_grace0": g.run("texture_features_node", "-r",
                                                f"__node:={NOGRACE_NODE}", grace_s=0.0),
                  "floor_sink": g.helper("sink")}
         g.client.wait_for_peers({"/rh/tactile": 3}, "the feature nodes")
-        g.client.wait_for_peers({DESCRIPTOR_TOPIC: 1, f"/{NOGRACE_NODE}/descriptors": 1},
-                   "the feature nodes' publishers", publishers=True)
+        g.client.wait_for_peers(dict.fromkeys(topics.values(), 1), "the feature nodes' publishers",
+                                publishers=True)
         procs["simulator"] = g.run("biotac_sim_node", trials_per_object=100,
                                     explore_objects=["rough ball", "spray", "soap", "apple"],
                                     sliding_duration_s=1.0, rest_s=0.3)
@@ -294,7 +279,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         rss = {k: rss_mb(p.pid) for k, p in procs.items()}
     out: dict[str, Any] = {"window_s": cpu.pop("window_s"), "records": []}
     for which, label in (("shipped", "as shipped (grace_s 0.01)"), ("grace_0", "grace_s 0")):
-        trials = [t for t in got[which] if t in ends]
+        trials = [t for t in got[which] if ends.get(t)]
         if trials:
             q = quantiles([got[which][t] - ends[t] for t in trials], 1e-6)
             out["records"].append(Record(

@@ -1,10 +1,9 @@
 """`make bench`: run every benchmark, write results/bench.json and docs/performance.md.
 
 Usage: ``python -m bench.run_all [--quick] [--only SECTION ...]``. ``--quick`` cuts
-repetitions (to check the harness, not for numbers); ``--only`` runs some sections and
-keeps the others from the previous results/bench.json (each section records the run it
-comes from, so the document can be regenerated from partial runs). A section that fails
-is recorded with its error and the rest still run; the exit status is 1 then.
+repetitions (to check the harness, not for numbers); ``--only`` runs some sections and keeps
+the others from the previous results/bench.json (each section records the run it comes
+from). A section that fails is recorded with its error, the rest still run, exit status 1.
 
 The document is bench/performance_template.md, plain `string.Template` text: ``$summary``
 is every section's records as one table, ``$runs`` the run each section comes from; every
@@ -18,6 +17,7 @@ its path says share, fraction or accuracy), a list of flat rows as a table, "–
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -59,20 +59,19 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     from bench import cores, learning, load, online, ros_bench
 
     results: dict[str, Any] = {}
-    state: dict[str, Any] = {}
+    big: list[Any] = []  # the prior_scale section's large prior group, once it ran
 
     def n(quick_value: Any, full_value: Any) -> Any:
         return quick_value if quick else full_value
 
+    @functools.cache
     def prepared() -> learning.Prepared:
-        if "prepared" not in state:
-            state["prepared"] = learning.prepare()
-            results["data"] = learning.describe(state["prepared"])
-        prep: learning.Prepared = state["prepared"]
-        return prep
+        results["data"] = learning.describe(p := learning.prepare())
+        return p
 
     def scale() -> dict[str, Any]:
-        out, state["big"] = learning.prior_scale(prepared(), n(3, 7), n(2, 5))
+        out, group = learning.prior_scale(prepared(), n(3, 7), n(2, 5))
+        big.append(group)
         return out
 
     jobs: dict[str, Callable[[], dict[str, Any]]] = {
@@ -84,7 +83,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
                                                    n((100, 300), (100, 300, 1000))),
         "prior_training": lambda: learning.prior_training(prepared(), n(2, 7)),
         "prior_scale": scale,
-        "ros": lambda: ros_bench.run(prepared(), state.get("big"), quick),
+        "ros": lambda: ros_bench.run(prepared(), next(iter(big), None), quick),
         "load": lambda: load.run(quick)}
     for name in sections:
         started, load0, t0 = datetime.now(UTC), _loadavg(), time.monotonic()
@@ -143,15 +142,13 @@ def runs(results: dict[str, Any], sections: tuple[str, ...]) -> str:
     """Which run each section comes from (a partial run replaces only its sections)."""
     rows = []
     for s in sections:
-        run = results.get(s, {}).get("run")
-        result = "–" if not run else results[s].get("error", "quick (harness check)"
-                                                    if run["quick"] else "ok")
-        run = run or {}
-        rows.append({"section": s, "started (UTC)": run.get("started_utc", "not run"),
-                     "command": f"`{run['command']}`" if "command" in run else "–",
-                     "commit": run.get("commit"), "seconds": run.get("seconds"),
-                     "load average at start, end": f"{run.get('loadavg_start')}, "
-                     f"{run.get('loadavg_end')}" if run else "–", "result": result})
+        r = results.get(s, {}).get("run", {})
+        rows.append({"section": s, "started (UTC)": r.get("started_utc", "not run"),
+                     "command": f"`{r['command']}`" if r else "–", "commit": r.get("commit"),
+                     "seconds": r.get("seconds"), "load average at start, end":
+                     f"{r['loadavg_start']}, {r['loadavg_end']}" if r else "–", "result":
+                     results[s].get("error", "quick (harness check)" if r["quick"] else "ok")
+                     if r else "–"})
     return table(rows)
 
 

@@ -103,27 +103,25 @@ def test_a_reply_that_never_comes_ends_each_client_call_within_its_timeout(
     from ros_client import RosClient
     from tactile_bringup.demo import GraphClient
 
-    from bench.ros_bench import Graph
+    from bench.harness import graph
     from tactile_interfaces.srv import Explore
 
     stand_in(lose=10**6, forever=True)
     tests_client = RosClient(rclpy_context, "tests_client")
     demo = GraphClient(rclpy_context, call_timeout_s=1.0)
-    bench = Graph(domain_id, tmp_path)
-    bench.open_client()
     try:
-        exc, took = _timed(lambda: tests_client.call(Explore, "/biotac_sim/explore", 1.0,
-                                                     object_name="apple", n_trials=1))
-        assert isinstance(exc, TimeoutError) and took < 5.0, (exc, took)
-        # The stand-in under the name of a read the demo may repeat (get_status).
-        demo.clients["get_status"] = demo.client(Explore, "/biotac_sim/explore")
-        exc, took = _timed(lambda: demo.call("get_status", object_name="apple", n_trials=1))
-        assert isinstance(exc, RuntimeError) and "did not answer" in str(exc), exc
-        assert took < 3 * 1.0 + 3.0 and demo.retries == 2
-        exc, took = _timed(lambda: bench.client.explore("apple", 1, timeout_s=1.0, attempts=2))
-        assert isinstance(exc, TimeoutError) and took < 2 * 1.0 + 3.0, (exc, took)
+        with graph(domain_id, tmp_path) as bench:
+            exc, took = _timed(lambda: tests_client.call(Explore, "/biotac_sim/explore", 1.0,
+                                                         object_name="apple", n_trials=1))
+            assert isinstance(exc, TimeoutError) and took < 5.0, (exc, took)
+            # The stand-in under the name of a read the demo may repeat (get_status).
+            demo.clients["get_status"] = demo.client(Explore, "/biotac_sim/explore")
+            exc, took = _timed(lambda: demo.call("get_status", object_name="apple", n_trials=1))
+            assert isinstance(exc, RuntimeError) and "did not answer" in str(exc), exc
+            assert took < 3 * 1.0 + 3.0 and demo.retries == 2
+            exc, took = _timed(lambda: bench.client.explore("apple", 1, timeout_s=1.0, attempts=2))
+            assert isinstance(exc, TimeoutError) and took < 2 * 1.0 + 3.0, (exc, took)
     finally:
-        bench.close()
         demo.close()
         tests_client.close()
 
@@ -223,15 +221,11 @@ def test_a_demo_goal_gives_up_within_its_timeouts_and_is_sent_once(
 
 def test_the_bench_client_retries_a_lost_explore_reply_with_the_same_request_id(
         stand_in, domain_id, tmp_path):
-    from bench.ros_bench import Graph
+    from bench.harness import graph
 
     server = stand_in(lose=1)
-    bench = Graph(domain_id, tmp_path)
-    bench.open_client()
-    try:
+    with graph(domain_id, tmp_path) as bench:
         res, lost = bench.client.explore("soap", 2, timeout_s=1.0)
-    finally:
-        bench.close()
     assert res.success and lost >= 1 and list(res.trial_ids) == [0, 1]
     assert len({rid for _, rid in server.requests}) == 1
     assert server.scheduler.pending_trials == 2
