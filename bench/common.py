@@ -57,24 +57,18 @@ def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
     return out
 
 
-def interleaved(runs: Mapping[str, Callable[[], T]], repeats: int) -> dict[str, list[T]]:
-    """Each run's result, called once untimed (warm-up), then ``repeats`` times alternating
-    between them (A, B, A, B...) so a contender and its peer see the same machine load."""
-    for run in runs.values():
-        run()
-    out: dict[str, list[T]] = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, run in runs.items():
-            out[name].append(run())
-    return out
-
-
 def contest(runs: Mapping[str, Callable[[], T]], repeats: int, scale: float = 1.0,
             values: Callable[[T], Any] = lambda r: r
             ) -> tuple[dict[str, list[T]], dict[str, dict[str, float]]]:
-    """`interleaved`, and the `quantiles` of each run's ``values(result)`` (a number or a
-    list) pooled over its repetitions: a contender and its peer as every section compares them."""
-    res = interleaved(runs, repeats)
+    """Each run's results and the `quantiles` of their ``values(result)`` (a number or a list)
+    pooled, times ``scale``: every run is called once untimed (warm-up), then ``repeats`` times
+    alternating between them (A, B, A, B...) so a contender and its peer see the same load."""
+    for run in runs.values():
+        run()
+    res: dict[str, list[T]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            res[name].append(run())
     return res, {k: quantiles([values(r) for r in v], scale) for k, v in res.items()}
 
 

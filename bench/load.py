@@ -15,6 +15,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from tactile_common.qos import EVENT_QOS
@@ -123,13 +124,11 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         g.client.wait_for_peers({"/rh/tactile": 2, "/exploration/trial": 2},
                    "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
-            res, _ = g.client.explore("spray", 1, False)
-            try:
-                g.client.spin_until(lambda first=int(res.trial_ids[0]): first in got, 15.0,
-                                    "a warm-up descriptor")
+            first = int(g.client.explore("spray", 1, False)[0].trial_ids[0])
+            g.client.spin_until(partial(got.__contains__, first), 15.0, "a warm-up descriptor",
+                                fail=False)
+            if first in got:
                 break
-            except TimeoutError:
-                continue
         got.clear()
         procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")

@@ -14,7 +14,6 @@ from functools import partial
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridConfig, HybridLearner
 from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
@@ -32,6 +31,10 @@ GOAL_WORST_MS_AT_1000 = 15.0
 DRIFT_UPDATES = 1000
 WINDOW = 100
 """add_sample calls timed once the task holds n samples."""
+PAPER_ROWS = {"exact": "exact online Multi-KT (HybridLearner, shipped)",
+              "batch_refit": "Multi-KT re-solved on all samples (the earlier default)",
+              "svc_refit": "scikit-learn SVC refit on all samples"}
+"""The contenders of add_sample over the paper's task, by their table label."""
 Step = tuple[Any, Callable[[int], object]]
 """A learner and one update of it with sample i."""
 
@@ -95,27 +98,6 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
                                    ("no_transfer_pa", "Online update, no-transfer PA"))]}
 
 
-class SVCRefit:
-    """What add_sample does, done by refitting scikit-learn's SVC on all samples so far (the
-    prediction is the previous fit's)."""
-
-    def __init__(self) -> None:
-        self.X: list[NDArray[np.float64]] = []
-        self.y: list[str] = []
-        self.clf: Any = None
-
-    def learn_one(self, x: NDArray[np.float64], label: str, return_prediction: bool) -> None:
-        """Predict with the last fit (if asked and there is one), then refit on all."""
-        from sklearn.svm import SVC
-
-        if return_prediction and self.clf is not None:
-            self.clf.predict(x[None, :])
-        self.X.append(x)
-        self.y.append(label)
-        if len(set(self.y)) > 1:
-            self.clf = SVC(kernel="rbf").fit(np.asarray(self.X), self.y)
-
-
 def _drift(h: HybridLearner) -> dict[str, float]:
     """Largest relative difference of the learner's system and model to a fresh solve."""
     n, M, X = h.n_samples, h.n_classes, h.samples
@@ -160,49 +142,53 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     Over the paper's task (n = 1..120, ``repeats`` interleaved repetitions): the exact
     learner (with the refit of the previous sample's λ search: the prediction reads the
     model), the earlier default (Multi-KT re-solved on all samples, no class weights: the
-    batch solve it equals) and scikit-learn's SVC refit on all samples. Once the task holds n
-    (``sizes``): one more sample untimed, the next WINDOW timed, 20 without the prediction;
-    the batch re-solve on 3. Samples: the stream, then cycled with small jitter.
+    batch solve it equals) and scikit-learn's SVC refit on all samples (its prediction the
+    previous fit's). Once the task holds n (``sizes``): one more sample untimed, the next
+    WINDOW timed, 20 without the prediction; the batch re-solve on 3. Samples: the stream,
+    then cycled with small jitter.
     """
-    rng, big, m = np.random.default_rng(0), max(sizes), int(p.stream.shape[0])
+    from sklearn.svm import SVC
+
+    rng, big, m, cfg = np.random.default_rng(0), max(sizes), int(p.stream.shape[0]), HybridConfig()
+    batch = partial(BatchMultiKT, p.bank, cfg.multikt, cfg.C)
     idx = np.resize(p.stream, max(big, DRIFT_UPDATES) + 21 + WINDOW)
     X, labels = p.znew.X[idx], [p.labels[i] for i in idx]
     X[m:] += 0.05 * rng.standard_normal((len(idx) - m, X.shape[1]))
-    cfg = HybridConfig()
-    makers: dict[str, tuple[str, Callable[[], Any]]] = {
-        "exact": ("exact online Multi-KT (HybridLearner, shipped)", lambda: HybridLearner(p.bank)),
-        "batch_refit": ("Multi-KT re-solved on all samples (the earlier default)",
-                        lambda: BatchMultiKT(p.bank, cfg.multikt, cfg.C)),
-        "svc_refit": ("scikit-learn SVC refit on all samples", SVCRefit)}
 
-    def learn_ms(learner: Any, start: int, stop: int, predict: bool = True) -> list[float]:
+    def ms(learner: Any, start: int, stop: int, predict: bool = True) -> list[float]:
         """ms of each learn_one of samples start..stop-1, with add_sample's prediction."""
         return [1e3 * t for t in timed_each(lambda i: learner.learn_one(
             X[i], labels[i], return_prediction=predict), range(start, stop))]
 
-    def held(key: str, n: int) -> Any:
-        learner = makers[key][1]()
-        if n:
-            learner.partial_fit(X[:n], labels[:n])
+    def held(learner: Any, n: int) -> Any:
+        learner.partial_fit(X[:n], labels[:n])
         return learner
 
-    def paper_task(key: str) -> list[float]:
-        return learn_ms(held(key, 0), 0, m)
+    def svc_refit() -> list[float]:
+        fit: list[Any] = []  # the last fit, once two classes were seen
 
-    _, q = contest({k: partial(paper_task, k) for k in makers}, repeats)
+        def step(i: int) -> None:
+            if fit:
+                fit[0].predict(X[i : i + 1])
+            if len(set(labels[: i + 1])) > 1:
+                fit[:] = [SVC(kernel="rbf").fit(X[: i + 1], labels[: i + 1])]
+        return [1e3 * t for t in timed_each(step, range(m))]
+
+    _, q = contest({"exact": lambda: ms(HybridLearner(p.bank), 0, m),
+                    "batch_refit": lambda: ms(batch(), 0, m), "svc_refit": svc_refit}, repeats)
     med = {k: v["median"] for k, v in q.items()}
     rows, worst, batch_ms = [], float("nan"), float("nan")
     for n in sizes:
-        h, batch = held("exact", n), held("batch_refit", n)
-        add = learn_ms(h, n, n + 1 + WINDOW)[1:]  # the first untimed
-        learn_only = learn_ms(h, n + 1 + WINDOW, n + 21 + WINDOW, False)
-        worst, batch_ms = max(add), float(np.median(learn_ms(batch, n, n + 3)))
+        h = held(HybridLearner(p.bank), n)
+        add = ms(h, n, n + 1 + WINDOW)[1:]  # the first untimed
+        learn_only = ms(h, n + 1 + WINDOW, n + 21 + WINDOW, False)
+        worst, batch_ms = max(add), float(np.median(ms(held(batch(), n), n, n + 3)))
         rows.append({"n": str(n), "median": float(np.median(add)), "mean": float(np.mean(add)),
                      "worst of 100": worst,
                      "system update only (median)": float(np.median(learn_only)),
                      "batch re-solve (earlier default)": batch_ms,
                      "factor (MB)": FACTOR_BYTES_PER_N2 * n * n / 1e6})
-    h = held("exact", DRIFT_UPDATES)
+    h = held(HybridLearner(p.bank), DRIFT_UPDATES)
     drift = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
     largest = max(v for k, v in drift.items() if k not in ("updates", "refactors"))
     classify = [{"n": str(n), "classify (ms)": 1e3 * float(np.median(timed_each(
@@ -211,7 +197,7 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     return {"window": WINDOW, "table": rows, "drift": drift, "classify": classify,
             "paper": {"samples": m, "repeats": repeats, "table": [
                 {"add_sample (predict, then learn)": label, **pick(q[k], "median", "p90", "p99")}
-                for k, (label, _) in makers.items()]},
+                for k, label in PAPER_ROWS.items()]},
             "records": [
         Record(f"add_sample at the paper's task size (n = 1..{m}, {len(p.classes)} classes)",
                f"≥ {num(GOAL_VS_SVC_REFIT)}× faster than an SVC refit",

@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -98,9 +99,7 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
             values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
             for i in p.stream])
 
-    def classify(requests: list[Any]) -> list[float]:
-        return g.timed_calls(Classify, LEARNER + "classify", requests)
-
+    classify = partial(g.timed_calls, Classify, LEARNER + "classify")
     X, n = p.new.X_test, len(p.prior.y)
     creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
             for i in range(calls)]
