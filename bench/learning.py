@@ -92,10 +92,8 @@ def prepare(seed: int = 0) -> Prepared:
     zprior, znew = (TrainTest(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
                     for s in (prior, new))
     classes = tuple(dict.fromkeys(str(v) for v in new.y))
-    by_class = [np.flatnonzero(new.y == c) for c in classes]
-    rng = np.random.default_rng(seed)
-    stream = np.concatenate([rng.permutation([ix[t] for ix in by_class])
-                             for t in range(min(len(ix) for ix in by_class))])
+    rng, by_class = np.random.default_rng(seed), [np.flatnonzero(new.y == c) for c in classes]
+    stream = np.concatenate([rng.permutation(at_t) for at_t in zip(*by_class, strict=False)])
     return Prepared(descriptor_names(DEFAULT_CONFIG), prior, new, zprior, znew,
                     PriorBank([LSSVMGridSearch().fit(zprior.X, prior.y).model_]),
                     stream.astype(np.int64), classes, [str(v) for v in new.y], seconds)

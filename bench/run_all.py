@@ -56,7 +56,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     The learner sections share one prepared data set, made when the first needs it; the
     ROS section measures the learner node with the big prior group of prior_scale if run.
     """
-    from bench import cores, learning, load, online, ros_bench
+    from bench import cores, learning, online, ros_bench
 
     results: dict[str, Any] = {}
     big: list[Any] = []  # the prior_scale section's large prior group, once it ran
@@ -84,7 +84,7 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         "prior_training": lambda: learning.prior_training(prepared(), n(2, 7)),
         "prior_scale": scale,
         "ros": lambda: ros_bench.run(prepared(), next(iter(big), None), quick),
-        "load": lambda: load.run(quick)}
+        "load": lambda: ros_bench.load(quick)}
     for name in sections:
         started, load0, t0 = datetime.now(UTC), _loadavg(), time.monotonic()
         print(f"bench: {name} ...", flush=True)
