@@ -22,6 +22,8 @@ def quantiles(values: Iterable[Any], scale: float = 1.0) -> dict[str, float]:
     """Median, p10, p90, p99 and min of a sample (numbers or lists of them, pooled), times
     ``scale`` (1e3: seconds to ms)."""
     arr = scale * np.concatenate([np.ravel(np.asarray(v, dtype=np.float64)) for v in values])
+    if arr.size == 0:
+        raise ValueError("no values to summarise")
     p10, p50, p90, p99 = np.percentile(arr, [10, 50, 90, 99])
     return {"median": float(p50), "p10": float(p10), "p90": float(p90), "p99": float(p99),
             "min": float(arr.min())}

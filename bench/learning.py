@@ -144,10 +144,10 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     return {
         "repeats": repeats, "samples": int(p.stream.shape[0]), "priors": p.bank.n_priors,
         "classes": M, "core_segments_median_ms": seg,
-        "table": [{"path": path, "median": q["median"], "p10": q.get("p10", ""),
-                   "p90": q.get("p90", ""), "vs the paper's 360 ms":
-                   f"{num(ratio(PAPER_TRANSFER_MS, q['median']))}×" if "p10" in q else ""}
-                  for path, q in rows],
+        "table": [{"path": path, "median": x["median"], "p10": x.get("p10", ""),
+                   "p90": x.get("p90", ""), "vs the paper's 360 ms":
+                   f"{num(ratio(PAPER_TRANSFER_MS, x['median']))}×" if "p10" in x else ""}
+                  for path, x in rows],
         "records": [Record(
             "Transfer step (Multi-KT, 12 classes, 10 priors, to t = 10)",
             f"≤ {num(GOAL_TRANSFER_MS)} ms",

@@ -149,7 +149,7 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
     """
     from sklearn.svm import SVC
 
-    rng, big, m, cfg = np.random.default_rng(0), max(sizes), int(p.stream.shape[0]), HybridConfig()
+    rng, cfg, big, m = np.random.default_rng(0), HybridConfig(), max(sizes), len(p.stream)
     batch = partial(BatchMultiKT, p.bank, cfg.multikt, cfg.C)
     idx = np.resize(p.stream, max(big, DRIFT_UPDATES) + 21 + WINDOW)
     X, labels = p.znew.X[idx], [p.labels[i] for i in idx]

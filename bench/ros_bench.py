@@ -42,6 +42,8 @@ GOAL_DESCRIPTOR_LATENCY_MS = 20.0
 SCALES: tuple[float, ...] = (2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
 """time_scale values tried, in order, until two in a row are not sustained."""
 NOGRACE_NODE = "texture_features_nograce"
+EXPLORE = ("rough ball", "spray", "soap", "apple")
+"""The objects the simulator explores while a stream or the graph is measured."""
 STREAM_ROWS = {"rate_hz": "rate (Hz)", "interval_ms_std": "interval σ (ms)",
                "interval_ms_p99_abs_dev": "p99 of abs(interval − 10 ms) (ms)",
                "lateness_ms_p99": "receipt − stamp, p99 (ms)", "lost": "frames lost (stamp gaps)",
@@ -224,8 +226,8 @@ def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[st
 def _sim(g: Graph, scale: float, window_s: float) -> dict[str, Any]:
     """The simulator exploring at ``scale``, measured on /rh/tactile."""
     with g.session():
-        sim = g.run("biotac_sim_node", explore_objects=["rough ball", "spray", "soap"],
-                    trials_per_object=1000, time_scale=scale)
+        sim = g.run("biotac_sim_node", explore_objects=EXPLORE[:3], trials_per_object=1000,
+                    time_scale=scale)
         return _measure_stream(g, sim, "/rh/tactile", window_s)
 
 
@@ -297,8 +299,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         g.client.wait_for_peers(dict.fromkeys(topics.values(), 1), "the feature nodes' publishers",
                                 publishers=True)
         procs["simulator"] = g.run("biotac_sim_node", trials_per_object=100,
-                                    explore_objects=["rough ball", "spray", "soap", "apple"],
-                                    sliding_duration_s=1.0, rest_s=0.3)
+                                   explore_objects=EXPLORE, sliding_duration_s=1.0, rest_s=0.3)
         g.client.spin_until(lambda: len(got["shipped"]) >= 1, 60.0, "the first descriptor")
         first = len(got["shipped"])
         cpu = g.cpu_window(procs, until_enough)
@@ -348,8 +349,7 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
 
     rows: list[dict[str, Any]] = []
     totals: dict[str, float] = {}
-    exploring = {"explore_objects": ["rough ball", "spray", "soap", "apple"],
-                 "trials_per_object": 1000}
+    exploring = {"explore_objects": EXPLORE, "trials_per_object": 1000}
     for key, label, sim_extra, node_params in CONFIGS:
         got: list[Any] = []
         clocks: list[int] = []
