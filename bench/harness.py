@@ -22,11 +22,11 @@ import numpy as np
 from tactile_bringup.bringup import NODES
 from tactile_bringup.graph import NodeClient, NodeGraph, private_client
 from tactile_common.qos import EVENT_QOS, SENSOR_STREAM_QOS
+from tactile_common.topics import TACTILE
 
 from bench import BLAS_THREADS_FROM_USER
 from bench.common import ROOT, cpu_seconds, timed_each
 
-DESCRIPTOR_TOPIC = "/texture_features/descriptors"
 TRIGGER_SERVICE = "/bench/trigger"
 PACKAGES = {exe: package for package, exe in (*NODES, ("tactile_bags", "bag_recorder"))}
 """The package of each node executable the benchmarks start."""
@@ -133,7 +133,7 @@ def _floor_node(mode: str) -> Any:
         node.create_service(Trigger, TRIGGER_SERVICE,
                             lambda _req, res: Trigger.Response(success=True, message="ok"))
     elif mode == "sink":
-        node.create_subscription(BiotacAll, "/rh/tactile", lambda _msg: None, SENSOR_STREAM_QOS)
+        node.create_subscription(BiotacAll, TACTILE, lambda _msg: None, SENSOR_STREAM_QOS)
     else:
         pub = node.create_publisher(BiotacAll, "/bench/tactile", SENSOR_STREAM_QOS)
         t0, epoch, sent, frame = time.monotonic(), time.time_ns(), [0], np.zeros((5, 44), np.int16)

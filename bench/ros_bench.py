@@ -24,9 +24,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tactile_common.qos import EVENT_QOS
+from tactile_common.topics import CLOCK, DESCRIPTORS, TACTILE, TRIAL
 
 from bench.common import contest, quantiles, ratio, rss_mb, timed
-from bench.harness import DESCRIPTOR_TOPIC, TRIGGER_SERVICE, Graph, measure
+from bench.harness import TRIGGER_SERVICE, Graph, measure
 from experiments.records import Record, num, pct, verdict
 
 if TYPE_CHECKING:
@@ -228,7 +229,7 @@ def _sim(g: Graph, scale: float, window_s: float) -> dict[str, Any]:
     with g.session():
         sim = g.run("biotac_sim_node", explore_objects=EXPLORE[:3], trials_per_object=1000,
                     time_scale=scale)
-        return _measure_stream(g, sim, "/rh/tactile", window_s)
+        return _measure_stream(g, sim, TACTILE, window_s)
 
 
 def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
@@ -279,7 +280,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
     the stream); ``trigger_ms`` (a Trigger round trip) is the floor of one hop."""
     from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
 
-    topics = {"shipped": DESCRIPTOR_TOPIC, "grace_0": f"/{NOGRACE_NODE}/descriptors"}
+    topics = {"shipped": DESCRIPTORS, "grace_0": f"/{NOGRACE_NODE}/descriptors"}
 
     def until_enough() -> None:
         g.client.spin_until(lambda: len(got["shipped"]) - first >= n_trials, max_wait_s,
@@ -287,7 +288,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
         g.client.spin_for(0.3, 0.005)
 
     with g.session():
-        ends = g.by_trial(ExplorationTrial, "/exploration/trial", lambda m: time.time_ns()
+        ends = g.by_trial(ExplorationTrial, TRIAL, lambda m: time.time_ns()
                           if m.phase == ExplorationTrial.PHASE_END else None)  # end receipts
         got = {k: g.by_trial(TextureDescriptor, t, lambda _m: time.time_ns())
                for k, t in topics.items()}
@@ -295,7 +296,7 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
                  "feature_node_grace0": g.run("texture_features_node", "-r",
                                                f"__node:={NOGRACE_NODE}", grace_s=0.0),
                  "floor_sink": g.helper("sink")}
-        g.client.wait_for_peers({"/rh/tactile": 3}, "the feature nodes")
+        g.client.wait_for_peers({TACTILE: 3}, "the feature nodes")
         g.client.wait_for_peers(dict.fromkeys(topics.values(), 1), "the feature nodes' publishers",
                                 publishers=True)
         procs["simulator"] = g.run("biotac_sim_node", trials_per_object=100,
@@ -333,7 +334,7 @@ def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, 
     """Feature node and learner, then (once they subscribe) the simulator."""
     procs = {"feature_node": g.run("texture_features_node", **node_params),
              "learner": g.run("transfer_learner_node", **node_params)}
-    g.client.wait_for_peers({"/rh/tactile": 1, DESCRIPTOR_TOPIC: 1}, "the nodes")
+    g.client.wait_for_peers({TACTILE: 1, DESCRIPTORS: 1}, "the nodes")
     procs["simulator"] = g.run("biotac_sim_node", **{**SIM, **sim_extra})
     return procs
 
@@ -354,8 +355,8 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
         got: list[Any] = []
         clocks: list[int] = []
         with g.session():
-            g.subscribe(TextureDescriptor, DESCRIPTOR_TOPIC, got.append, EVENT_QOS)
-            g.subscribe(Clock, "/clock", on_clock(clocks), 10)
+            g.subscribe(TextureDescriptor, DESCRIPTORS, got.append, EVENT_QOS)
+            g.subscribe(Clock, CLOCK, on_clock(clocks), 10)
             procs = _start_graph(g, {**sim_extra, **exploring}, node_params)
             g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
             g.client.spin_for(2.0, 0.005)
@@ -407,11 +408,11 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
                             max(1.0, deadline - time.monotonic()), "the descriptors", fail=False)
 
     with g.session():
-        got = g.by_trial(TextureDescriptor, DESCRIPTOR_TOPIC, lambda m: m)
+        got = g.by_trial(TextureDescriptor, DESCRIPTORS, lambda m: m)
         procs = _start_graph(g, {}, {})
         procs["bag_recorder"] = g.run("bag_recorder", use_sim_time=True,
                                        path=str(g.workdir / "busy.bag"))
-        g.client.wait_for_peers({"/rh/tactile": 2, "/exploration/trial": 2},
+        g.client.wait_for_peers({TACTILE: 2, TRIAL: 2},
                    "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             first = int(g.client.explore("spray", 1, False)[0].trial_ids[0])
