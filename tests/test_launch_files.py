@@ -42,13 +42,25 @@ def fake_launch(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delitem(sys.modules, "tactile_common.launch", raising=False)
 
 
+def _default(node: ast.expr) -> object:
+    """A parameter table's default: a constant, or a graph topic name (``topics.TACTILE``)."""
+    if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+            and node.value.id == "topics":
+        from tactile_common import topics
+        return getattr(topics, node.attr)
+    return node.value if isinstance(node, ast.Constant) else _NOT_A_DEFAULT
+
+
+_NOT_A_DEFAULT = object()
+
+
 def _node_defaults(package: str) -> dict[str, object]:
-    """The defaults of a node's parameter table: each ("name", <constant>, ...) tuple."""
+    """The defaults of a node's parameter table: each ("name", <default>, ...) tuple."""
     tree = ast.parse((SRC / package / package / "node.py").read_text())
-    return {t.elts[0].value: t.elts[1].value for t in ast.walk(tree)
+    return {t.elts[0].value: _default(t.elts[1]) for t in ast.walk(tree)
             if isinstance(t, ast.Tuple) and len(t.elts) == 3
             and isinstance(t.elts[0], ast.Constant) and isinstance(t.elts[0].value, str)
-            and isinstance(t.elts[1], ast.Constant)}
+            and _default(t.elts[1]) is not _NOT_A_DEFAULT}
 
 
 @pytest.mark.parametrize(("package", "launch_file", "executable", "arguments"), [
