@@ -9,7 +9,9 @@ recorded, whether per-trial markers of the rig's state (the offsets at touch-dow
 thermal channels, the press over 0.3-1 s) step between blocks, whether the contact
 descriptors' block means follow the recording time (slow drift), the day or the press of
 the block, and how much of their within-block variance a linear trend over the block
-explains. Then the spread of a per-block press is calibrated on the calibration half's
+explains, and how each follows the trial's own press within its block (the pooled slope
+on the log press and its R²: the simulator's PAC cues do not follow it, the real ones
+do). Then the spread of a per-block press is calibrated on the calibration half's
 blocks only: the real spread across blocks of the log press, over what the simulated
 materials already give without a block effect, divided by the simulated press's response
 to its touch-down force. No per-material value is used.
@@ -35,7 +37,7 @@ from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import real_set
 from experiments.results_io import write_json
-from experiments.sim_stats import RELAXATION_START_FRAMES, split
+from experiments.sim_stats import RELAXATION_START_FRAMES, pac_flatness, split
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
@@ -47,6 +49,14 @@ CONTACT_CUES: Final[tuple[str, ...]] = (
     "electrode_mobility", "electrode_complexity",
 )
 """The descriptors whose between/within ratio the simulator misses most (the contact)."""
+PAC_CUES: Final[tuple[str, ...]] = (
+    "pac_log_activity", "pac_mobility", "pac_complexity",
+    "pac_band03_24.14_32.39hz_log_power", "pac_band07_78.18_104.9hz_log_power",
+    "pac_band10_188.7_253.2hz_log_power", "pac_band13_455.7_611.2hz_log_power",
+    "pac_band15_820_1100hz_log_power",
+)
+"""The PAC descriptors (level, shape, a low, middle and high band) whose dependence on the
+press the simulator and the rig are compared on."""
 SENSITIVITY_STEP: Final[float] = 0.2
 """Log press step by which the simulated press's response is measured."""
 
@@ -94,6 +104,19 @@ def trend_share(values: FloatArray, blocks: IntArray, order: IntArray) -> float:
     return 1.0 - res / tot
 
 
+def within_block_fit(values: FloatArray, press: FloatArray,
+                     blocks: IntArray) -> tuple[float, float]:
+    """(slope, R²) of ``values`` on ``press`` within blocks: both less their block means,
+    one slope pooled over all blocks, so a step between blocks does not enter."""
+    v, p = values.astype(np.float64), press.astype(np.float64)
+    for b in np.unique(blocks):
+        m = blocks == b
+        v[m] -= v[m].mean()
+        p[m] -= p[m].mean()
+    slope = float(v @ p / (p @ p))
+    return slope, float(1.0 - np.sum((v - slope * p) ** 2) / np.sum(v ** 2))
+
+
 def r_squared(y: FloatArray, *columns: FloatArray) -> float:
     """Share of the variance of ``y`` a least-squares fit on ``columns`` explains."""
     a = np.column_stack([np.ones(len(y)), *columns])
@@ -135,15 +158,19 @@ def press_response(names: Sequence[str], per_material: int, seed: int) -> float:
 
 
 def block_rows(cols: dict[str, FloatArray], blocks: IntArray, order: IntArray,
-               regressors: dict[str, FloatArray]) -> list[dict[str, float | str]]:
-    """Per column: between/within ratio, trend share and the R² of its block means on each
-    of ``regressors`` (one value per block, in the order of ``np.unique(blocks)``)."""
+               regressors: dict[str, FloatArray],
+               press: FloatArray) -> list[dict[str, float | str]]:
+    """Per column: between/within ratio, trend share, the within-block slope and R² on the
+    trial's ``press`` and the R² of its block means on each of ``regressors`` (one value
+    per block, in the order of ``np.unique(blocks)``)."""
     rows: list[dict[str, float | str]] = []
     for name, v in cols.items():
         between, within = block_spread(v, blocks)
         means = np.array([v[blocks == b].mean() for b in np.unique(blocks)])
+        slope, r2 = within_block_fit(v, press, blocks)
         row: dict[str, float | str] = {"name": name, "between_within": between / within,
-                                       "trend_share": trend_share(v, blocks, order)}
+                                       "trend_share": trend_share(v, blocks, order),
+                                       "within_press_slope": slope, "within_press_r2": r2}
         row.update({k: r_squared(means, x) for k, x in regressors.items()})
         rows.append(row)
     return rows
@@ -170,8 +197,11 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
     gaps = first[in_time][1:] - last[in_time][:-1]
     per_trial = [markers(frames[offsets[i]:offsets[i + 1]]) for i in range(len(material))]
     cols = {k: np.array([m[k] for m in per_trial]) for k in per_trial[0]}
+    stats = compare_real.real_trials(data)[0]
+    cols["log PAC RMS"] = np.log([t.pac_rms for t in stats])
+    cols["PAC spectral flatness 100-1100 Hz"] = np.array([pac_flatness(t) for t in stats])
     real = real_set(DEFAULT_CONFIG, path=data / "biotac_slide_20_50.npz", cache_dir=cache)
-    cols.update({k: real.X[:, real.names.index(k)] for k in CONTACT_CUES})
+    cols.update({k: real.X[:, real.names.index(k)] for k in CONTACT_CUES + PAC_CUES})
     library = materials_library()
     regressors = {
         "time": (first - first.min()) / 3600.0,
@@ -189,7 +219,7 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
         "block_minutes": [float(np.min(last - first) / 60), float(np.max(last - first) / 60)],
         "gap_minutes": [float(gaps.min() / 60), float(gaps.max() / 60)],
         "day_of_block": [int(d) + 1 for d in days],
-        "rows": block_rows(cols, material, order, regressors),
+        "rows": block_rows(cols, material, order, regressors, cols[PRESS]),
         "calibration_half": {
             "real_block_variance_log_press": real_var,
             "sim_block_variance_log_press": sim_var,
@@ -208,12 +238,13 @@ def report(result: dict[str, Any]) -> str:
         "recording order: " + " ".join(str(b) for b in result["recording_order"]),
         f"block lengths {lo:.0f}-{hi:.0f} min; gaps between blocks {g0:.0f} min to "
         f"{g1 / 60:.1f} h; day of each block {result['day_of_block']}",
-        "| per trial | between/within | trend share | R² time | R² day | R² compliance "
-        "| R² press |",
-        "|---|---|---|---|---|---|---|",
+        "| per trial | between/within | trend share | within-block slope on the press "
+        "| within-block R² | R² time | R² day | R² compliance | R² press |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in result["rows"]:
         lines.append(f"| {r['name']} | {r['between_within']:.2f} | {r['trend_share']:.2f} | "
+                     f"{r['within_press_slope']:+.3g} | {r['within_press_r2']:.2f} | "
                      f"{r['time']:.2f} | {r['day']:.2f} | {r['compliance']:.2f} | "
                      f"{r['press']:.2f} |")
     c = result["calibration_half"]

@@ -29,6 +29,7 @@ from experiments.sim_sessions import (
     r_squared,
     simulated_press,
     trend_share,
+    within_block_fit,
 )
 from experiments.sim_spectrum import calibrate_spectrum
 from experiments.sim_stats import (
@@ -267,6 +268,19 @@ def test_session_block_arithmetic_on_a_known_block_effect():
     # a response of 0.5 per log factor needs twice the missing spread; none when sim has it
     assert press_spread(0.0730, 0.0034, 0.5) == pytest.approx(2.0 * np.sqrt(0.0696))
     assert press_spread(0.01, 0.02, 0.9) == 0.0
+
+
+def test_within_block_fit_ignores_the_step_between_blocks():
+    """A cue that follows the trial's press with slope 2 inside each block but steps the
+    other way between blocks: the within-block fit finds 2 and R² 1, the noise lowers R²."""
+    press = np.array([0.0, 0.1, 0.2, 1.0, 1.1, 1.2])
+    blocks = np.array([0, 0, 0, 1, 1, 1])
+    values = 2.0 * press - 5.0 * blocks
+    assert within_block_fit(values, press, blocks) == pytest.approx((2.0, 1.0))
+    noisy = values + np.array([0.1, -0.1, 0.0, 0.0, 0.1, -0.1])
+    slope, r2 = within_block_fit(noisy, press, blocks)
+    assert 0.0 < r2 < 0.9 and slope == pytest.approx(2.0 - 0.5)
+    assert values[0] == 0.0  # the inputs are not demeaned in place
 
 
 def test_simulated_press_responds_to_the_touch_down_force():
