@@ -22,6 +22,7 @@ from threadpoolctl import threadpool_limits
 from experiments import compare_real
 from experiments.datasets import DescriptorSet
 from experiments.protocol import Protocol
+from experiments.sim_experimental import EXPERIMENTS, material_session
 from experiments.sim_stats import NAME
 from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
 
@@ -30,15 +31,19 @@ LEARNING_REPS: Final[int] = 20
 
 
 def simulated_materials_set(
-    library: ObjectLibrary, per_material: int, seed: int
+    library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none"
 ) -> DescriptorSet:
     """Descriptors of simulated flat-slide trials of every material, processed like the
-    real data (the touching finger's ``|x - rest|``, one finger per window)."""
+    real data (the touching finger's ``|x - rest|``, one finger per window); with an
+    ``experimental`` model its options, each material's trials one recording session."""
+    sensor, options = EXPERIMENTS[experimental]
     rows, labels = [], []
     for name in library.names():
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
+        session = material_session(name, seed, options)
         for i in range(per_material):
-            trial = sense_flat_slide(draw_flat_slide(library[name], rng))
+            draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
+            trial = sense_flat_slide(draw, sensor=sensor)
             offsets = compare_real.trial_offsets(trial)[1][0]
             window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,
                                  fingers=trial.sliding_fingers, source="simulator")
@@ -60,15 +65,18 @@ def between_within_ratios(data: DescriptorSet) -> dict[str, float]:
             for name, b, w in zip(data.names, between, within, strict=True)}
 
 
-def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS) -> dict[str, Any]:
+def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS,
+                        experimental: str = "none") -> dict[str, Any]:
     """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
-    on the real descriptors and on simulated flat-slide trials of the same 20 materials."""
+    on the real descriptors and on simulated flat-slide trials of the same 20 materials
+    (the shipped simulator, or the tried model ``experimental`` names)."""
     spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
                    variant_names=LEARNING_VARIANTS)
     ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
                      progress=False)
     real = real_data(ctx)
-    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed)
+    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
+                                  experimental)
     curves = {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores

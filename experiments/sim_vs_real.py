@@ -7,6 +7,7 @@ Run from the project root::
     python -m experiments.sim_vs_real --fit-vibration         # only the noise/vibration split
     python -m experiments.sim_vs_real --fit-contact           # only the fingertip's creep
     python -m experiments.sim_vs_real --fit-spectrum          # only the PAC spectrum's shape
+    python -m experiments.sim_vs_real --experimental composite  # a tried model, not adopted
 
 The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
 materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
@@ -42,6 +43,7 @@ from experiments.sim_calibration import (
     calibrate_spreads,
     calibrate_vibration,
 )
+from experiments.sim_experimental import EXPERIMENTS, material_session
 from experiments.sim_figures import learning_figure, statistics_figure, trace_figure
 from experiments.sim_learning import LEARNING_REPS, learning_comparison
 from experiments.sim_spectrum import calibrate_spectrum
@@ -62,9 +64,12 @@ material; 20 give stable medians in a few minutes)."""
 def run(
     out: Path, seed: int = 0, per_material: int = DEFAULT_PER_MATERIAL,
     data_dir: Path = DEFAULT_DATA, learning_reps: int = LEARNING_REPS,
+    experimental: str = "none",
 ) -> dict[str, Any]:
-    """Compare the shipped flat-slide sensor with the real held-out materials; write the
-    JSON and figures into ``out``; returns the JSON dict."""
+    """Compare the shipped flat-slide sensor (or the tried model ``experimental`` names,
+    ``experiments.sim_experimental``) with the real held-out materials; write the JSON
+    and figures into ``out``; returns the JSON dict."""
+    sensor, options = EXPERIMENTS[experimental]
     t0 = time.perf_counter()
     library = materials_library()
     fit, held_out = split(library)
@@ -74,8 +79,10 @@ def run(
     rng = np.random.default_rng(seed)
     sim, sim_raw = [], []
     for name in held_out:
+        session = material_session(name, seed, options)
         for _ in range(per_material):
-            trial = sense_flat_slide(draw_flat_slide(library[name], rng))
+            draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
+            trial = sense_flat_slide(draw, sensor=sensor)
             stats, frames = compare_real.trial_offsets(trial)
             sim.append(stats)
             sim_raw.append(frames[0])
@@ -88,7 +95,8 @@ def run(
         trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
         statistics_figure(out / f"{NAME}-statistics.png", real_held, sim, real_vib, sim_vib),
     ]
-    learning = learning_comparison(out, seed, learning_reps) if learning_reps else None
+    learning = (learning_comparison(out, seed, learning_reps, experimental)
+                if learning_reps else None)
     if learning is not None:
         figures.append(learning_figure(out / f"{NAME}-learning.png", learning))
     result: dict[str, Any] = {
@@ -105,7 +113,8 @@ def run(
             "durations_s": list(flat_slide.DURATIONS_S),
             "finger": flat_slide.SLIDING_FINGER,
         },
-        "sensor": dataclasses.asdict(flat_slide.FLAT_SLIDE_SENSOR),
+        "sensor": dataclasses.asdict(sensor),
+        "experimental": {"name": experimental, **dataclasses.asdict(options)},
         "statistics": rows,
         "inside_iqr": sum(r["inside_iqr"] for r in rows),
         "learning": learning,
@@ -151,6 +160,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                           "drop, re-fit the levels only"),
     ):
         parser.add_argument(flag, action="store_true", help=text)
+    parser.add_argument("--experimental", choices=sorted(EXPERIMENTS), default="none",
+                        help="simulate with a tried, not adopted model (default: the "
+                             "shipped simulator)")
     parser.add_argument("--rounds", type=int, default=3, help="calibration rounds (--fit)")
     parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS,
                         help="draws of the real-data learning protocol (0: skip it)")
@@ -189,7 +201,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"CONTACT_FORCE_SPREAD = {force}\nRELAXATION_SPREAD = {relaxation}\n"
                   f"stage_force_exponent = {exponent}")
             return 0
-        result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps)
+        result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps,
+                     args.experimental)
     except FileNotFoundError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2

@@ -291,3 +291,50 @@ def test_simulated_press_responds_to_the_touch_down_force():
     np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(blocks, [0, 0, 1, 1])
     assert 0.6 < press_response(("Eva", "Cork"), 2, 5) < 1.2
+
+
+COMPOSITE_CHECKSUM = "0ccbbf156af7ce1665b50156223ed212ee343f9b1b5f73ebefea2b98a973487a"
+"""sha256 of frames and joints of one composite trial of each of Cork, Metal, Foam, Cotton
+(seed 2000 + index, session press factor 1.3), taken with the round-6 model's own code
+(the contact-coupled stage on the round-5 composite) before it became options."""
+
+
+def test_composite_reproduces_the_measured_model_bit_for_bit():
+    import hashlib
+
+    from biotac_driver_sim.flat_slide import generate_flat_slide_trial
+    from biotac_driver_sim.flat_slide_experimental import RecordingSession
+
+    from experiments.sim_experimental import EXPERIMENTS
+
+    sensor, options = EXPERIMENTS["composite"]
+    library = materials_library()
+    digest = hashlib.sha256()
+    for i, name in enumerate(("Cork", "Metal", "Foam", "Cotton")):
+        trial = generate_flat_slide_trial(library[name], np.random.default_rng(2000 + i),
+                                          sensor=sensor, experimental=options,
+                                          session=RecordingSession(press_factor=1.3))
+        digest.update(trial.frames.tobytes())
+        digest.update(trial.joint_positions.tobytes())
+    assert digest.hexdigest() == COMPOSITE_CHECKSUM
+
+
+def test_material_sessions_move_each_materials_press_and_nothing_when_off():
+    from biotac_driver_sim.flat_slide_experimental import NO_SESSION
+
+    from experiments.sim_experimental import EXPERIMENTS, material_session
+
+    library = materials_library()
+    assert all(material_session(n, 0, EXPERIMENTS[name][1]) is NO_SESSION
+               for n in library.names() for name in ("none", "pitch", "pdc"))
+    options = EXPERIMENTS["composite"][1]
+    assert material_session("Cork", 0, options) == material_session("Cork", 0, options)
+    factors = np.array([material_session(n, 0, options).press_factor
+                        for n in library.names()])
+    assert len(set(factors)) == 20 and 0.15 < np.std(np.log(factors)) < 0.45
+    session = material_session("Cork", 0, options)
+    off = [draw_flat_slide(library["Cork"], np.random.default_rng(s)).force0_n
+           for s in range(5)]
+    on = [draw_flat_slide(library["Cork"], np.random.default_rng(s), session=session).force0_n
+          for s in range(5)]
+    assert np.mean(on) == pytest.approx(session.press_factor * np.mean(off), rel=1e-12)

@@ -44,6 +44,7 @@ from tactile_common.layout import (
     TDC,
 )
 
+from biotac_driver_sim import flat_slide_experimental as fx
 from biotac_driver_sim.config import SynthesisConfig, check_number
 from biotac_driver_sim.contact import (
     contact_radii_mm,
@@ -54,7 +55,7 @@ from biotac_driver_sim.contact import (
 from biotac_driver_sim.errors import ConfigError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture, smooth_noise
 from biotac_driver_sim.objects import ObjectSpec, Protocol
-from biotac_driver_sim.sensor import NOISE_STD, Drift, HandSensors, quantise
+from biotac_driver_sim.sensor import NOISE_STD, Drift, HandSensors, quantise, unit_lowpass
 from biotac_driver_sim.synthesis import (
     DEFAULT_CONFIG,
     PRE_ROLL_S,
@@ -260,6 +261,10 @@ class FlatSlideDraw:
     noise_white: NDArray[np.float64]  # (n_frames, 5, 44) unit white sensor noise
     joints: NDArray[np.float64]
     relaxation_scale: float = 1.0  # this trial's relaxation time over the sensor's
+    experimental: fx.FlatSlideExperimental = fx.EXPERIMENTAL_OFF  # tried models (off)
+    pitch_deg: float = 0.0  # the re-touch's pitch offset
+    landing_force_n: float | None = None  # the landing's force (None: the press's)
+    pdc_white: NDArray[np.float64] | None = None  # (n_frames,) unit PDC fluctuation
 
 
 def draw_flat_slide(
@@ -270,12 +275,15 @@ def draw_flat_slide(
     *,
     force_spread: float = CONTACT_FORCE_SPREAD,
     relaxation_spread: float = RELAXATION_SPREAD,
+    experimental: fx.FlatSlideExperimental = fx.EXPERIMENTAL_OFF,
+    session: fx.RecordingSession = fx.NO_SESSION,
 ) -> FlatSlideDraw:
     """Draw a trial's exploration and run the surface physics (no sensor constants).
 
     ``force_spread`` is the relative standard deviation of the touch-down force and
     ``relaxation_spread`` that of the log relaxation time (a calibration tries others on
-    the same random numbers)."""
+    the same random numbers); ``experimental`` the tried models (off by default) and
+    ``session`` the recording session's press (it draws no random numbers of its own)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
@@ -286,7 +294,8 @@ def draw_flat_slide(
     n_frames = round(duration * FRAME_RATE_HZ)
     n_pre = round(PRE_ROLL_S * PAC_RATE_HZ)
     n_all = n_pre + n_frames * N_PAC
-    force0 = CONTACT_FORCE_N * float(np.clip(1.0 + force_spread * rng.standard_normal(), 0.4, 1.8))
+    force0 = CONTACT_FORCE_N * session.press_factor * float(
+        np.clip(1.0 + force_spread * rng.standard_normal(), 0.4, 1.8))
     speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
     orientation = float(rng.uniform(0.0, math.pi))
     location = np.array([rng.uniform(*CONTACT_ALONG_MM),
@@ -312,6 +321,7 @@ def draw_flat_slide(
     # drawn last, so the other draws of a seed do not depend on it
     relaxation_scale = float(np.exp(np.clip(relaxation_spread * rng.standard_normal(),
                                             -1.2, 1.2)))
+    pitch, landing, pdc_white = experimental.draw(rng, n_frames, CONTACT_FORCE_N)
     return FlatSlideDraw(
         obj=obj, hand=hand, n_frames=n_frames, n_pre=n_pre, force0_n=force0,
         speed_m_s=speed, orientation_rad=orientation, location_mm=location,
@@ -320,17 +330,9 @@ def draw_flat_slide(
         surface_pac=pickup,
         texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
         drag_white=drag_white, noise_white=noise_white, joints=joints,
-        relaxation_scale=relaxation_scale,
+        relaxation_scale=relaxation_scale, experimental=experimental, pitch_deg=pitch,
+        landing_force_n=landing, pdc_white=pdc_white,
     )
-
-
-def _unit_lowpass(white: NDArray[np.float64], bandwidth_hz: float) -> NDArray[np.float64]:
-    """White noise low-passed at ``bandwidth_hz`` (2nd-order), scaled to unit variance."""
-    sos = signal.butter(2, bandwidth_hz, btype="lowpass", fs=PAC_RATE_HZ, output="sos")
-    out: NDArray[np.float64] = signal.sosfilt(sos, white)
-    # variance of filtered unit white noise ~ equivalent noise bandwidth / (fs / 2)
-    out /= math.sqrt(1.11 * bandwidth_hz / (0.5 * PAC_RATE_HZ))
-    return out
 
 
 def held_indentation_force(
@@ -377,6 +379,9 @@ def sense_flat_slide(
                                    obj.compliance_mm_per_n,
                                    sample_creep(tt, obj.creep_fraction))
     force_t = draw.force0_n * relax
+    ex = draw.experimental
+    if draw.landing_force_n is not None:
+        force_t = fx.landing_blend(tt, draw.landing_force_n, force_t)
     # force fluctuation while sliding: friction's (material-dependent) and the stage's own
     # (the friction part follows the force on the sample; the stage part, the rig's own,
     # follows the fingertip's creep whatever the sample)
@@ -384,14 +389,18 @@ def sense_flat_slide(
         draw.force0_n * (draw.velocity_m_s / draw.speed_m_s)
         * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
            * relax
-           + sensor.stage_fluctuation * rigid
+           + fx.stage_share(sensor.stage_fluctuation, rigid, draw.force0_n, relax,
+                         ex.stage_half_n)
            * (CONTACT_FORCE_N / draw.force0_n) ** (1.0 - sensor.stage_force_exponent))
-        * _unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
+        * unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )
     # the pickup's RMS follows the relaxing force as sqrt(F): texture vibration goes as
     # sqrt(F), slip impulses as F at a rate that goes as 1/F
+    texture = sensor.vibration_gain * config.pac_gain * np.sqrt(relax) * draw.surface_pac
+    if ex.texture_force_exponent != 0.5:
+        texture = texture * (CONTACT_FORCE_N / draw.force0_n) ** (0.5 - ex.texture_force_exponent)
     raw_pac = (
-        sensor.vibration_gain * config.pac_gain * np.sqrt(relax) * draw.surface_pac
+        texture
         + PRESSURE_COUNTS_PER_N * draw.texture_force_n
         + sensor.drag_counts_per_n * drag
     )
@@ -404,13 +413,19 @@ def sense_flat_slide(
     )
     levels[:, f, PAC] += pac.reshape(n_frames, N_PAC)
     centre = np.repeat(draw.location_mm[None, :], n_frames, axis=0)
+    fluid = np.asarray(sensor.electrode_fluid_counts_per_n)
+    if ex.pitch_spread_deg > 0.0:
+        fluid = fluid * fx.electrode_pitch_gain(draw.pitch_deg, float(draw.location_mm[0]))
     levels[:, f, ELECTRODES] += (
         sensor.electrode_contact_gain
         * electrode_deltas(frame_force, centre, draw.radii_mm, draw.orientation_rad,
                            hand.electrode_gain[f])
-        + frame_force[:, None] * np.asarray(sensor.electrode_fluid_counts_per_n)[None, :]
+        + frame_force[:, None] * fluid[None, :]
     )
-    levels[:, f, PDC] += sensor.pdc_gain * pdc_delta(frame_force)
+    pdc = sensor.pdc_gain * pdc_delta(frame_force)
+    if draw.pdc_white is not None:
+        pdc = fx.pdc_fluctuation(pdc, draw.pdc_white, ex, FRAME_RATE_HZ)
+    levels[:, f, PDC] += pdc
     heat = contact_factor(obj.thermal_effusivity, obj.surface.roughness_um)
     tdc, tac = thermal_deltas(heat, draw.delta_t_k, np.arange(n_frames) / FRAME_RATE_HZ)
     levels[:, f, TDC] += tdc
@@ -450,14 +465,19 @@ def generate_flat_slide_trial(
     *,
     resting: NDArray[np.float64] | None = None,
     sensor: FlatSlideSensor = FLAT_SLIDE_SENSOR,
+    experimental: fx.FlatSlideExperimental = fx.EXPERIMENTAL_OFF,
+    session: fx.RecordingSession = fx.NO_SESSION,
 ) -> Trial:
     """Simulate one flat-slide trial of ``obj`` (the window starts at touch-down).
 
     ``config`` gives the hand (``hand_seed``), noise and drift scales and the texture gain;
     its in-hand speed, force, stroke and duration settings do not apply here (the protocol
-    fixes them, see the module constants). ``resting`` as in ``generate_trial``.
+    fixes them, see the module constants). ``resting`` as in ``generate_trial``;
+    ``experimental`` and ``session`` as in ``draw_flat_slide`` (off by default).
     """
-    return sense_flat_slide(draw_flat_slide(obj, rng, config, resting), config, sensor)
+    draw = draw_flat_slide(obj, rng, config, resting, experimental=experimental,
+                           session=session)
+    return sense_flat_slide(draw, config, sensor)
 
 
 TrialGenerator = Callable[..., Trial]

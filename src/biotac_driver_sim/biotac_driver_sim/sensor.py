@@ -9,6 +9,7 @@ level it alone carries.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Final
@@ -39,6 +40,17 @@ _DRIFT_OFFSET_STD: Final[dict[str, float]] = {
     "tdc": 20.0, "tac": 6.0, "pdc": 15.0, "pac": 2.0, "ele": 6.0, "ele_common": 12.0,
 }
 _DRIFT_SLOPE_STD: Final[dict[str, float]] = {"tdc": 4.0, "tac": 2.0, "pdc": 5.0, "ele": 4.0}
+
+
+def unit_lowpass(white: NDArray[np.float64], bandwidth_hz: float,
+                 rate_hz: float = PAC_RATE_HZ) -> NDArray[np.float64]:
+    """White noise low-passed at ``bandwidth_hz`` (2nd-order), scaled to unit variance:
+    the sensor-side fluctuations of the flat-slide protocol share one filter."""
+    sos = signal.butter(2, bandwidth_hz, btype="lowpass", fs=rate_hz, output="sos")
+    out: NDArray[np.float64] = signal.sosfilt(sos, white)
+    # variance of filtered unit white noise ~ equivalent noise bandwidth / (fs / 2)
+    out /= math.sqrt(1.11 * bandwidth_hz / (0.5 * rate_hz))
+    return out
 
 
 def _column_vector(values: dict[str, float]) -> NDArray[np.float64]:

@@ -1,0 +1,74 @@
+"""Named sets of the flat-slide protocol's experimental options, for re-running their rows.
+
+The models tried and not adopted (``biotac_driver_sim.flat_slide_experimental``,
+``docs/simulator.md`` "What is left") are combined here as they were measured: each name
+gives the sensor constants and the options ``python -m experiments.sim_vs_real
+--experimental NAME`` simulates with. ``none`` is the shipped simulator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import zlib
+from typing import Final
+
+import numpy as np
+from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR, FlatSlideSensor
+from biotac_driver_sim.flat_slide_experimental import (
+    EXPERIMENTAL_OFF,
+    NO_SESSION,
+    FlatSlideExperimental,
+    RecordingSession,
+    draw_session,
+)
+
+SESSION_PRESS_SPREAD: Final[float] = 0.29
+"""The session press's log SD, calibrated on the calibration half's blocks (``python -m
+experiments.sim_sessions``, last line)."""
+PITCH_SPREAD_DEG: Final[float] = 6.0
+"""The re-touch pitch's SD in degrees, fitted on the electrodes' within-material spread."""
+_PDC_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(FLAT_SLIDE_SENSOR,
+                                                          pdc_noise_counts=0.7)
+
+
+def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
+             stage_half_n: float = 0.0, texture_force_exponent: float = 0.5
+             ) -> FlatSlideExperimental:
+    """The options of one measured combination (each model with its measured values)."""
+    return FlatSlideExperimental(
+        session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
+        pitch_spread_deg=PITCH_SPREAD_DEG if pitch else 0.0,
+        pdc_fluctuation=0.08 if pdc else 0.0, pdc_fluctuation_hz=10.0, landing_force=pdc,
+        stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
+    )
+
+
+EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
+    "none": (FLAT_SLIDE_SENSOR, EXPERIMENTAL_OFF),
+    "session": (FLAT_SLIDE_SENSOR, _options(session=True)),
+    "pitch": (FLAT_SLIDE_SENSOR, _options(pitch=True)),
+    "pitch-session": (FLAT_SLIDE_SENSOR, _options(session=True, pitch=True)),
+    "pdc": (_PDC_SENSOR, _options(pdc=True)),
+    "round5": (_PDC_SENSOR, _options(pdc=True, session=True, pitch=True)),
+    "composite": (
+        dataclasses.replace(_PDC_SENSOR, stage_fluctuation=0.156, stage_force_exponent=0.6),
+        _options(pdc=True, session=True, pitch=True, stage_half_n=0.03,
+                 texture_force_exponent=0.0),
+    ),
+}
+"""``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
+``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
+``round5``: the PDC model with pitch and session; ``composite``: round 5 with the
+contact-coupled stage (F_half 0.03 N, level 0.156, exponent 0.6) and a texture pickup
+independent of the press (β 0)."""
+
+
+def material_session(name: str, seed: int, options: FlatSlideExperimental
+                     ) -> RecordingSession:
+    """The recording session of one simulated material's trials at ``seed``: drawn from its
+    own random numbers (the material's name and the seed), so the trials' draws do not
+    change with it and the comparison and the learning runs share it; none when off."""
+    if options.session_press_spread == 0.0:
+        return NO_SESSION
+    rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 13]))
+    return draw_session(rng, options.session_press_spread)

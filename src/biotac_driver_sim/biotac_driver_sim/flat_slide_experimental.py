@@ -1,0 +1,184 @@
+"""Experimental options of the flat-slide protocol: models tried, measured and not adopted.
+
+Four rounds of simulator work tried models that each moved some statistics towards the
+real recordings and others away (``docs/simulator.md``, "What is left"). They are kept
+here, off by default, so their numbers can be re-run from the repository
+(``python -m experiments.sim_vs_real --experimental composite``):
+
+- the recording session's press: one press factor for every trial of a material's block
+  (:class:`RecordingSession`, drawn by the caller with ``session_press_spread``);
+- the re-touch's pitch: each trial's fingertip lands at a pitch offset that scales the
+  electrodes' fluid response (``pitch_spread_deg``);
+- the PDC model: a fluid-pressure fluctuation proportional to the press
+  (``pdc_fluctuation``, ``pdc_fluctuation_hz``; its floor is the sensor's
+  ``pdc_noise_counts``) and the landing's own force over the first 0.1 s
+  (``landing_force``);
+- the contact-coupled stage: the stage's vibration passed on as ``F/(F + F_half)`` of the
+  force on the sample (``stage_half_n``; its press dependence is the sensor's
+  ``stage_force_exponent``), and the texture pickup's press dependence
+  (``texture_force_exponent``).
+
+Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
+random numbers come from streams spawned off the trial's generator, so every other draw
+of a seed is the one without them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from biotac_driver_sim.config import check_number
+from biotac_driver_sim.contact import ELECTRODE_POSITIONS_MM, FINGERTIP_RADIUS_MM
+from biotac_driver_sim.errors import ConfigError
+from biotac_driver_sim.sensor import unit_lowpass
+
+SESSION_PRESS_LIMIT: Final[float] = 0.7
+"""Bound on a session's log press factor (0.5-2x the nominal press)."""
+PITCH_LIMIT_DEG: Final[float] = 20.0
+"""Bound on a trial's pitch offset (a re-touch that far off would be seen and redone)."""
+NOMINAL_PITCH_DEG: Final[float] = 45.0
+"""Angle between the press direction and the electrode face's normal at the nominal pitch
+(the dataset does not give the rig's pitch; the middle of a fingertip's range)."""
+FLUID_FOOTPRINT_MM: Final[float] = 5.0
+"""Width along the pad over which the press's fluid displacement reaches the electrodes."""
+LANDING_TIME_S: Final[float] = 0.1
+"""How long the landing's own force lasts before the held press takes over (the real PDC
+peaks 40-60 ms after touch-down and settles by 0.13 s, whatever the press)."""
+LANDING_FORCE_SPREAD: Final[float] = 0.15
+"""Log spread of the landing's force (the real within-block SD of log PDC over the first
+0.1 s, unrelated to the trial's press)."""
+
+
+@dataclass(frozen=True)
+class FlatSlideExperimental:
+    """Which tried-and-not-adopted models a flat-slide trial uses (all off by default)."""
+
+    session_press_spread: float = 0.0
+    """SD of the log press of one recording session (the measured composite: 0.29)."""
+    pitch_spread_deg: float = 0.0
+    """SD of a trial's re-touch pitch offset, degrees (measured best: 6)."""
+    pdc_fluctuation: float = 0.0
+    """Relative RMS fluctuation of the PDC the press raises (measured best: 0.08)."""
+    pdc_fluctuation_hz: float = 10.0
+    """Bandwidth of that fluctuation (50 Hz: white at the frame rate)."""
+    landing_force: bool = False
+    """The landing's own force (0.15 N, log spread 0.15) over the first 0.1 s."""
+    stage_half_n: float = 0.0
+    """F_half of the contact-coupled stage, N (0: the stage follows the fingertip's creep;
+    measured best 0.03)."""
+    texture_force_exponent: float = 0.5
+    """Texture pickup ∝ F0^β of the touch-down force (0.5: the contact's √F, today's)."""
+
+    def __post_init__(self) -> None:
+        check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
+        check_number("experimental pitch_spread_deg", self.pitch_spread_deg, 0.0, 15.0)
+        check_number("experimental pdc_fluctuation", self.pdc_fluctuation, 0.0, 0.2)
+        check_number("experimental pdc_fluctuation_hz", self.pdc_fluctuation_hz, 1.0, 50.0)
+        if not isinstance(self.landing_force, bool):
+            raise ConfigError(f"experimental landing_force must be a bool, "
+                              f"got {self.landing_force!r}")
+        if self.stage_half_n != 0.0:
+            check_number("experimental stage_half_n (0 or a force)", self.stage_half_n,
+                         0.005, 1.0)
+        check_number("experimental texture_force_exponent", self.texture_force_exponent,
+                     0.0, 1.0)
+
+    @property
+    def draws_pdc_extra(self) -> bool:
+        """Whether a trial draws the landing's force and the PDC fluctuation's noise."""
+        return self.landing_force or self.pdc_fluctuation > 0.0
+
+    def draw(self, rng: np.random.Generator, n_frames: int, contact_force_n: float
+             ) -> tuple[float, float | None, NDArray[np.float64] | None]:
+        """(pitch offset in degrees, landing force or None, unit PDC noise or None) of one
+        trial, each from a stream spawned off ``rng`` (nothing is spawned when off)."""
+        pitch = 0.0
+        if self.pitch_spread_deg > 0.0:
+            z = float(rng.spawn(1)[0].standard_normal())
+            pitch = float(np.clip(self.pitch_spread_deg * z, -PITCH_LIMIT_DEG,
+                                  PITCH_LIMIT_DEG))
+        if not self.draws_pdc_extra:
+            return pitch, None, None
+        extra = rng.spawn(1)[0]
+        landing = contact_force_n * float(np.exp(np.clip(
+            LANDING_FORCE_SPREAD * extra.standard_normal(), -0.7, 0.7)))
+        white = extra.standard_normal(n_frames)
+        return pitch, (landing if self.landing_force else None), white
+
+
+EXPERIMENTAL_OFF: Final[FlatSlideExperimental] = FlatSlideExperimental()
+
+
+@dataclass(frozen=True)
+class RecordingSession:
+    """What one recording session sets for every trial of it: the real dataset recorded
+    each material as one block of 50 trials, with the rig set up anew for its sample."""
+
+    press_factor: float = 1.0
+    """The press this session's set-up gives, over the nominal touch-down force."""
+
+    def __post_init__(self) -> None:
+        check_number("recording session press_factor", self.press_factor,
+                     math.exp(-SESSION_PRESS_LIMIT), math.exp(SESSION_PRESS_LIMIT))
+
+
+NO_SESSION: Final[RecordingSession] = RecordingSession()
+
+
+def draw_session(rng: np.random.Generator, press_spread: float) -> RecordingSession:
+    """One recording session's set-up: a log-normal press factor of ``press_spread``."""
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+    check_number("session press_spread", press_spread, 0.0, 1.0)
+    log_press = float(np.clip(press_spread * rng.standard_normal(),
+                              -SESSION_PRESS_LIMIT, SESSION_PRESS_LIMIT))
+    return RecordingSession(press_factor=math.exp(log_press))
+
+
+def electrode_pitch_gain(pitch_deg: float, contact_along_mm: float) -> NDArray[np.float64]:
+    """(19,) factor on each electrode's fluid response at a pitch offset: the part of the
+    indentation along the electrode face's normal, ``cos(θ0 - Δθ)/cos θ0``, times the
+    fluid footprint moved along the pad by ``R·Δθ``. 1 everywhere at 0."""
+    d = math.radians(pitch_deg)
+    t0 = math.radians(NOMINAL_PITCH_DEG)
+    shift = FINGERTIP_RADIUS_MM * d
+    s = ELECTRODE_POSITIONS_MM[:, 0] - contact_along_mm
+    footprint = np.exp((2.0 * shift * s - shift * shift) / (2.0 * FLUID_FOOTPRINT_MM ** 2))
+    out: NDArray[np.float64] = math.cos(t0 - d) / math.cos(t0) * footprint
+    return out
+
+
+def landing_blend(time_s: NDArray[np.float64], landing_n: float,
+                  force_n: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The force with the landing's own over the first :data:`LANDING_TIME_S`."""
+    w = np.exp(-((time_s / LANDING_TIME_S) ** 2))
+    out: NDArray[np.float64] = w * landing_n + (1.0 - w) * force_n
+    return out
+
+
+def stage_share(level: float, rigid: NDArray[np.float64], force0_n: float,
+                relax: NDArray[np.float64], half_n: float) -> NDArray[np.float64]:
+    """The stage part's level over time: following the fingertip's creep (``half_n`` 0) or
+    passed on by the contact as ``F/(F + F_half)`` over its touch-down value."""
+    if half_n == 0.0:
+        return level * rigid
+    force = force0_n * relax
+    out: NDArray[np.float64] = (level * (force / (force + half_n))
+                                / (force0_n / (force0_n + half_n)))
+    return out
+
+
+def pdc_fluctuation(pdc: NDArray[np.float64], white: NDArray[np.float64],
+                    options: FlatSlideExperimental, frame_rate_hz: float
+                    ) -> NDArray[np.float64]:
+    """The press-raised PDC with its own relative fluctuation (white at half the frame
+    rate and above, else low-passed at ``pdc_fluctuation_hz``)."""
+    fluct = (white if options.pdc_fluctuation_hz >= 0.5 * frame_rate_hz
+             else unit_lowpass(white, options.pdc_fluctuation_hz, frame_rate_hz))
+    out: NDArray[np.float64] = pdc * (1.0 + options.pdc_fluctuation * fluct)
+    return out

@@ -1,0 +1,174 @@
+"""The flat-slide protocol's experimental options: off they change nothing, on each changes
+what it models and nothing else, and every option is validated."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+
+import numpy as np
+import pytest
+from biotac_driver_sim.errors import ConfigError
+from biotac_driver_sim.flat_slide import (
+    FLAT_SLIDE_SENSOR,
+    draw_flat_slide,
+    generate_flat_slide_trial,
+    sense_flat_slide,
+)
+from biotac_driver_sim.flat_slide_experimental import (
+    EXPERIMENTAL_OFF,
+    NO_SESSION,
+    FlatSlideExperimental,
+    RecordingSession,
+    draw_session,
+)
+from biotac_driver_sim.objects import materials_library
+from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC
+
+CHECKSUM_MATERIALS = ("Cork", "Metal", "Foam", "Cotton")
+FLAT_SLIDE_CHECKSUM = "da3e831f44e31cf92ed14c750227270bd240759050796aad8c4676e9234b656e"
+"""sha256 of frames and joints of one default flat-slide trial of each of
+CHECKSUM_MATERIALS (seed 2000 + index), taken before the experimental options were added:
+with them off the protocol must not change."""
+F = 0  # the touching finger (ff)
+
+
+def _digest(trials: list) -> str:
+    digest = hashlib.sha256()
+    for trial in trials:
+        digest.update(trial.frames.tobytes())
+        digest.update(trial.joint_positions.tobytes())
+    return digest.hexdigest()
+
+
+def test_defaults_reproduce_the_flat_slide_bit_for_bit():
+    library = materials_library()
+    for kwargs in ({}, {"experimental": EXPERIMENTAL_OFF, "session": NO_SESSION}):
+        trials = [generate_flat_slide_trial(library[n], np.random.default_rng(2000 + i),
+                                            **kwargs)
+                  for i, n in enumerate(CHECKSUM_MATERIALS)]
+        assert _digest(trials) == FLAT_SLIDE_CHECKSUM
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("session_press_spread", -0.1), ("session_press_spread", 1.5),
+    ("pitch_spread_deg", 16.0), ("pdc_fluctuation", 0.3), ("pdc_fluctuation_hz", 0.5),
+    ("pdc_fluctuation_hz", 60.0), ("stage_half_n", 0.001), ("stage_half_n", 2.0),
+    ("texture_force_exponent", 1.2), ("pitch_spread_deg", float("nan")),
+])
+def test_each_option_is_checked_against_its_physical_range(field, value):
+    with pytest.raises(ConfigError, match=field):
+        FlatSlideExperimental(**{field: value})
+
+
+def test_flags_sessions_and_their_spread_are_checked():
+    with pytest.raises(ConfigError, match="landing_force must be a bool"):
+        FlatSlideExperimental(landing_force=1)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="press_factor"):
+        RecordingSession(press_factor=3.0)
+    with pytest.raises(ConfigError, match="press_spread"):
+        draw_session(np.random.default_rng(0), 1.5)
+    assert draw_session(np.random.default_rng(0), 0.0) == NO_SESSION
+
+
+def _pair(name: str, experimental: FlatSlideExperimental, seed: int = 3,
+          session: RecordingSession = NO_SESSION):
+    """The same trial's draw (in the same ``session``) off and with ``experimental``."""
+    obj = materials_library()[name]
+    off = draw_flat_slide(obj, np.random.default_rng(seed), session=session)
+    on = draw_flat_slide(obj, np.random.default_rng(seed), experimental=experimental,
+                         session=session)
+    return off, on
+
+
+def _frames(off, on, sensor=FLAT_SLIDE_SENSOR):
+    """The frames of both draws with ``sensor``."""
+    return sense_flat_slide(off, sensor=sensor).frames, sense_flat_slide(on, sensor=sensor).frames
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.array_equal(a, b))
+
+
+def test_session_press_scales_the_touch_down_force_and_off_changes_nothing():
+    cork = materials_library()["Cork"]
+    off = draw_flat_slide(cork, np.random.default_rng(3))
+    on = draw_flat_slide(cork, np.random.default_rng(3), session=RecordingSession(1.5))
+    assert on.force0_n == pytest.approx(1.5 * off.force0_n, rel=1e-12)
+    # the draws before the surface's (whose slips depend on the force) stay
+    assert on.speed_m_s == off.speed_m_s and on.orientation_rad == off.orientation_rad
+    assert _same(on.location_mm, off.location_mm) and on.delta_t_k == off.delta_t_k
+    a, b = sense_flat_slide(off), sense_flat_slide(on)
+    assert np.median(b.frames[:, F, PDC] - a.frames[:, F, PDC]) > 5.0
+    same = draw_flat_slide(cork, np.random.default_rng(3), session=NO_SESSION)
+    assert _same(sense_flat_slide(same).frames, a.frames)
+
+
+def test_pitch_changes_the_electrodes_only():
+    off, on = _pair("Wood hard", FlatSlideExperimental(pitch_spread_deg=6.0))
+    assert on.pitch_deg != 0.0 and off.pitch_deg == 0.0
+    a, b = _frames(off, on)
+    for column in (PAC, PDC, TDC, TAC):
+        assert _same(a[:, F, column], b[:, F, column])
+    assert not _same(a[:, F, ELECTRODES], b[:, F, ELECTRODES])
+    at_zero = dataclasses.replace(on, pitch_deg=0.0)
+    assert _same(sense_flat_slide(at_zero).frames, a)
+
+
+def test_pdc_fluctuation_changes_pdc_only_and_grows_with_the_press():
+    options = FlatSlideExperimental(pdc_fluctuation=0.08)
+    sensor = FLAT_SLIDE_SENSOR.replace(pdc_noise_counts=0.2)
+    rough = []
+    for factor in (1.0, 1.8):
+        session = RecordingSession(press_factor=factor)
+        off, on = _pair("Foam", options, session=session)
+        a, b = _frames(off, on, sensor)
+        assert _same(a[:, F, PAC], b[:, F, PAC])
+        assert _same(a[:, F, ELECTRODES], b[:, F, ELECTRODES])
+        change = (b[:, F, PDC] - a[:, F, PDC]).astype(float)
+        rough.append(float(np.std(change)))
+    assert 1.0 < rough[0] < rough[1]
+
+
+def test_landing_force_sets_the_first_tenth_of_a_second_only():
+    options = FlatSlideExperimental(landing_force=True)
+    _, on = _pair("Metal", options)
+    assert on.landing_force_n is not None and 0.07 < on.landing_force_n < 0.31
+    high = sense_flat_slide(dataclasses.replace(on, landing_force_n=2.0 * on.force0_n))
+    low = sense_flat_slide(dataclasses.replace(on, landing_force_n=0.5 * on.force0_n))
+    pdc_high, pdc_low = high.frames[:, F, PDC].astype(float), low.frames[:, F, PDC].astype(float)
+    assert pdc_high[0] - pdc_low[0] > 10.0
+    late = int(0.5 * FRAME_RATE_HZ)
+    assert np.max(np.abs(pdc_high[late:] - pdc_low[late:])) <= 1.0
+
+
+def test_contact_coupled_stage_keeps_the_stage_part_on_a_sample_that_holds_the_press():
+    """On a foam the force on the sample relaxes far less than the fingertip's creep, so
+    the stage part passed on as F/(F + F_half) stays larger late in the trial."""
+    sensor = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05)
+    off, on = _pair("Foam", FlatSlideExperimental(stage_half_n=0.03))
+    a, b = _frames(off, on, sensor)
+    third = a.shape[0] // 3
+
+    def late_over_early(frames: np.ndarray) -> float:
+        pac = frames[:, F, PAC].astype(float)
+        return float(np.std(pac[-third:]) / np.std(pac[10:third]))
+
+    assert late_over_early(b) > 1.5 * late_over_early(a)
+    assert _same(a[:, F, PDC], b[:, F, PDC])
+
+
+def test_texture_exponent_zero_makes_the_texture_pickup_independent_of_the_press():
+    """β 0 scales the texture part by (F_nominal/F0)^0.5, undoing its √F0; 0.5 is today's."""
+    sensor = FLAT_SLIDE_SENSOR.replace(stage_fluctuation=0.0, pac_noise_counts=0.5,
+                                     vibration_gain=20.0)
+    session = RecordingSession(press_factor=2.0)
+    off, on = _pair("Cork", FlatSlideExperimental(texture_force_exponent=0.0),
+                    session=session)
+    a, b = _frames(off, on, sensor)
+    expected = (0.15 / off.force0_n) ** 0.5
+    ratio = np.std(b[:, F, PAC].astype(float)) / np.std(a[:, F, PAC].astype(float))
+    assert ratio == pytest.approx(expected, rel=0.1) and expected < 0.85
+    assert _same(a[:, F, PDC], b[:, F, PDC])
+    half = dataclasses.replace(on, experimental=FlatSlideExperimental())
+    assert _same(sense_flat_slide(half, sensor=sensor).frames, a)
