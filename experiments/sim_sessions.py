@@ -2,7 +2,7 @@
 
 Run from the project root::
 
-    python -m experiments.sim_sessions [--cache DIR] [--out DIR]
+    python -m experiments.sim_sessions [--cache DIR] [--out DIR] [--experimental NAME]
 
 Measured on the real recordings (read in place): when each material's block of trials was
 recorded, whether per-trial markers of the rig's state (the offsets at touch-down, the
@@ -14,7 +14,9 @@ on the log press and its R²: the simulator's PAC cues do not follow it, the rea
 do). Then the spread of a per-block press is calibrated on the calibration half's
 blocks only: the real spread across blocks of the log press, over what the simulated
 materials already give without a block effect, divided by the simulated press's response
-to its touch-down force. No per-material value is used.
+to its touch-down force. No per-material value is used. ``--experimental NAME`` draws
+the simulated trials with a tried model (``experiments.sim_experimental``; its session
+press, the quantity calibrated, left out).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import real_set
 from experiments.results_io import write_json
+from experiments.sim_experimental import EXPERIMENTS
 from experiments.sim_stats import RELAXATION_START_FRAMES, pac_flatness, split
 
 FloatArray = NDArray[np.float64]
@@ -133,27 +136,33 @@ def press_spread(real_block_variance: float, sim_block_variance: float,
 
 
 def simulated_press(names: Sequence[str], per_material: int, seed: int,
-                    factor: float = 1.0) -> tuple[FloatArray, IntArray]:
+                    factor: float = 1.0, experimental: str = "none"
+                    ) -> tuple[FloatArray, IntArray]:
     """Log press of ``per_material`` simulated trials of each of ``names`` (one block
-    each), every touch-down force times ``factor`` (the same random numbers for any)."""
+    each), every touch-down force times ``factor`` (the same random numbers for any), with
+    the shipped simulator or the tried model ``experimental`` (no session press)."""
+    sensor, options = EXPERIMENTS[experimental]
     library = materials_library()
     rng = np.random.default_rng(seed)
     values, blocks = [], []
     for b, name in enumerate(names):
         for _ in range(per_material):
-            draw = draw_flat_slide(library[name], rng)
+            draw = draw_flat_slide(library[name], rng, experimental=options)
             if factor != 1.0:
                 draw = dataclasses.replace(draw, force0_n=draw.force0_n * factor)
-            values.append(log_press(compare_real.trial_offsets(sense_flat_slide(draw))[1][0]))
+            trial = sense_flat_slide(draw, sensor=sensor)
+            values.append(log_press(compare_real.trial_offsets(trial)[1][0]))
             blocks.append(b)
     return np.asarray(values), np.asarray(blocks)
 
 
-def press_response(names: Sequence[str], per_material: int, seed: int) -> float:
+def press_response(names: Sequence[str], per_material: int, seed: int,
+                   experimental: str = "none") -> float:
     """Mean change of the simulated log press per unit log touch-down force (the same
     trials at the nominal force and ``SENSITIVITY_STEP`` above it)."""
-    low, _ = simulated_press(names, per_material, seed)
-    high, _ = simulated_press(names, per_material, seed, math.exp(SENSITIVITY_STEP))
+    low, _ = simulated_press(names, per_material, seed, 1.0, experimental)
+    high, _ = simulated_press(names, per_material, seed, math.exp(SENSITIVITY_STEP),
+                              experimental)
     return float(np.mean(high - low)) / SENSITIVITY_STEP
 
 
@@ -176,7 +185,8 @@ def block_rows(cols: dict[str, FloatArray], blocks: IntArray, order: IntArray,
     return rows
 
 
-def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dict[str, Any]:
+def analyse(data: Path, cache: Path | None, per_material: int, seed: int,
+            experimental: str = "none") -> dict[str, Any]:
     """The block analysis of the real recordings and the press spread calibrated on the
     calibration half (see the module's docstring)."""
     with np.load(data / "biotac_slide_20_50.npz", allow_pickle=False) as npz:
@@ -212,8 +222,8 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
     fit, _ = split(library)
     odd = np.isin(material, [names.index(m) + 1 for m in fit])
     real_var = block_variance(cols[PRESS][odd], material[odd])
-    sim_var = block_variance(*simulated_press(fit, per_material, seed))
-    response = press_response(fit, per_material, seed)
+    sim_var = block_variance(*simulated_press(fit, per_material, seed, 1.0, experimental))
+    response = press_response(fit, per_material, seed, experimental)
     return {
         "recording_order": [int(ids[i]) for i in in_time],
         "block_minutes": [float(np.min(last - first) / 60), float(np.max(last - first) / 60)],
@@ -225,7 +235,7 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
             "sim_block_variance_log_press": sim_var,
             "press_response": response,
             "press_spread": press_spread(real_var, sim_var, response),
-            "per_material": per_material, "seed": seed,
+            "per_material": per_material, "seed": seed, "experimental": experimental,
         },
     }
 
@@ -265,8 +275,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=None, help="folder for sim-sessions.json")
     parser.add_argument("--per-material", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--experimental", choices=sorted(EXPERIMENTS), default="none",
+                        help="simulate the calibration half with a tried, not adopted model")
     args = parser.parse_args(argv)
-    result = analyse(args.data, args.cache, args.per_material, args.seed)
+    result = analyse(args.data, args.cache, args.per_material, args.seed, args.experimental)
     print(report(result))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
