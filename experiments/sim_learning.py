@@ -23,7 +23,7 @@ from experiments import compare_real
 from experiments.datasets import DescriptorSet
 from experiments.protocol import Protocol
 from experiments.sim_experimental import EXPERIMENTS, material_session
-from experiments.sim_stats import NAME
+from experiments.sim_stats import NAME, group_spread
 from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
 
 LEARNING_VARIANTS: Final[tuple[str, ...]] = ("paper",)
@@ -57,10 +57,7 @@ def between_within_ratios(data: DescriptorSet) -> dict[str, float]:
     """Per descriptor, the variance of the material means over the mean within-material
     variance: how far that cue alone tells the materials apart (the ratio does not change
     when a descriptor is standardised)."""
-    labels = np.asarray(data.labels)
-    groups = [data.X[labels == name] for name in dict.fromkeys(data.labels)]
-    between = np.var([g.mean(axis=0) for g in groups], axis=0, ddof=1)
-    within = np.mean([g.var(axis=0, ddof=1) for g in groups], axis=0)
+    between, within = group_spread(data.X, np.asarray(data.labels))
     return {name: float(b / w) if w > 0 else math.nan
             for name, b, w in zip(data.names, between, within, strict=True)}
 

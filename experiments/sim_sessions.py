@@ -33,6 +33,7 @@ from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
 from biotac_driver_sim.objects import materials_library
 from numpy.typing import NDArray
 from tactile_common.layout import ELECTRODES, PDC, TAC, TDC
+from tactile_common.recordings import NpzRecording
 from texture_features.descriptors import DEFAULT_CONFIG
 
 from experiments import compare_real
@@ -40,7 +41,7 @@ from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import real_set
 from experiments.results_io import write_json
 from experiments.sim_experimental import EXPERIMENTS
-from experiments.sim_stats import RELAXATION_START_FRAMES, pac_flatness, split
+from experiments.sim_stats import RELAXATION_START_FRAMES, group_spread, pac_flatness, split
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int_]
@@ -81,11 +82,9 @@ def markers(frames: FloatArray) -> dict[str, float]:
 
 
 def block_spread(values: FloatArray, blocks: IntArray) -> tuple[float, float]:
-    """(variance of the block means, mean within-block variance); their ratio is about
-    1/n for n trials per block without a block effect."""
-    groups = [values[blocks == b] for b in np.unique(blocks)]
-    return (float(np.var([g.mean() for g in groups], ddof=1)),
-            float(np.mean([g.var(ddof=1) for g in groups])))
+    """(variance of the block means, mean within-block variance) of one per-trial value."""
+    between, within = group_spread(values, blocks)
+    return float(between), float(within)
 
 
 def block_variance(values: FloatArray, blocks: IntArray) -> float:
@@ -189,12 +188,12 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int,
             experimental: str = "none") -> dict[str, Any]:
     """The block analysis of the real recordings and the press spread calibrated on the
     calibration half (see the module's docstring)."""
-    with np.load(data / "biotac_slide_20_50.npz", allow_pickle=False) as npz:
-        frames = npz["frames"].astype(np.float64)
-        offsets, material = npz["offsets"], npz["material"].astype(int)
-        names = [str(n) for n in npz["material_names"]]
-        start = npz["timestamp"][offsets[:-1]]
-        end = npz["timestamp"][offsets[1:] - 1]
+    recording = NpzRecording.load(data / "biotac_slide_20_50.npz")
+    frames = recording.frames.astype(np.float64)
+    offsets, material = recording.offsets, recording.material.astype(int)
+    names = list(recording.material_names)
+    start = recording.timestamp[offsets[:-1]]
+    end = recording.timestamp[offsets[1:] - 1]
     ids = np.unique(material)
     order = np.zeros(len(material), dtype=int)
     for b in ids:

@@ -87,6 +87,16 @@ def within_material_table(
             for name, key in which]
 
 
+def group_spread(values: NDArray[np.float64], groups: NDArray[Any]
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(variance of the group means, mean within-group variance), per column of ``values``
+    (axis 0 is the trials): their ratio is how far a cue alone tells the groups apart,
+    about 1/n for n trials per group when the groups do not differ."""
+    parts = [values[groups == g] for g in np.unique(groups)]
+    return (np.asarray(np.var([p.mean(axis=0) for p in parts], axis=0, ddof=1)),
+            np.asarray(np.mean([p.var(axis=0, ddof=1) for p in parts], axis=0)))
+
+
 def electrode_medians(stats: Sequence[TrialStats]) -> NDArray[np.float64]:
     """Median |delta| of each electrode over ``stats``."""
     out: NDArray[np.float64] = np.median([t.electrode_delta for t in stats], axis=0)
