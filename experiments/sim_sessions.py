@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Final
@@ -33,7 +34,7 @@ from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
 from biotac_driver_sim.objects import materials_library
 from numpy.typing import NDArray
 from tactile_common.layout import ELECTRODES, PDC, TAC, TDC
-from tactile_common.recordings import NpzRecording
+from tactile_common.recordings import NpzRecording, RecordingError
 from texture_features.descriptors import DEFAULT_CONFIG
 
 from experiments import compare_real
@@ -277,7 +278,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--experimental", choices=sorted(EXPERIMENTS), default="none",
                         help="simulate the calibration half with a tried, not adopted model")
     args = parser.parse_args(argv)
-    result = analyse(args.data, args.cache, args.per_material, args.seed, args.experimental)
+    try:
+        result = analyse(args.data, args.cache, args.per_material, args.seed,
+                         args.experimental)
+    except (RecordingError, FileNotFoundError) as exc:
+        print(f"{NAME}: {exc}", file=sys.stderr)
+        return 2
     print(report(result))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)

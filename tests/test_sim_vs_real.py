@@ -338,3 +338,13 @@ def test_material_sessions_move_each_materials_press_and_nothing_when_off():
     on = [draw_flat_slide(library["Cork"], np.random.default_rng(s), session=session).force0_n
           for s in range(5)]
     assert np.mean(on) == pytest.approx(session.press_factor * np.mean(off), rel=1e-12)
+
+
+def test_session_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys):
+    from experiments import sim_sessions
+
+    assert sim_sessions.main(["--data", str(tmp_path)]) == 2
+    assert "biotac_slide_20_50.npz: no such file" in capsys.readouterr().err
+    (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
+    assert sim_sessions.main(["--data", str(tmp_path)]) == 2
+    assert "not a readable npz dataset" in capsys.readouterr().err
