@@ -130,7 +130,7 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
             for i in p.stream])
 
     classify = partial(g.timed_calls, Classify, LEARNER + "classify")
-    X, n = p.new.X_test, len(p.prior.y)
+    X = p.new.X_test
     creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
             for i in range(calls)]
     blocks = (creq[s : s + BLOCK] for s in itertools.cycle(range(0, calls, BLOCK)))
@@ -138,10 +138,8 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
                            g.env.get("OPENBLAS_NUM_THREADS", "unset")}
     with g.session():
         learner, trigger = g.run("transfer_learner_node"), g.helper("trigger")
-        table = DescriptorTable(
-            values=p.prior.X, names=p.names, blocks=p.names,
-            labels=tuple(str(v) for v in p.prior.y), trial_ids=np.arange(n),
-            fingers=("ff,mf",) * n, missing_fraction=np.zeros(n), sources=("bench",) * n)
+        table = DescriptorTable.from_rows(p.prior.X, p.names, [str(v) for v in p.prior.y],
+                                          "bench")
         g.client.call(TrainPriors, LEARNER + "train_priors",
                       descriptor_file=str(table.save(g.workdir / "priors.npz")))
         add_ms = quantiles(task_stream())
@@ -186,31 +184,21 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
 def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[str, Any]:
     """After the first message and a 1 s warm-up, record ``window_s`` with the publisher's CPU:
     rate, receipt jitter, lateness against the stamp, frames lost (stamp gaps, 10 ms a frame).
-    A sensor-QoS subscriber counts: a RELIABLE one (also subscribed: what it receives and its
-    QoS events are returned) is not matched with the best-effort stream at all."""
-    from rclpy.event_handler import SubscriptionEventCallbacks
+    A sensor-QoS subscriber counts (a RELIABLE one is not matched with the best-effort
+    stream at all: tests/test_sim_node.py)."""
     from texture_features.messages import stamp_to_ns
 
     from tactile_interfaces.msg import BiotacAll
 
     got: list[tuple[int, int, int]] = []  # (receipt monotonic, stamp, receipt wall) in ns
-    reliable = {"received": 0, "incompatible_qos_events": 0}
-
-    def on_incompatible(info: Any) -> None:
-        reliable["incompatible_qos_events"] = int(info.total_count)
-
     with g.session():
         g.subscribe(BiotacAll, topic, lambda m: got.append(
             (time.monotonic_ns(), stamp_to_ns(m.header.stamp), time.time_ns())))
-        g.subscribe(BiotacAll, topic, lambda _m: reliable.__setitem__(
-            "received", reliable["received"] + 1), EVENT_QOS,
-            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible))
         g.client.spin_until(lambda: len(got) > 0, 60.0, f"first message on {topic}")
         g.client.spin_for(1.0, 0.005)
         got.clear()
-        reliable["received"] = 0
         out = {**g.cpu_window({"publisher_cpu_share": proc, "subscriber_cpu_share": "self"},
-                              window_s), "publisher_rss_mb": rss_mb(proc.pid), "reliable": reliable}
+                              window_s), "publisher_rss_mb": rss_mb(proc.pid)}
     if len(got) < 3:
         return {**out, "received": float(len(got)), "rate_hz": 0.0, "lost": float("nan"),
                 "sim_seconds_per_wall_second": 0.0}
@@ -240,7 +228,7 @@ def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
         f = _measure_stream(g, g.helper("pub"), "/bench/tactile", window_s)
     cpu, jitter = (ratio(s[k], f[k]) for k in ("publisher_cpu_share", "interval_ms_std"))
     return {
-        "simulator": {"window_s": window_s}, "reliable_subscriber": s["reliable"],
+        "simulator": {"window_s": window_s},
         "table": [{"": label, "biotac_sim_node": pct(s[k]) if "cpu" in k else s[k],
                    "trivial 100 Hz publisher (floor)": pct(f[k]) if "cpu" in k else f[k]}
                   for k, label in STREAM_ROWS.items()],

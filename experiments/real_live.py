@@ -224,12 +224,10 @@ def service_repetition(client: Any, data: DescriptorSet, trial_ids: Sequence[int
     from tactile_interfaces.srv import AddSample, Classify, ResetTask, TrainPriors
 
     extractor = DescriptorExtractor(DEFAULT_CONFIG)
-    n = split.prior_train.size
-    table = DescriptorTable(
-        values=data.X[split.prior_train], names=extractor.names, blocks=extractor.blocks,
-        labels=split.prior_train_labels,
-        trial_ids=np.asarray(trial_ids, dtype=np.int64)[split.prior_train],
-        fingers=(FINGER,) * n, missing_fraction=np.zeros(n), sources=("live",) * n)
+    table = DescriptorTable.from_rows(
+        data.X[split.prior_train], extractor.names, split.prior_train_labels, "live",
+        fingers=FINGER, blocks=extractor.blocks,
+        trial_ids=np.asarray(trial_ids, dtype=np.int64)[split.prior_train])
     path = table.save(workdir / "live_prior_descriptors.npz")
     names = list(data.names)
     trained = _call(client, TrainPriors, "/transfer_learner/train_priors", TRAIN_S, 1,

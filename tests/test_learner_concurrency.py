@@ -22,9 +22,7 @@ def test_get_status_answers_while_priors_train(start_node, rclpy_context, tmp_pa
     centres = rng.normal(0, 2, (k, d))
     X = centres[[i % k for i in range(n)]] + rng.normal(0, 1, (n, d))
     names = tuple(f"f{i}" for i in range(d))
-    table = DescriptorTable(values=X, names=names, blocks=names, labels=labels,
-                            trial_ids=np.arange(n), fingers=("ff",) * n,
-                            missing_fraction=np.zeros(n), sources=("test",) * n)
+    table = DescriptorTable.from_rows(X, names, labels, "test", fingers="ff")
     path = table.save(tmp_path / "big.npz")
     start_node("transfer_learner", "transfer_learner_node")
     client = RosClient(rclpy_context)

@@ -22,11 +22,7 @@ def data(tmp_path_factory):
     from texture_features.table import DescriptorTable
 
     X, labels, names = simulated_descriptors(PRIORS, 8, seed=3)
-    n = len(labels)
-    table = DescriptorTable(
-        values=X, names=names, blocks=names, labels=tuple(labels),
-        trial_ids=np.arange(n), fingers=("ff,mf",) * n, missing_fraction=np.zeros(n),
-        sources=("test",) * n)
+    table = DescriptorTable.from_rows(X, names, labels, "test")
     path = table.save(tmp_path_factory.mktemp("tables") / "priors.npz")
     Xn, ln, _ = simulated_descriptors(NEW, 4, seed=4)
     return {"table": str(path), "names": list(names), "X_new": Xn, "labels_new": ln}

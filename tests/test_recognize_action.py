@@ -34,11 +34,7 @@ def _blobs(labels: list[str], n: int, seed: int, spread: float = 0.3) -> tuple[A
 def _table(path, X, labels) -> str:
     from texture_features.table import DescriptorTable
 
-    n = len(labels)
-    return str(DescriptorTable(
-        values=X, names=tuple(NAMES), blocks=tuple(NAMES), labels=tuple(labels),
-        trial_ids=np.arange(n), fingers=("ff,mf",) * n, missing_fraction=np.zeros(n),
-        sources=("test",) * n).save(path))
+    return str(DescriptorTable.from_rows(X, NAMES, labels, "test").save(path))
 
 
 @pytest.fixture(scope="module")

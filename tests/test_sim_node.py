@@ -124,3 +124,31 @@ def test_clock_is_published_at_its_bounded_rate_not_once_per_frame(start_node, c
     assert all(b > a for a, b in itertools.pairwise(stamps))
     last = frames[-1].header.stamp
     assert stamps[-1] <= last.sec * 10**9 + last.nanosec + 10**9  # never ahead of the data
+
+
+def test_the_streams_are_best_effort_and_a_reliable_reader_is_not_matched(start_node, client):
+    """Sensor QoS for the streams: both are offered best effort, so a RELIABLE subscriber
+    of /rh/tactile gets an incompatible-QoS event and no frame (why loss is counted from
+    gaps in the header stamps with a sensor-QoS reader, not by a reliable one)."""
+    from rclpy.event_handler import SubscriptionEventCallbacks
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from tactile_common import topics
+    from tactile_interfaces.msg import BiotacAll
+
+    start_node("biotac_driver_sim", "biotac_sim_node", "-p", "explore_objects:=['apple']")
+    events: list[int] = []
+    received: list[object] = []
+    client.node.create_subscription(
+        BiotacAll, topics.TACTILE, received.append,
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
+        event_callbacks=SubscriptionEventCallbacks(
+            incompatible_qos=lambda info: events.append(int(info.total_count))))
+    streams = (topics.TACTILE, topics.JOINT_STATES)
+    client.spin_until(lambda: bool(events) and all(
+        client.node.count_publishers(t) for t in streams), 30.0, "the event and publishers")
+    for topic in streams:
+        infos = client.node.get_publishers_info_by_topic(topic)
+        assert all(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+    client.spin_for(1.0)
+    assert received == []

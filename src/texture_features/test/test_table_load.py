@@ -17,10 +17,8 @@ NAMES = ("a", "b", "c")
 
 
 def table(n: int = 4) -> DescriptorTable:
-    return DescriptorTable(
-        values=np.arange(n * 3, dtype=np.float64).reshape(n, 3), names=NAMES, blocks=NAMES,
-        labels=tuple(f"l{i % 2}" for i in range(n)), trial_ids=np.arange(n),
-        fingers=("ff",) * n, missing_fraction=np.zeros(n), sources=("s",) * n)
+    return DescriptorTable.from_rows(np.arange(n * 3).reshape(n, 3), NAMES,
+                                     [f"l{i % 2}" for i in range(n)], "s", fingers="ff")
 
 
 def arrays(n: int = 4) -> dict[str, Any]:
@@ -58,6 +56,23 @@ def test_saved_table_loads_back(tmp_path: Path) -> None:
     back = DescriptorTable.load(table().save(tmp_path / "t.npz"))
     np.testing.assert_array_equal(back.values, table().values)
     assert back.names == NAMES and back.labels == table().labels
+
+
+def test_rows_from_elsewhere_get_whole_windows_numbered_ids_and_one_block_per_name(
+        tmp_path: Path) -> None:
+    t = table(3)
+    assert t.blocks == NAMES and t.fingers == ("ff",) * 3 and t.sources == ("s",) * 3
+    np.testing.assert_array_equal(t.trial_ids, [0, 1, 2])
+    np.testing.assert_array_equal(t.missing_fraction, np.zeros(3))
+    given = DescriptorTable.from_rows(np.zeros((2, 3)), NAMES, ["x", "y"], "s",
+                                      blocks=("p", "p", "q"), trial_ids=[7, 9])
+    back = DescriptorTable.load(given.save(tmp_path / "given.npz"))
+    assert back.blocks == ("p", "p", "q") and back.fingers == ("ff,mf",) * 2
+    np.testing.assert_array_equal(back.trial_ids, [7, 9])
+    with pytest.raises(SourceFormatError, match="labels has 1 entries"):
+        DescriptorTable.from_rows(np.zeros((2, 3)), NAMES, ["x"], "s")
+    with pytest.raises(SourceFormatError, match="expected a matrix"):
+        DescriptorTable.from_rows(np.zeros(3), NAMES, [], "s")
 
 
 def test_three_dimensional_values_are_refused_not_reshaped(tmp_path: Path) -> None:

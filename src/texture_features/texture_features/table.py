@@ -117,6 +117,34 @@ class DescriptorTable:
             sources=tuple(sources),
         )
 
+    @classmethod
+    def from_rows(
+        cls,
+        values: npt.ArrayLike,
+        names: Sequence[str],
+        labels: Sequence[str],
+        source: str,
+        fingers: str = "ff,mf",
+        blocks: Sequence[str] | None = None,
+        trial_ids: npt.ArrayLike | None = None,
+    ) -> DescriptorTable:
+        """Labelled descriptors computed elsewhere, one row per whole trial from one source:
+        the table a caller of ``train_priors`` writes from its own arrays. ``blocks`` None
+        gives each name its own block; ``trial_ids`` None numbers the rows from 0."""
+        X = np.asarray(values, dtype=np.float64)
+        n = X.shape[0] if X.ndim else 0
+        return cls(
+            values=X,
+            names=tuple(names),
+            blocks=tuple(names if blocks is None else blocks),
+            labels=tuple(labels),
+            trial_ids=np.arange(n, dtype=np.int64) if trial_ids is None
+            else np.asarray(trial_ids, dtype=np.int64),
+            fingers=(fingers,) * n,
+            missing_fraction=np.zeros(n),
+            sources=(source,) * n,
+        )
+
     def save(self, path: str | Path) -> Path:
         """Write the table atomically as an uncompressed npz of plain arrays; returns the file.
 
