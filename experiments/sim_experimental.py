@@ -32,14 +32,15 @@ _PDC_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(FLAT_SLIDE_SENSOR,
 
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
-             stage_half_n: float = 0.0, texture_force_exponent: float = 0.5
-             ) -> FlatSlideExperimental:
+             stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
+             stage_lag_s: float = 0.0) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
         pitch_spread_deg=PITCH_SPREAD_DEG if pitch else 0.0,
         pdc_fluctuation=0.08 if pdc else 0.0, pdc_fluctuation_hz=10.0, landing_force=pdc,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
+        stage_lag_s=stage_lag_s,
     )
 
 
@@ -55,12 +56,19 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         _options(pdc=True, session=True, pitch=True, stage_half_n=0.03,
                  texture_force_exponent=0.0),
     ),
+    "lagged": (
+        dataclasses.replace(_PDC_SENSOR, stage_fluctuation=0.146, stage_force_exponent=0.6),
+        _options(pdc=True, session=True, pitch=True, stage_half_n=0.07,
+                 texture_force_exponent=0.0, stage_lag_s=1.5),
+    ),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
 ``round5``: the PDC model with pitch and session; ``composite``: round 5 with the
 contact-coupled stage (F_half 0.03 N, level 0.156, exponent 0.6) and a texture pickup
-independent of the press (β 0)."""
+independent of the press (β 0); ``lagged``: the composite with the contact's transmission
+following the force 1.5 s late (F_half 0.07 N, level 0.146; ``python -m
+experiments.sim_pac_time --fit``)."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

@@ -348,3 +348,49 @@ def test_session_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys)
     (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
     assert sim_sessions.main(["--data", str(tmp_path)]) == 2
     assert "not a readable npz dataset" in capsys.readouterr().err
+
+
+def _lagged_trial(tau_s: float, step_s: float = 1e6, n: int = 800) -> np.ndarray:
+    """Offset frames whose PDC relaxes with ``tau_s`` (and drops to a tenth at ``step_s``)
+    and whose 20 Hz (stage band) PAC tone follows the PDC 1 s late, over a steady 700 Hz
+    (texture band) tone."""
+    from tactile_common.layout import PAC
+
+    def force(t: np.ndarray) -> np.ndarray:
+        return np.exp(-np.maximum(t, 0.0) / tau_s) * np.where(t < step_s, 1.0, 0.1)
+
+    t_pac = np.arange(n * 22) / 2200.0
+    frames = np.zeros((n, 44))
+    frames[:, PDC] = 100.0 * force(np.arange(n) / 100.0)
+    pac = (50.0 * force(t_pac - 1.0) * np.sin(2 * np.pi * 20.0 * t_pac)
+           + 5.0 * np.sin(2 * np.pi * 700.0 * t_pac))
+    frames[:, PAC] = pac.reshape(n, 22)
+    return frames
+
+
+def test_pac_time_course_finds_the_lag_and_the_fall_of_a_known_stage_band():
+    from experiments.sim_pac_time import (
+        LAGS_S,
+        binned_r2,
+        fall_time,
+        lagged_pairs,
+        per_second,
+        time_course,
+    )
+
+    c = time_course("x", _lagged_trial(3.0))
+    # the stage band follows the tone's amplitude, the texture band stays, PDC relaxes
+    assert c.stage[12] == pytest.approx(np.exp(-2.0 / 3.0) / np.exp(-0.0), rel=0.1)
+    assert np.all(np.abs(c.texture[4:] - 1.0) < 0.1)
+    assert c.pdc[-1] == pytest.approx(np.exp(-7.875 / 3.0) / np.mean(
+        np.exp(-np.arange(30, 100) / 300.0)), rel=0.05)
+    # the 1 s running mean of exp(-(t - 1)/3), centred, falls below 0.7 near
+    # t = 1 + 3 ln(1/0.7), on the 0.25 s grid
+    assert fall_time(c) == pytest.approx(1.0 + 3.0 * np.log(1 / 0.7), abs=0.3)
+    assert np.isnan(fall_time(time_course("x", _lagged_trial(1e6))))
+    courses = [time_course("x", _lagged_trial(tau, step))
+               for tau in (2.0, 4.0) for step in (2.5, 3.5, 4.5, 5.5)]
+    r2 = {lag: binned_r2(*lagged_pairs(courses, lag)) for lag in LAGS_S}
+    assert max(r2, key=r2.get) == 1.0 and r2[1.0] > r2[0.0] + 0.05
+    profile = per_second(courses, "pdc")
+    assert len(profile) == 7 and all(np.diff(profile) < 0)

@@ -16,7 +16,10 @@ here, off by default, so their numbers can be re-run from the repository
 - the contact-coupled stage: the stage's vibration passed on as ``F/(F + F_half)`` of the
   force on the sample (``stage_half_n``; its press dependence is the sensor's
   ``stage_force_exponent``), and the texture pickup's press dependence
-  (``texture_force_exponent``).
+  (``texture_force_exponent``);
+- the lagging contact: that transmission following the force on the sample through a
+  first-order lag (``stage_lag_s``; the real stage band follows PDC best about 1 s
+  late, ``python -m experiments.sim_pac_time``).
 
 Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
 random numbers come from streams spawned off the trial's generator, so every other draw
@@ -31,6 +34,8 @@ from typing import Final
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import signal
+from tactile_common.layout import PAC_RATE_HZ
 
 from biotac_driver_sim.config import check_number
 from biotac_driver_sim.contact import ELECTRODE_POSITIONS_MM, FINGERTIP_RADIUS_MM
@@ -73,6 +78,9 @@ class FlatSlideExperimental:
     measured best 0.03)."""
     texture_force_exponent: float = 0.5
     """Texture pickup ∝ F0^β of the touch-down force (0.5: the contact's √F, today's)."""
+    stage_lag_s: float = 0.0
+    """Time constant, s, of the lag with which the contact-coupled stage's transmission
+    follows the force on the sample (0: at once; needs ``stage_half_n``)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
@@ -87,6 +95,12 @@ class FlatSlideExperimental:
                          0.005, 1.0)
         check_number("experimental texture_force_exponent", self.texture_force_exponent,
                      0.0, 1.0)
+        if self.stage_lag_s != 0.0:
+            check_number("experimental stage_lag_s (0 or a time)", self.stage_lag_s,
+                         0.05, 5.0)
+            if self.stage_half_n == 0.0:
+                raise ConfigError("experimental stage_lag_s lags the contact-coupled "
+                                  "stage: it needs stage_half_n > 0")
 
     @property
     def draws_pdc_extra(self) -> bool:
@@ -162,15 +176,28 @@ def landing_blend(time_s: NDArray[np.float64], landing_n: float,
 
 
 def stage_share(level: float, rigid: NDArray[np.float64], force0_n: float,
-                relax: NDArray[np.float64], half_n: float) -> NDArray[np.float64]:
-    """The stage part's level over time: following the fingertip's creep (``half_n`` 0) or
-    passed on by the contact as ``F/(F + F_half)`` over its touch-down value."""
+                relax: NDArray[np.float64], options: FlatSlideExperimental
+                ) -> NDArray[np.float64]:
+    """The stage part's level over time: following the fingertip's creep (``stage_half_n``
+    0) or passed on by the contact as ``F/(F + F_half)`` over its touch-down value, ``F``
+    the force on the sample, lagged by ``stage_lag_s`` if set (``relax`` at PAC rate)."""
+    half_n = options.stage_half_n
     if half_n == 0.0:
         return level * rigid
     force = force0_n * relax
+    if options.stage_lag_s > 0.0:
+        force = first_order_lag(force, options.stage_lag_s, PAC_RATE_HZ)
     out: NDArray[np.float64] = (level * (force / (force + half_n))
                                 / (force0_n / (force0_n + half_n)))
     return out
+
+
+def first_order_lag(x: NDArray[np.float64], time_constant_s: float, rate_hz: float
+                    ) -> NDArray[np.float64]:
+    """``x`` through a causal first-order lag, starting settled at ``x[0]``."""
+    a = math.exp(-1.0 / (time_constant_s * rate_hz))
+    out, _ = signal.lfilter([1.0 - a], [1.0, -a], x, zi=[a * float(x[0])])
+    return np.asarray(out, dtype=np.float64)
 
 
 def pdc_fluctuation(pdc: NDArray[np.float64], white: NDArray[np.float64],

@@ -21,6 +21,7 @@ from biotac_driver_sim.flat_slide_experimental import (
     FlatSlideExperimental,
     RecordingSession,
     draw_session,
+    stage_share,
 )
 from biotac_driver_sim.objects import materials_library
 from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC
@@ -55,6 +56,7 @@ def test_defaults_reproduce_the_flat_slide_bit_for_bit():
     ("pitch_spread_deg", 16.0), ("pdc_fluctuation", 0.3), ("pdc_fluctuation_hz", 0.5),
     ("pdc_fluctuation_hz", 60.0), ("stage_half_n", 0.001), ("stage_half_n", 2.0),
     ("texture_force_exponent", 1.2), ("pitch_spread_deg", float("nan")),
+    ("stage_lag_s", 0.01), ("stage_lag_s", 6.0),
 ])
 def test_each_option_is_checked_against_its_physical_range(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -69,6 +71,8 @@ def test_flags_sessions_and_their_spread_are_checked():
     with pytest.raises(ConfigError, match="press_spread"):
         draw_session(np.random.default_rng(0), 1.5)
     assert draw_session(np.random.default_rng(0), 0.0) == NO_SESSION
+    with pytest.raises(ConfigError, match="needs stage_half_n"):
+        FlatSlideExperimental(stage_lag_s=1.0)
 
 
 def _pair(name: str, experimental: FlatSlideExperimental, seed: int = 3,
@@ -172,3 +176,48 @@ def test_texture_exponent_zero_makes_the_texture_pickup_independent_of_the_press
     assert _same(a[:, F, PDC], b[:, F, PDC])
     half = dataclasses.replace(on, experimental=FlatSlideExperimental())
     assert _same(sense_flat_slide(half, sensor=sensor).frames, a)
+
+
+def test_lagging_contact_holds_the_stage_part_while_the_force_relaxes_and_nothing_else():
+    """On Cork the force relaxes to a few per cent within seconds; the transmission that
+    follows it 1 s late keeps the stage part longer (more PAC in 1-3 s), ends near the
+    same, and changes no other channel; lag 0 is the contact-coupled stage bit for bit."""
+    sensor = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05)
+    base = FlatSlideExperimental(stage_half_n=0.03)
+    _, on = _pair("Cork", base)
+    lagged = dataclasses.replace(on, experimental=dataclasses.replace(base, stage_lag_s=1.0))
+    a = sense_flat_slide(on, sensor=sensor).frames
+    b = sense_flat_slide(lagged, sensor=sensor).frames
+    zero = dataclasses.replace(on, experimental=dataclasses.replace(base, stage_lag_s=0.0))
+    assert _same(sense_flat_slide(zero, sensor=sensor).frames, a)
+
+    def pac_std(frames: np.ndarray, t0: float, t1: float) -> float:
+        return float(np.std(frames[int(t0 * FRAME_RATE_HZ):int(t1 * FRAME_RATE_HZ), F, PAC]
+                            .astype(float)))
+
+    assert pac_std(b, 2.0, 4.0) > 1.08 * pac_std(a, 2.0, 4.0)
+    assert pac_std(b, 0.1, 0.5) == pytest.approx(pac_std(a, 0.1, 0.5), rel=0.05)
+    others = np.ones(a.shape[2], dtype=bool)
+    others[PAC] = False
+    assert _same(a[:, :, others], b[:, :, others])
+
+
+def test_lagged_transmission_follows_a_force_step_with_its_time_constant():
+    """The force on the sample halves at once: the transmission without the lag drops at
+    once, with a 1 s lag it has gone 1 - 1/e of the way after 1 s."""
+    rate = 2200.0
+    relax = np.where(np.arange(int(3 * rate)) < rate, 1.0, 0.5)
+    rigid = np.ones_like(relax)
+    half = 0.03
+
+    def share(lag: float) -> np.ndarray:
+        return stage_share(1.0, rigid, 0.15, relax,
+                           FlatSlideExperimental(stage_half_n=half, stage_lag_s=lag))
+
+    low = (0.075 / (0.075 + half)) / (0.15 / (0.15 + half))
+    assert share(0.0)[int(rate) + 1] == pytest.approx(low)
+    lagged = share(1.0)
+    assert lagged[int(rate) - 1] == pytest.approx(1.0)
+    force = 0.15 * (0.5 + 0.5 * np.exp(-1.0))
+    expected = (force / (force + half)) / (0.15 / (0.15 + half))
+    assert lagged[int(2 * rate)] == pytest.approx(expected, rel=1e-3)
