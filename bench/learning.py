@@ -20,18 +20,11 @@ from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.lssvm import LSSVMGridSearch, LSSVMModel
 from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
-from transfer_learner.standardize import Standardizer
 
 from bench.common import contest, ratio, rss_mb, timed
 from experiments.records import Record, num, pct
 from transfer_learner import lssvm
 
-PRIOR_OBJECTS: tuple[str, ...] = (
-    "red ball", "yellow ball", "rough ball", "orange", "apple", "colorful ball",
-    "spongy ball", "pine-apple ball", "string ball", "mirror ball")
-NEW_OBJECTS: tuple[str, ...] = (
-    "soft sponge", "memory sponge", "toothbrush", "floor brush", "rough star", "soap",
-    "spray", "coffee capsule", "paper box", "cream tube", "baby feeder", "metal ruler")
 PAPER_TRANSFER_MS = 360.0
 GOAL_TRANSFER_MS = 5.0
 SIZES: tuple[int, ...] = (10, 100, 1_000, 10_000, 100_000)
@@ -63,40 +56,42 @@ class Prepared:
     """Standardised on the prior training set (what the library's learners are given)."""
     bank: PriorBank
     stream: NDArray[np.int64]
-    """Rows of the new training set in arrival order: t = 1 (one per class), then t = 2, ..."""
+    """Rows of the new training set in arrival order: t = 1 (one per class), then t = 2, ...
+    (0, 1, 2, ...: the set is stored in that order)."""
     classes: tuple[str, ...]
     labels: list[str]
     seconds_to_generate: float
 
 
-def _split(objects: tuple[str, ...], n_train: int, n_test: int, seed: int) -> TrainTest:
-    from experiments.datasets import simulated_descriptors
-
-    X, labels, _ = simulated_descriptors(objects, n_train + n_test, seed)
-    y = np.asarray(labels, dtype=np.str_)
-    train = np.arange(X.shape[0]) % (n_train + n_test) < n_train
-    return TrainTest(X[train], y[train], X[~train], y[~train])
-
-
 def prepare(seed: int = 0) -> Prepared:
-    """Simulated descriptors of the paper's 10 prior and 12 new objects, split as in its
-    protocol (docs/method.md §7): priors 30 training and 20 test trials each, new objects 10
-    and 20; the default descriptor (dimension 30). Standardised on the prior training set,
-    the priors trained (LOO grid), the stream drawn; the same seed, the same data."""
-    from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+    """The paper's protocol (docs/method.md §7) on simulated descriptors of its 10 prior and
+    12 new objects, as the experiments draw and train it (`experiments.protocol`: priors 30
+    training and 20 test trials each, new objects 10 and 20, the façade's prior training);
+    the default descriptor (dimension 30). The new training set is in arrival order (t = 1,
+    one per class, then t = 2, ...); the same seed, the same data."""
+    from biotac_driver_sim.objects import new_objects, prior_objects
 
-    seconds, (prior, new) = timed(lambda: (_split(PRIOR_OBJECTS, 30, 20, seed),
-                                           _split(NEW_OBJECTS, 10, 20, seed + 1)))
-    std = Standardizer.fit(prior.X, labels=[str(v) for v in prior.y],
-                           metric=LearnerConfig().metric)
-    zprior, znew = (TrainTest(std.transform(s.X), s.y, std.transform(s.X_test), s.y_test)
-                    for s in (prior, new))
-    classes = tuple(dict.fromkeys(str(v) for v in new.y))
-    rng, by_class = np.random.default_rng(seed), [np.flatnonzero(new.y == c) for c in classes]
-    stream = np.concatenate([rng.permutation(at_t) for at_t in zip(*by_class, strict=False)])
-    return Prepared(descriptor_names(DEFAULT_CONFIG), prior, new, zprior, znew,
-                    PriorBank([LSSVMGridSearch().fit(zprior.X, prior.y).model_]),
-                    stream.astype(np.int64), classes, [str(v) for v in new.y], seconds)
+    from experiments.datasets import simulated_set
+    from experiments.protocol import Protocol, draw_split, train_priors
+
+    protocol, priors, new = Protocol(), prior_objects(), new_objects()
+    seconds, data = timed(lambda: simulated_set(priors + new, protocol.pool_size, seed))
+    split = draw_split(data, priors, new, protocol, np.random.default_rng(seed))
+    trained = train_priors(data, split, LearnerConfig())
+    rows, labels = zip(*(row for at_t in split.rounds for row in at_t), strict=True)
+
+    def part(train: Any, train_labels: Any, test: Any, test_labels: Any) -> TrainTest:
+        return TrainTest(data.X[np.asarray(train)], np.asarray(train_labels, np.str_),
+                         data.X[test], np.asarray(test_labels, np.str_))
+
+    prior = part(split.prior_train, split.prior_train_labels, split.prior_test,
+                 split.prior_test_labels)
+    new_set = part(rows, labels, split.new_test, split.new_test_labels)
+    zprior, znew = (TrainTest(trained.standardizer.transform(s.X), s.y,
+                              trained.standardizer.transform(s.X_test), s.y_test)
+                    for s in (prior, new_set))
+    return Prepared(data.names, prior, new_set, zprior, znew, trained.bank,
+                    np.arange(len(rows), dtype=np.int64), split.new, list(labels), seconds)
 
 
 def describe(p: Prepared) -> dict[str, Any]:
