@@ -29,18 +29,25 @@ PITCH_SPREAD_DEG: Final[float] = 6.0
 """The re-touch pitch's SD in degrees, fitted on the electrodes' within-material spread."""
 _PDC_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(FLAT_SLIDE_SENSOR,
                                                           pdc_noise_counts=0.7)
+_TILTED_FLUID: Final[tuple[float, ...]] = (
+    440.0, 3.15, 37.0, 79.2, 57.4, 58.4, 2.28, 0.000159, 0.000144, 0.000126,
+    691.0, 43.5, 60.0, 138.0, 113.0, 106.0, 1.66, 81.7, 106.0,
+)
+"""The electrodes' fluid responses re-set on the tilted stroke (``python -m
+experiments.sim_tilt --tilts 2 --relaxed 0.5``)."""
 
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
-             stage_lag_s: float = 0.0) -> FlatSlideExperimental:
+             stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0
+             ) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
         pitch_spread_deg=PITCH_SPREAD_DEG if pitch else 0.0,
         pdc_fluctuation=0.08 if pdc else 0.0, pdc_fluctuation_hz=10.0, landing_force=pdc,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
-        stage_lag_s=stage_lag_s,
+        stage_lag_s=stage_lag_s, indentation_tilt_mrad=indentation_tilt_mrad,
     )
 
 
@@ -61,6 +68,13 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         _options(pdc=True, session=True, pitch=True, stage_half_n=0.07,
                  texture_force_exponent=0.0, stage_lag_s=1.5),
     ),
+    "tilted": (
+        dataclasses.replace(_PDC_SENSOR, stage_fluctuation=0.136, stage_force_exponent=0.6,
+                            relaxed_fraction=0.5, pdc_gain=1.056,
+                            electrode_fluid_counts_per_n=_TILTED_FLUID),
+        _options(pdc=True, session=True, pitch=True, stage_half_n=0.03,
+                 texture_force_exponent=0.0, indentation_tilt_mrad=2.0),
+    ),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -68,7 +82,9 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
 contact-coupled stage (F_half 0.03 N, level 0.156, exponent 0.6) and a texture pickup
 independent of the press (β 0); ``lagged``: the composite with the contact's transmission
 following the force 1.5 s late (F_half 0.07 N, level 0.146; ``python -m
-experiments.sim_pac_time --fit``)."""
+experiments.sim_pac_time --fit``); ``tilted``: the composite on a surface sloping 2 mrad
+away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid responses and
+stage level 0.136 re-set (``python -m experiments.sim_tilt``)."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

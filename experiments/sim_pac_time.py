@@ -27,10 +27,11 @@ from pathlib import Path
 from typing import Final
 
 import numpy as np
-from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.flat_slide import FlatSlideDraw, draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.flat_slide_experimental import FlatSlideExperimental
 from biotac_driver_sim.objects import materials_library
 from numpy.typing import NDArray
-from scipy import signal
+from scipy import optimize, signal
 from tactile_common.layout import FRAME_RATE_HZ, N_PAC, PAC, PAC_RATE_HZ, PDC
 from tactile_common.recordings import NpzRecording, RecordingError
 
@@ -140,6 +141,30 @@ def binned_medians(x: FloatArray, y: FloatArray,
             for k in range(len(edges) + 1)]
 
 
+def ramp_better(course: TimeCourse) -> bool | None:
+    """Whether the PDC ratio after the first second is fitted better (least squares) by a
+    straight ramp to 0 and a floor, ``max(a - b·t, 0) + c``, than by a relaxation to a
+    floor, ``a·e^(-t/τ) + c`` (three parameters each); None if a fit fails."""
+    t: FloatArray = ((np.arange(course.pdc.size, dtype=np.float64) + 0.5)
+                     * (WINDOW_FRAMES / FRAME_RATE_HZ))[SKIP_WINDOWS:]
+    y: FloatArray = course.pdc[SKIP_WINDOWS:]
+
+    def creep(x: FloatArray, a: float, tau: float, c: float) -> FloatArray:
+        return np.asarray(a * np.exp(-x / tau) + c)
+
+    def ramp(x: FloatArray, a: float, b: float, c: float) -> FloatArray:
+        return np.asarray(np.maximum(a - b * x, 0.0) + c)
+
+    try:
+        pc = optimize.curve_fit(creep, t, y, p0=[1.0, 2.0, 0.0],
+                                bounds=([0.0, 0.1, -0.1], [5.0, 50.0, 2.0]))[0]
+        pr = optimize.curve_fit(ramp, t, y, p0=[1.0, 0.15, 0.0],
+                                bounds=([0.0, 0.0, -0.1], [5.0, 5.0, 2.0]))[0]
+    except (RuntimeError, ValueError):
+        return None
+    return bool(np.sum((y - ramp(t, *pr)) ** 2) < np.sum((y - creep(t, *pc)) ** 2))
+
+
 def real_courses(data: Path, names: set[str] | None) -> list[TimeCourse]:
     """The real trials' time courses (of the materials in ``names``; all if None)."""
     rec = NpzRecording.load(data / "biotac_slide_20_50.npz")
@@ -149,20 +174,24 @@ def real_courses(data: Path, names: set[str] | None) -> list[TimeCourse]:
             for i in range(len(labels)) if names is None or labels[i] in names]
 
 
+def simulated_draws(names: Sequence[str], per_material: int, seed: int,
+                    options: FlatSlideExperimental) -> list[FlatSlideDraw]:
+    """``per_material`` drawn trials of each of ``names`` with ``options`` (each
+    material in its recording session, as the comparison draws them)."""
+    library = materials_library()
+    rng = np.random.default_rng(seed)
+    return [draw_flat_slide(library[n], rng, experimental=options,
+                            session=material_session(n, seed, options))
+            for n in names for _ in range(per_material)]
+
+
 def simulated_courses(names: Sequence[str], per_material: int, seed: int,
                       experimental: str) -> list[TimeCourse]:
     """Time courses of simulated trials of the tried model ``experimental``."""
     sensor, options = EXPERIMENTS[experimental]
-    library = materials_library()
-    rng = np.random.default_rng(seed)
-    out = []
-    for name in names:
-        session = material_session(name, seed, options)
-        for _ in range(per_material):
-            draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
-            frames = compare_real.trial_offsets(sense_flat_slide(draw, sensor=sensor))[1][0]
-            out.append(time_course(name, frames))
-    return out
+    return [time_course(d.obj.name, compare_real.trial_offsets(
+        sense_flat_slide(d, sensor=sensor))[1][0])
+        for d in simulated_draws(names, per_material, seed, options)]
 
 
 FIT_LAGS_S: Final[tuple[float, ...]] = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)
@@ -179,20 +208,16 @@ def profile_cost(sim: Sequence[TimeCourse], real: Sequence[TimeCourse]) -> float
 
 
 def fit_stage_lag(data: Path, per_material: int, seed: int,
-                  lags: Sequence[float] = FIT_LAGS_S, halves: Sequence[float] = FIT_HALVES_N
-                  ) -> list[dict[str, float]]:
+                  lags: Sequence[float] = FIT_LAGS_S, halves: Sequence[float] = FIT_HALVES_N,
+                  model: str = FIT_MODEL) -> list[dict[str, float]]:
     """Grid over the lag and F_half on the calibration half, no labels: at each point the
     stage level is re-set so the median PAC RMS is the real one, and the point is scored
     by :func:`profile_cost`; the same draws for every point. Best first."""
     names = split(materials_library())[0]
     real = real_courses(data, set(names))
     target = float(np.median([c.rms for c in real]))
-    sensor, options = EXPERIMENTS[FIT_MODEL]
-    library = materials_library()
-    rng = np.random.default_rng(seed)
-    draws = [draw_flat_slide(library[n], rng, experimental=options,
-                             session=material_session(n, seed, options))
-             for n in names for _ in range(per_material)]
+    sensor, options = EXPERIMENTS[model]
+    draws = simulated_draws(names, per_material, seed, options)
     rows = []
     for half in halves:
         for lag in lags:
@@ -226,6 +251,9 @@ def report(courses: Sequence[TimeCourse]) -> str:
     labels = [f"<{PDC_BINS[0]}"] + [f">={e}" for e in PDC_BINS]
     lines.append("stage band by PDC ratio " + " ".join(
         f"{b}:{m:.2f}" for b, m in zip(labels, binned_medians(x, y), strict=True)))
+    ramps = [r for r in (ramp_better(c) for c in courses) if r is not None]
+    lines.append(f"PDC after 1 s fitted better by a ramp to 0 than by a relaxation: "
+                 f"{sum(ramps)} of {len(ramps)} trials")
     lines.append("material | fall time median [IQR] s (never) | last second stage / PDC")
     for name in dict.fromkeys(c.label for c in courses):
         group = [c for c in courses if c.label == name]
@@ -250,9 +278,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--fit", action="store_true",
                         help="fit the contact-coupled stage's lag on the calibration half")
+    parser.add_argument("--fit-model", choices=sorted(EXPERIMENTS), default=FIT_MODEL)
+    parser.add_argument("--lags", type=float, nargs="+", default=list(FIT_LAGS_S))
+    parser.add_argument("--halves", type=float, nargs="+", default=list(FIT_HALVES_N))
     args = parser.parse_args(argv)
     if args.fit:
-        for r in fit_stage_lag(args.data, args.per_material, args.seed):
+        for r in fit_stage_lag(args.data, args.per_material, args.seed, args.lags,
+                               args.halves, args.fit_model):
             print(" ".join(f"{k} {v:.4g}" for k, v in r.items()))
         return 0
     library = materials_library()

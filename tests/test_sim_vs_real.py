@@ -375,6 +375,7 @@ def test_pac_time_course_finds_the_lag_and_the_fall_of_a_known_stage_band():
         fall_time,
         lagged_pairs,
         per_second,
+        ramp_better,
         time_course,
     )
 
@@ -394,3 +395,19 @@ def test_pac_time_course_finds_the_lag_and_the_fall_of_a_known_stage_band():
     assert max(r2, key=r2.get) == 1.0 and r2[1.0] > r2[0.0] + 0.05
     profile = per_second(courses, "pdc")
     assert len(profile) == 7 and all(np.diff(profile) < 0)
+    # an exponential PDC is a relaxation, a straight fall to 0 a ramp
+    assert ramp_better(c) is False
+    ramp = _lagged_trial(1e6)
+    ramp[:, PDC] = 100.0 * np.maximum(1.0 - np.arange(800) / 500.0, 0.0)
+    assert ramp_better(time_course("x", ramp)) is True
+
+
+def test_tilt_fit_scores_profiles_by_their_squared_differences():
+    from experiments.sim_pac_time import time_course
+    from experiments.sim_tilt import profile_error
+
+    slow = [time_course("x", _lagged_trial(6.0))]
+    fast = [time_course("x", _lagged_trial(2.0))]
+    assert profile_error(slow, slow, "pdc") == 0.0
+    assert profile_error(fast, slow, "pdc") > profile_error(slow, fast, "texture") >= 0.0
+    assert profile_error(fast, slow, "pdc") == pytest.approx(profile_error(slow, fast, "pdc"))

@@ -378,8 +378,12 @@ def sense_flat_slide(
     relax = held_indentation_force(rigid, sensor.skin_compliance_mm_per_n,
                                    obj.compliance_mm_per_n,
                                    sample_creep(tt, obj.creep_fraction))
+    ex, texture_n = draw.experimental, draw.texture_force_n
+    if ex.indentation_tilt_mrad > 0.0:  # the held indentation lost along the stroke
+        left = fx.indentation_left(draw.velocity_m_s, draw.force0_n * (
+            sensor.skin_compliance_mm_per_n + obj.compliance_mm_per_n), ex)
+        relax, texture_n = relax * left, texture_n * (left > 0.0)
     force_t = draw.force0_n * relax
-    ex = draw.experimental
     if draw.landing_force_n is not None:
         force_t = fx.landing_blend(tt, draw.landing_force_n, force_t)
     # force fluctuation while sliding: friction's (material-dependent) and the stage's own
@@ -400,12 +404,12 @@ def sense_flat_slide(
         texture = texture * (CONTACT_FORCE_N / draw.force0_n) ** (0.5 - ex.texture_force_exponent)
     raw_pac = (
         texture
-        + PRESSURE_COUNTS_PER_N * draw.texture_force_n
+        + PRESSURE_COUNTS_PER_N * texture_n
         + sensor.drag_counts_per_n * drag
     )
     sos = signal.butter(2, sensor.pac_band_hz, btype="bandpass", fs=PAC_RATE_HZ, output="sos")
     pac = signal.sosfilt(sos, raw_pac)[n_pre:]
-    frame_force = (force_t + draw.texture_force_n)[n_pre:].reshape(n_frames, N_PAC).mean(axis=1)
+    frame_force = (force_t + texture_n)[n_pre:].reshape(n_frames, N_PAC).mean(axis=1)
     drift = draw.drift
     levels = (hand.resting + drift.offset)[None, :, :] + (
         drift.frames(n_frames) - drift.offset[None]

@@ -19,7 +19,11 @@ here, off by default, so their numbers can be re-run from the repository
   (``texture_force_exponent``);
 - the lagging contact: that transmission following the force on the sample through a
   first-order lag (``stage_lag_s``; the real stage band follows PDC best about 1 s
-  late, ``python -m experiments.sim_pac_time``).
+  late, ``python -m experiments.sim_pac_time``);
+- the tilted stroke: the sample's surface not parallel to the stage's travel, so the held
+  indentation falls by ``indentation_tilt_mrad`` per unit of travel and the fingertip
+  lifts off a hard sample once it is used up (the real PDC falls as a ramp, not a creep,
+  on three trials in four, and reaches 0 on the hard samples 4-6 s after touch-down).
 
 Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
 random numbers come from streams spawned off the trial's generator, so every other draw
@@ -81,6 +85,8 @@ class FlatSlideExperimental:
     stage_lag_s: float = 0.0
     """Time constant, s, of the lag with which the contact-coupled stage's transmission
     follows the force on the sample (0: at once; needs ``stage_half_n``)."""
+    indentation_tilt_mrad: float = 0.0
+    """Slope of the sample's surface away from the stage's travel, mrad (0: parallel)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
@@ -101,6 +107,8 @@ class FlatSlideExperimental:
             if self.stage_half_n == 0.0:
                 raise ConfigError("experimental stage_lag_s lags the contact-coupled "
                                   "stage: it needs stage_half_n > 0")
+        check_number("experimental indentation_tilt_mrad", self.indentation_tilt_mrad,
+                     0.0, 10.0)
 
     @property
     def draws_pdc_extra(self) -> bool:
@@ -189,6 +197,17 @@ def stage_share(level: float, rigid: NDArray[np.float64], force0_n: float,
         force = first_order_lag(force, options.stage_lag_s, PAC_RATE_HZ)
     out: NDArray[np.float64] = (level * (force / (force + half_n))
                                 / (force0_n / (force0_n + half_n)))
+    return out
+
+
+def indentation_left(velocity_m_s: NDArray[np.float64], indentation_mm: float,
+                     options: FlatSlideExperimental) -> NDArray[np.float64]:
+    """Share of the touch-down indentation ``indentation_mm`` still held after the stroke's
+    travel (``velocity_m_s`` at PAC rate, 0 before touch-down) over a surface sloping away
+    by ``indentation_tilt_mrad``; 0 once the fingertip has lifted off."""
+    travel_mm = np.cumsum(velocity_m_s) * (1000.0 / PAC_RATE_HZ)
+    out: NDArray[np.float64] = np.maximum(
+        1.0 - options.indentation_tilt_mrad * 1e-3 * travel_mm / indentation_mm, 0.0)
     return out
 
 

@@ -21,6 +21,7 @@ from biotac_driver_sim.flat_slide_experimental import (
     FlatSlideExperimental,
     RecordingSession,
     draw_session,
+    indentation_left,
     stage_share,
 )
 from biotac_driver_sim.objects import materials_library
@@ -56,7 +57,8 @@ def test_defaults_reproduce_the_flat_slide_bit_for_bit():
     ("pitch_spread_deg", 16.0), ("pdc_fluctuation", 0.3), ("pdc_fluctuation_hz", 0.5),
     ("pdc_fluctuation_hz", 60.0), ("stage_half_n", 0.001), ("stage_half_n", 2.0),
     ("texture_force_exponent", 1.2), ("pitch_spread_deg", float("nan")),
-    ("stage_lag_s", 0.01), ("stage_lag_s", 6.0),
+    ("stage_lag_s", 0.01), ("stage_lag_s", 6.0), ("indentation_tilt_mrad", -1.0),
+    ("indentation_tilt_mrad", 12.0),
 ])
 def test_each_option_is_checked_against_its_physical_range(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -221,3 +223,33 @@ def test_lagged_transmission_follows_a_force_step_with_its_time_constant():
     force = 0.15 * (0.5 + 0.5 * np.exp(-1.0))
     expected = (force / (force + half)) / (0.15 / (0.15 + half))
     assert lagged[int(2 * rate)] == pytest.approx(expected, rel=1e-3)
+
+
+def test_tilted_stroke_lifts_off_a_hard_sample_and_barely_moves_a_foam():
+    """3 mrad over 12 cm is 0.36 mm: more than Cork's held indentation (0.15 N over 1.3
+    mm/N, about 0.2 mm), so its PDC is gone by the last second; Foam (4 mm/N) keeps about
+    half of its press. The PDC over the first 0.3 s hardly moves."""
+    from biotac_driver_sim.config import SynthesisConfig
+
+    still = SynthesisConfig(drift_scale=0.0, noise_scale=0.0)  # PDC is the press alone
+    tilt = FlatSlideExperimental(indentation_tilt_mrad=3.0)
+    late = slice(-int(FRAME_RATE_HZ), None)
+    early = slice(5, int(0.3 * FRAME_RATE_HZ))
+    for name, low, high in (("Cork", -0.05, 0.05), ("Foam", 0.35, 0.7)):
+        obj = materials_library()[name]
+        off = draw_flat_slide(obj, np.random.default_rng(3), still)
+        on = draw_flat_slide(obj, np.random.default_rng(3), still, experimental=tilt)
+        rest = float(off.hand.resting[F, PDC] + off.drift.offset[F, PDC])
+        pa, pb = (sense_flat_slide(d, still).frames[:, F, PDC].astype(float) - rest
+                  for d in (off, on))
+        assert low < np.mean(pb[late]) / np.mean(pa[late]) < high
+        assert name != "Cork" or np.ptp(pb[late]) == 0.0  # lifted off: no texture force
+        assert np.mean(pb[early]) == pytest.approx(np.mean(pa[early]), rel=0.1)
+
+
+def test_indentation_left_falls_with_the_travel_and_stops_at_lift_off():
+    velocity = np.full(22000, 0.015)  # 15 mm/s for 10 s at 2.2 kHz
+    left = indentation_left(velocity, 0.2, FlatSlideExperimental(indentation_tilt_mrad=2.0))
+    # 0.2 mm lost after 100 mm of travel (6.67 s), halfway after 3.33 s
+    assert left[int(3.333 * 2200)] == pytest.approx(0.5, abs=1e-3)
+    assert left[int(7.0 * 2200)] == 0.0 and np.all(np.diff(left) <= 0.0)
