@@ -116,7 +116,7 @@ def ablation_sets(default: Sequence[str]) -> list[tuple[str, tuple[str, ...]]]:
     for b in BLOCKS:
         if b not in default:
             sets.append((f"default + {b}", ordered([*default, b])))
-    sets.append(("paper (method.md 6)", ordered(PAPER_BLOCKS)))
+    sets.append(("paper (method §6)", ordered(PAPER_BLOCKS)))
     sets.append(("README 9-number set", ordered(README_BLOCKS)))
     sets.append(("all blocks", BLOCKS))
     return sets

@@ -92,6 +92,22 @@ def test_single_node_launch_file(fake_launch: None, package: str, launch_file: s
         assert kind(default) == node_defaults[name], name
 
 
+def test_recorder_launch_file_files_by_wall_time_unless_told(fake_launch: None) -> None:
+    """use_sim_time false by default: a simulator at time_scale 1 and a real hand publish no
+    /clock, and a recorder on sim time would record nothing from them."""
+    path = SRC / "tactile_bags" / "launch" / "bag_recorder.launch.py"
+    (entities,) = runpy.run_path(str(path))["generate_launch_description"]().args
+    *declared, node = entities
+    assert {d.args[0]: d.kwargs.get("default_value") for d in declared} == {
+        "path": None, "storage": "sqlite3", "use_sim_time": "false"}
+    assert all(d.kwargs["description"] for d in declared)
+    assert (node.kwargs["package"], node.kwargs["executable"]) == ("tactile_bags", "bag_recorder")
+    (parameters,) = node.kwargs["parameters"]
+    assert {name: (value.args[0].args[0], value.kwargs["value_type"])
+            for name, value in parameters.items()} == {
+        "path": ("path", str), "storage": ("storage", str), "use_sim_time": ("use_sim_time", bool)}
+
+
 GRAPH_ARGUMENTS = {"params_file", "objects_file", "time_scale", "model_dir", "record", "storage"}
 
 

@@ -278,9 +278,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         description="Rebuild a bag's metadata.yaml from its storage file, as `ros2 bag "
                     "reindex` does: for the bag of a killed bag_recorder (which writes "
                     "metadata.yaml only when it closes the bag). sqlite3: SQLite's crash "
-                    "recovery keeps every committed second and drops the transaction open "
-                    "at the kill. MCAP: the incomplete last record is moved to "
-                    "<file>.torn-tail and a footer is appended. Nothing is deleted.",
+                    "recovery keeps every committed flush (the recorder's flush_period_s, "
+                    "0.5 s by default) and drops the transaction open at the kill. MCAP: the "
+                    "incomplete last record is moved to <file>.torn-tail and a footer is "
+                    "appended. Nothing is deleted.",
         epilog="Example: bag_reindex run.bag && bag_replay run.bag")
     parser.add_argument("bag", help="bag directory (holding a .db3 or .mcap file)")
     parser.add_argument("--storage", "-s", choices=STORAGES,

@@ -32,7 +32,7 @@ EXIT_USAGE = 2
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="texture_features",
+        prog="extract_descriptors",
         description="Compute texture descriptors and save them as an npz table.",
     )
     common = argparse.ArgumentParser(add_help=False)
@@ -64,7 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     p_bag.add_argument("--tactile-topic", default=TACTILE_TOPIC)
     p_bag.add_argument("--trial-topic", default=TRIAL_TOPIC)
     p_bag.add_argument(
-        "--grace", type=float, default=0.0, help="seconds to wait for late frames after a trial"
+        "--grace", type=float, default=0.01,
+        help="seconds of stream past a trial's end to wait for its late frames (default 0.01, "
+             "the feature node's grace_s: the descriptors the node computed live)",
     )
     p_bag.add_argument(
         "--skip-empty", action="store_true", help="skip trials without frames instead of failing"

@@ -49,7 +49,8 @@ FACTOR_BYTES_PER_N2 = 4
 """Bytes of the packed Cholesky factor per n² task samples (n(n+1)/2 float64 values)."""
 MAX_TASK_SAMPLES = 20_000
 """Samples of one task at most: the factor then takes 1.6 GB (4 bytes per n²), its save
-about as much again, on a machine of 23 GB (docs/performance.md, README "Limits")."""
+about as much again, on a machine of 23 GB (docs/performance.md; the README's "The task
+learner and its limits")."""
 SCHUR_TOL = 1e-6
 """Relative shortfall of a new Schur complement δ² below 1/C that triggers a re-factor."""
 
