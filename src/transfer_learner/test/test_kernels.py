@@ -42,6 +42,15 @@ def test_kernel_row_equals_matrix():
     assert np.allclose(linear_kernel(X), X @ X.T)
 
 
+def test_kernel_row_of_a_near_duplicate_never_exceeds_one():
+    """The compiled row clips the squared distance at zero, as the matrix kernel does."""
+    x = np.full(4, 1e8)
+    X = np.vstack([x, x + 1e-9, x + 1.0])
+    row = Kernel("rbf", 10.0).row(x, X, float(x @ x), np.einsum("ij,ij->i", X, X))
+    assert np.all(row <= 1.0) and row[0] == 1.0
+    assert np.allclose(row, rbf_kernel(x[None, :], X, 10.0)[0], atol=1e-12)
+
+
 def test_kernel_validation():
     with pytest.raises(ConfigError, match="gamma"):
         Kernel("rbf", 0.0)

@@ -21,7 +21,8 @@ products (:func:`~transfer_learner.multikt.fit_multikt_shared`: closed-form LOO
 residuals, the λ search from λ = 0 exactly as the batch solve does): O(M·n·k) per step.
 
 Cost per sample: two packed triangular solves (O(n²)), O(n·(1 + K + M)) for W, Z and the
-diagonal, the λ search. Memory: the packed factor, 4·n² bytes (``FACTOR_BYTES_PER_N2``).
+diagonal, in one compiled loop (:func:`~transfer_learner.factor_update.border`), the λ
+search. Memory: the packed factor, 4·n² bytes (``FACTOR_BYTES_PER_N2``).
 Numerical guard: ``δ² ≥ 1/C`` holds in exact arithmetic (Ω is positive semi-definite); a
 computed ``δ²`` below ``(1 − SCHUR_TOL)/C`` means the factor has lost accuracy, and the
 whole system is then re-factored from the samples (:meth:`HybridLearner.refactor`).
@@ -32,9 +33,10 @@ whole system is then re-factored from the samples (:meth:`HybridLearner.refactor
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import blas, solve_triangular
+from scipy.linalg import solve_triangular
 
 from transfer_learner.errors import ConfigError
+from transfer_learner.factor_update import border
 from transfer_learner.kernels import Kernel
 from transfer_learner.multikt import (
     MultiKTConfig,
@@ -211,29 +213,8 @@ class HybridLearner(PriorTaskLearner):
 
     def _extend(self, k: FloatArray, kappa: float, brow: FloatArray) -> bool:
         """Border the factor, W, Z and diag(M⁻¹) with sample n; False if the guard trips."""
-        n = self._n - 1
-        r = brow.shape[0]
-        if n:
-            # The rows of L stored one after the other are Lᵀ in BLAS's packed upper layout.
-            lk = blas.dtpsv(n, self._chol, k, lower=0, trans=1)  # L lk = k
-            u = blas.dtpsv(n, self._chol, lk, lower=0, trans=0)  # Lᵀ u = lk, so u = M⁻¹k
-        else:
-            lk = u = np.zeros(0)
-        d2 = kappa - float(lk @ lk)
-        if not d2 >= (1.0 - SCHUR_TOL) / self.C:
-            return False
-        delta = float(np.sqrt(d2))
-        off = n * (n + 1) // 2
-        self._chol[off : off + n] = lk
-        self._chol[off + n] = delta
-        w = (brow - lk @ self._W[:n, :r]) / delta
-        t = u * (-1.0 / delta)
-        self._Z[:n, :r] += np.outer(t, w)
-        self._Z[n, :r] = w / delta
-        self._W[n, :r] = w
-        self._diag[:n] += t * t
-        self._diag[n] = 1.0 / d2
-        return True
+        return bool(border(self._chol, k, kappa, brow, self._W, self._Z, self._diag,
+                           self._n - 1, (1.0 - SCHUR_TOL) / self.C))
 
     def refactor(self) -> None:
         """Rebuild the factor, W, Z and diag(M⁻¹) from the samples by batch operations, O(n³)."""
