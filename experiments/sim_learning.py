@@ -13,7 +13,12 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.flat_slide import (
+    CONTACT_FORCE_SPREAD,
+    SPEED_SPREAD,
+    draw_flat_slide,
+    sense_flat_slide,
+)
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
 from texture_features.trial import TrialWindow
@@ -31,18 +36,22 @@ LEARNING_REPS: Final[int] = 20
 
 
 def simulated_materials_set(
-    library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none"
+    library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none", *,
+    force_spread: float = CONTACT_FORCE_SPREAD, speed_spread: float = SPEED_SPREAD,
 ) -> DescriptorSet:
     """Descriptors of simulated flat-slide trials of every material, processed like the
     real data (the touching finger's ``|x - rest|``, one finger per window); with an
-    ``experimental`` model its options, each material's trials one recording session."""
+    ``experimental`` model its options, each material's trials one recording session;
+    ``force_spread`` and ``speed_spread`` as in ``draw_flat_slide``."""
     sensor, options = EXPERIMENTS[experimental]
     rows, labels = [], []
     for name in library.names():
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
         session = material_session(name, seed, options)
         for i in range(per_material):
-            draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
+            draw = draw_flat_slide(library[name], rng, force_spread=force_spread,
+                                   speed_spread=speed_spread, experimental=options,
+                                   session=session)
             trial = sense_flat_slide(draw, sensor=sensor)
             offsets = compare_real.trial_offsets(trial)[1][0]
             window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,

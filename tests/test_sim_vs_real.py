@@ -45,6 +45,15 @@ from experiments.sim_stats import (
     within_material_cv,
     within_material_table,
 )
+from experiments.sim_texture import (
+    Spread,
+    band_edges_hz,
+    level_and_shape,
+    material_means,
+    mid_band_names,
+    rms_height_um,
+    spreads,
+)
 
 
 def _stats(names, sensor, seed, n=2):
@@ -347,4 +356,56 @@ def test_session_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys)
     assert "biotac_slide_20_50.npz: no such file" in capsys.readouterr().err
     (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
     assert sim_sessions.main(["--data", str(tmp_path)]) == 2
+    assert "not a readable npz dataset" in capsys.readouterr().err
+
+
+def test_texture_spreads_separate_the_material_means_from_the_trials_spread():
+    rng = np.random.default_rng(0)
+    labels = [m for m in "abcd" for _ in range(400)]
+    centre = {"a": 0.0, "b": 1.0, "c": 2.0, "d": 3.0}
+    # column 0: means 1 apart, trials SD 0.5; column 1: no material effect, SD 2
+    X = np.column_stack([[centre[m] for m in labels] + 0.5 * rng.standard_normal(1600),
+                         2.0 * rng.standard_normal(1600)])
+    wide, flat = spreads(X, labels)
+    assert wide.between_sd == pytest.approx(np.std([0, 1, 2, 3], ddof=1), rel=0.02)
+    assert wide.within_sd == pytest.approx(0.5, rel=0.05)
+    assert wide.ratio == pytest.approx(wide.between_sd ** 2 / 0.25, rel=0.1)
+    assert flat.within_sd == pytest.approx(2.0, rel=0.05)
+    assert flat.ratio < 0.02
+    assert isinstance(wide, Spread)
+
+
+def test_level_and_shape_split_the_bands_between_material_variance():
+    rng = np.random.default_rng(1)
+    shape = rng.standard_normal((5, 7))
+    level_only = np.array([0.0, 1.0, -1.0, 2.0, 0.5])[:, None] + np.zeros((5, 7))
+    level, level_var, shape_var = level_and_shape(level_only + 3.0)
+    np.testing.assert_allclose(level, [-0.5, 0.5, -1.5, 1.5, 0.0])
+    assert shape_var == pytest.approx(0.0, abs=1e-12)
+    both = level_only + shape
+    _, level_var, shape_var = level_and_shape(both)
+    total = float(np.mean(np.var(both, axis=0, ddof=1)))
+    assert level_var + shape_var == pytest.approx(total, rel=1e-12)
+    means = material_means(np.array([[1.0], [3.0], [10.0]]), ["x", "x", "y"], ["y", "x"])
+    np.testing.assert_allclose(means, [[10.0], [2.0]])
+
+
+def test_texture_bands_and_heights_come_from_the_descriptor_and_the_library():
+    from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
+
+    mid = mid_band_names(descriptor_names(DEFAULT_CONFIG))
+    assert [band_edges_hz(n) for n in (mid[0], mid[-1])] == [(18.0, 24.14), (104.9, 140.7)]
+    assert len(mid) == 7
+    library = materials_library()
+    assert rms_height_um(library, "Felt") == pytest.approx(30.0)  # roughness only
+    assert rms_height_um(library, "Metal") == pytest.approx((0.25 + 0.5) ** 0.5)
+
+
+def test_texture_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys):
+    from experiments import sim_texture
+
+    assert sim_texture.main(["--data", str(tmp_path)]) == 2
+    assert "real dataset not found" in capsys.readouterr().err
+    (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
+    assert sim_texture.main(["--data", str(tmp_path)]) == 2
     assert "not a readable npz dataset" in capsys.readouterr().err

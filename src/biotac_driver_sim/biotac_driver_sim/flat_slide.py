@@ -275,19 +275,22 @@ def draw_flat_slide(
     *,
     force_spread: float = CONTACT_FORCE_SPREAD,
     relaxation_spread: float = RELAXATION_SPREAD,
+    speed_spread: float = SPEED_SPREAD,
     experimental: fx.FlatSlideExperimental = fx.EXPERIMENTAL_OFF,
     session: fx.RecordingSession = fx.NO_SESSION,
 ) -> FlatSlideDraw:
     """Draw a trial's exploration and run the surface physics (no sensor constants).
 
-    ``force_spread`` is the relative standard deviation of the touch-down force and
-    ``relaxation_spread`` that of the log relaxation time (a calibration tries others on
-    the same random numbers); ``experimental`` the tried models (off by default) and
+    ``force_spread``, ``relaxation_spread`` and ``speed_spread`` are the relative SDs of
+    the touch-down force, the log relaxation time and the stage speed (a calibration tries
+    others on the same random numbers; the texture's grid follows the speed, so the draws
+    after it do not stay the same); ``experimental`` the tried models (off by default) and
     ``session`` the recording session's press (it draws no random numbers of its own)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
     check_number("flat-slide relaxation_spread", relaxation_spread, 0.0, 1.0)
+    check_number("flat-slide speed_spread", speed_spread, 0.0, 0.3)
     hand = HandSensors.from_seed(config.hand_seed)
     f = FINGERS.index(SLIDING_FINGER)
     duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
@@ -296,7 +299,7 @@ def draw_flat_slide(
     n_all = n_pre + n_frames * N_PAC
     force0 = CONTACT_FORCE_N * session.press_factor * float(
         np.clip(1.0 + force_spread * rng.standard_normal(), 0.4, 1.8))
-    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
+    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, speed_spread), 0.7, 1.3))
     orientation = float(rng.uniform(0.0, math.pi))
     location = np.array([rng.uniform(*CONTACT_ALONG_MM),
                          float(np.clip(rng.normal(0.0, CONTACT_LATERAL_STD_MM), -3.0, 3.0))])

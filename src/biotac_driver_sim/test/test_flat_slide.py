@@ -191,6 +191,24 @@ def test_touch_down_force_spread_is_the_fitted_one_and_checked():
         flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), force_spread=-0.1)
 
 
+def test_speed_spread_zero_fixes_the_speed_and_keeps_the_draws_before_the_texture():
+    """The texture's grid follows the speed, so the draws after it change with it."""
+    library = materials_library()
+    default = flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(3))
+    fixed = flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(3),
+                                       speed_spread=0.0)
+    assert default.speed_m_s != flat_slide.SLIDE_SPEED_M_S
+    assert fixed.speed_m_s == flat_slide.SLIDE_SPEED_M_S
+    assert fixed.force0_n == default.force0_n
+    assert fixed.orientation_rad == default.orientation_rad
+    np.testing.assert_array_equal(fixed.location_mm, default.location_mm)
+    speeds = [flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(s)).speed_m_s
+              for s in range(40)]
+    assert np.std(speeds) / np.mean(speeds) == pytest.approx(flat_slide.SPEED_SPREAD, rel=0.5)
+    with pytest.raises(ConfigError, match="speed_spread"):
+        flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), speed_spread=0.5)
+
+
 def test_texture_vibration_follows_the_relaxing_force():
     """The pickup's RMS goes as sqrt(F(t)) while the contact relaxes, so the high-band
     PAC power falls over a trial with the force, not only the sensor noise's share."""

@@ -1,0 +1,205 @@
+"""Why the simulated PAC cues tell the materials apart more than the real ones: which side.
+
+Run from the project root::
+
+    python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
+
+A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
+can be too high because the material means are too far apart or because one material's
+trials vary too little. Both are log powers (or Hz and a pure number for the Hjorth
+mobility and complexity), so real and simulated spreads compare directly. For each PAC
+log band and the PAC Hjorth numbers this prints the SD of the 20 material means
+("between"), the mean over the materials of the SD of their trials ("within"), and the
+ratio, on the real recordings (read in place) and on simulated flat-slide trials of every
+material (the shipped simulator, ``--per-material`` each); the simulated within-material
+SD again with the touch-down force's spread at 0 and with the stage speed's spread at 0
+as well (what is left: which patch of the sample the trial reads, the slide direction,
+the stage's fluctuation and the noise). Then the 18-141 Hz bands' between-material
+variance split into the level (a material's mean over those bands) and the shape (the
+bands about it), each material's level against the mean of the 20 on both sides, and the
+rank correlation of that level with the library's RMS surface height. No fit, no labels
+beyond the material of each trial.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+from biotac_driver_sim.objects import ObjectLibrary, materials_library
+from numpy.typing import NDArray
+from scipy import stats
+from tactile_common.recordings import RecordingError
+from texture_features.descriptors import DEFAULT_CONFIG
+from texture_features.errors import SourceFormatError
+
+from experiments.compare_real import DEFAULT_DATA
+from experiments.datasets import DescriptorSet, real_set
+from experiments.errors import DatasetMissingError
+from experiments.sim_learning import simulated_materials_set
+from experiments.sim_stats import group_spread
+
+FloatArray = NDArray[np.float64]
+NAME: Final[str] = "sim-texture"
+HJORTH: Final[tuple[str, ...]] = ("pac_log_activity", "pac_mobility", "pac_complexity")
+MID_BANDS_HZ: Final[tuple[float, float]] = (18.0, 141.0)
+"""The bands whose simulated between/within ratio is 2-4 times the real one."""
+
+
+def pac_band_names(names: Sequence[str]) -> list[str]:
+    """The descriptor's PAC log-band names, in frequency order."""
+    return [n for n in names if n.startswith("pac_band")]
+
+
+def band_edges_hz(name: str) -> tuple[float, float]:
+    """(low, high) of a band name such as ``pac_band02_18_24.14hz_log_power``."""
+    low, high = name.split("_")[2:4]
+    return float(low), float(high.removesuffix("hz"))
+
+
+def mid_band_names(names: Sequence[str]) -> list[str]:
+    """The PAC bands inside :data:`MID_BANDS_HZ`."""
+    return [n for n in pac_band_names(names)
+            if band_edges_hz(n)[0] >= MID_BANDS_HZ[0] - 1e-6
+            and band_edges_hz(n)[1] <= MID_BANDS_HZ[1] + 1e-6]
+
+
+@dataclass(frozen=True)
+class Spread:
+    """One descriptor's spread across and within the materials."""
+
+    between_sd: float
+    """SD of the material means."""
+    within_sd: float
+    """Mean over the materials of the SD of their trials."""
+    ratio: float
+    """Variance of the material means over the mean within-material variance."""
+
+
+def spreads(values: FloatArray, labels: Sequence[str]) -> list[Spread]:
+    """:class:`Spread` of each column of ``values`` (axis 0: the trials)."""
+    groups = np.asarray(labels)
+    between, within = group_spread(values, groups)
+    within_sd = np.mean([values[groups == g].std(axis=0, ddof=1) for g in np.unique(groups)],
+                        axis=0)
+    return [Spread(float(math.sqrt(b)), float(s), float(b / w) if w > 0 else math.nan)
+            for b, s, w in zip(between, within_sd, within, strict=True)]
+
+
+def material_means(values: FloatArray, labels: Sequence[str], order: Sequence[str]
+                   ) -> FloatArray:
+    """(materials, columns) means of each material's trials, in ``order``."""
+    groups = np.asarray(labels)
+    return np.array([values[groups == m].mean(axis=0) for m in order])
+
+
+def level_and_shape(means: FloatArray) -> tuple[FloatArray, float, float]:
+    """(each material's level about the mean of all, level variance, shape variance) of
+    per-material band means (materials, bands): the level is a material's mean over the
+    bands; the two variances (across materials, the shape's averaged over the bands) add
+    up to the mean between-material variance of the bands."""
+    centred = means - means.mean(axis=0)
+    level = centred.mean(axis=1)
+    shape = centred - level[:, None]
+    return (level, float(np.var(level, ddof=1)),
+            float(np.mean(np.var(shape, axis=0, ddof=1))))
+
+
+def rms_height_um(library: ObjectLibrary, name: str) -> float:
+    """The library surface's RMS height: its random roughness and its sinusoidal
+    components (amplitude ``a`` adds ``a²/2``)."""
+    s = library[name].surface
+    return math.sqrt(s.roughness_um ** 2 + sum(c.amplitude_um ** 2 / 2 for c in s.components))
+
+
+def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dict[str, Any]:
+    """The spreads, the level/shape split and the per-material levels (module docstring)."""
+    library = materials_library()
+    order = library.names()
+    real = real_set(DEFAULT_CONFIG, path=data / "biotac_slide_20_50.npz", cache_dir=cache)
+    sets: dict[str, DescriptorSet] = {
+        "sim": simulated_materials_set(library, per_material, seed),
+        "sim_force0": simulated_materials_set(library, per_material, seed, force_spread=0.0),
+        "sim_force0_speed0": simulated_materials_set(library, per_material, seed,
+                                                     force_spread=0.0, speed_spread=0.0),
+    }
+    names = list(HJORTH) + pac_band_names(real.names)
+    cols = [real.names.index(n) for n in names]
+    table = {label: spreads(d.X[:, cols], d.labels)
+             for label, d in (("real", real), *sets.items())}
+    mid = [real.names.index(n) for n in mid_band_names(real.names)]
+    split_rows = {}
+    for label, d in (("real", real), ("sim", sets["sim"])):
+        level, level_var, shape_var = level_and_shape(material_means(d.X[:, mid], d.labels,
+                                                                     order))
+        height = np.log([rms_height_um(library, m) for m in order])
+        split_rows[label] = {
+            "level": dict(zip(order, map(float, level), strict=True)),
+            "level_var": level_var, "shape_var": shape_var,
+            "spearman_height": float(stats.spearmanr(level, height).statistic),
+        }
+    return {
+        "name": NAME, "seed": seed, "sim_trials_per_material": per_material,
+        "descriptors": names,
+        "spreads": {label: [vars(s) for s in rows] for label, rows in table.items()},
+        "mid_bands": mid_band_names(real.names), "mid_band_split": split_rows,
+        "rms_height_um": {m: rms_height_um(library, m) for m in order},
+    }
+
+
+def report(result: dict[str, Any]) -> str:
+    """The printed tables."""
+    sp = result["spreads"]
+    lines = ["| descriptor | real between SD | real within SD | real ratio | sim between SD "
+             "| sim within SD | sim ratio | sim within, force spread 0 | and speed spread 0 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for i, name in enumerate(result["descriptors"]):
+        r, s = sp["real"][i], sp["sim"][i]
+        lines.append(
+            f"| {name} | {r['between_sd']:.3g} | {r['within_sd']:.3g} | {r['ratio']:.1f} | "
+            f"{s['between_sd']:.3g} | {s['within_sd']:.3g} | {s['ratio']:.1f} | "
+            f"{sp['sim_force0'][i]['within_sd']:.3g} | "
+            f"{sp['sim_force0_speed0'][i]['within_sd']:.3g} |")
+    split = result["mid_band_split"]
+    lo, hi = MID_BANDS_HZ
+    for label in ("real", "sim"):
+        s = split[label]
+        lines.append(f"{label}: {lo:g}-{hi:g} Hz bands' between-material variance: level "
+                     f"{s['level_var']:.3f}, shape {s['shape_var']:.3f}; Spearman of the "
+                     f"level on the library's log RMS height {s['spearman_height']:+.2f}")
+    lines += ["| material | RMS height (um) | real level | sim level | sim - real |",
+              "|---|---|---|---|---|"]
+    for m, h in result["rms_height_um"].items():
+        r, s = split["real"]["level"][m], split["sim"]["level"][m]
+        lines.append(f"| {m} | {h:.3g} | {r:+.2f} | {s:+.2f} | {s - r:+.2f} |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the measurement; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m experiments.sim_texture",
+                                     description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="real dataset folder")
+    parser.add_argument("--cache", type=Path, default=None, help="descriptor cache folder")
+    parser.add_argument("--per-material", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.per_material < 2:
+        parser.error("--per-material must be at least 2")
+    try:
+        result = analyse(args.data, args.cache, args.per_material, args.seed)
+    except (RecordingError, SourceFormatError, FileNotFoundError, DatasetMissingError) as exc:
+        print(f"{NAME}: {exc}", file=sys.stderr)
+        return 2
+    print(report(result))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
