@@ -16,6 +16,7 @@ import numpy as np
 from biotac_driver_sim.flat_slide import (
     CONTACT_FORCE_SPREAD,
     SPEED_SPREAD,
+    FlatSlideSensor,
     draw_flat_slide,
     sense_flat_slide,
 )
@@ -38,12 +39,15 @@ LEARNING_REPS: Final[int] = 20
 def simulated_materials_set(
     library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none", *,
     force_spread: float = CONTACT_FORCE_SPREAD, speed_spread: float = SPEED_SPREAD,
+    sensor: FlatSlideSensor | None = None,
 ) -> DescriptorSet:
     """Descriptors of simulated flat-slide trials of every material, processed like the
     real data (the touching finger's ``|x - rest|``, one finger per window); with an
     ``experimental`` model its options, each material's trials one recording session;
-    ``force_spread`` and ``speed_spread`` as in ``draw_flat_slide``."""
-    sensor, options = EXPERIMENTS[experimental]
+    ``force_spread`` and ``speed_spread`` as in ``draw_flat_slide``; ``sensor`` in place
+    of the model's constants."""
+    model_sensor, options = EXPERIMENTS[experimental]
+    sensor = sensor if sensor is not None else model_sensor
     rows, labels = [], []
     for name in library.names():
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))

@@ -16,9 +16,12 @@ SD again with the touch-down force's spread at 0 and with the stage speed's spre
 as well (what is left: which patch of the sample the trial reads, the slide direction,
 the stage's fluctuation and the noise). Then the 18-141 Hz bands' between-material
 variance split into the level (a material's mean over those bands) and the shape (the
-bands about it), each material's level against the mean of the 20 on both sides, and the
-rank correlation of that level with the library's RMS surface height. No fit, no labels
-beyond the material of each trial.
+bands about it), each material's level (its mean log power over those bands) real and
+simulated, also with the texture pickup at its floor (``vibration_gain`` 0.05: what the
+stage and the noise give), the rank correlation of the level with the library's RMS
+surface height, and the share of the real level's variance that the block's press (log
+PDC over 0.3-1 s, ``experiments.sim_sessions``) explains. No fit, no labels beyond the
+material of each trial.
 """
 
 from __future__ import annotations
@@ -32,10 +35,11 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
+from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from numpy.typing import NDArray
 from scipy import stats
-from tactile_common.recordings import RecordingError
+from tactile_common.recordings import NpzRecording, RecordingError
 from texture_features.descriptors import DEFAULT_CONFIG
 from texture_features.errors import SourceFormatError
 
@@ -43,6 +47,7 @@ from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import DescriptorSet, real_set
 from experiments.errors import DatasetMissingError
 from experiments.sim_learning import simulated_materials_set
+from experiments.sim_sessions import log_press
 from experiments.sim_stats import group_spread
 
 FloatArray = NDArray[np.float64]
@@ -50,6 +55,8 @@ NAME: Final[str] = "sim-texture"
 HJORTH: Final[tuple[str, ...]] = ("pac_log_activity", "pac_mobility", "pac_complexity")
 MID_BANDS_HZ: Final[tuple[float, float]] = (18.0, 141.0)
 """The bands whose simulated between/within ratio is 2-4 times the real one."""
+TEXTURE_FLOOR_GAIN: Final[float] = 0.05
+"""The texture pickup's gain at the floor of its physical range (nothing of the texture)."""
 
 
 def pac_band_names(names: Sequence[str]) -> list[str]:
@@ -118,32 +125,58 @@ def rms_height_um(library: ObjectLibrary, name: str) -> float:
     return math.sqrt(s.roughness_um ** 2 + sum(c.amplitude_um ** 2 / 2 for c in s.components))
 
 
+def block_press(path: Path, order: Sequence[str]) -> FloatArray:
+    """Each real material's mean log press over its block of trials, in ``order``."""
+    recording = NpzRecording.load(path)
+    frames = recording.frames
+    press = np.array([log_press(frames[a:b].astype(np.float64))
+                      for a, b in zip(recording.offsets[:-1], recording.offsets[1:],
+                                      strict=True)])
+    names = np.asarray(recording.material_names)[recording.material.astype(int) - 1]
+    return np.array([press[names == m].mean() for m in order])
+
+
+def r_squared_on(y: FloatArray, x: FloatArray) -> float:
+    """R² of the least-squares line of ``y`` on ``x``."""
+    return float(np.corrcoef(x, y)[0, 1] ** 2)
+
+
 def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dict[str, Any]:
     """The spreads, the level/shape split and the per-material levels (module docstring)."""
     library = materials_library()
     order = library.names()
-    real = real_set(DEFAULT_CONFIG, path=data / "biotac_slide_20_50.npz", cache_dir=cache)
+    path = data / "biotac_slide_20_50.npz"
+    real = real_set(DEFAULT_CONFIG, path=path, cache_dir=cache)
+    press = block_press(path, order)
     sets: dict[str, DescriptorSet] = {
         "sim": simulated_materials_set(library, per_material, seed),
         "sim_force0": simulated_materials_set(library, per_material, seed, force_spread=0.0),
         "sim_force0_speed0": simulated_materials_set(library, per_material, seed,
                                                      force_spread=0.0, speed_spread=0.0),
+        "sim_texture_floor": simulated_materials_set(
+            library, per_material, seed,
+            sensor=FLAT_SLIDE_SENSOR.replace(vibration_gain=TEXTURE_FLOOR_GAIN)),
     }
     names = list(HJORTH) + pac_band_names(real.names)
     cols = [real.names.index(n) for n in names]
     table = {label: spreads(d.X[:, cols], d.labels)
-             for label, d in (("real", real), *sets.items())}
+             for label, d in (("real", real), *sets.items()) if label != "sim_texture_floor"}
     mid = [real.names.index(n) for n in mid_band_names(real.names)]
-    split_rows = {}
-    for label, d in (("real", real), ("sim", sets["sim"])):
-        level, level_var, shape_var = level_and_shape(material_means(d.X[:, mid], d.labels,
-                                                                     order))
-        height = np.log([rms_height_um(library, m) for m in order])
+    height = np.log([rms_height_um(library, m) for m in order])
+    split_rows: dict[str, dict[str, Any]] = {}
+    real_level = np.zeros(len(order))
+    for label, d in (("real", real), ("sim", sets["sim"]),
+                     ("sim_texture_floor", sets["sim_texture_floor"])):
+        means = material_means(d.X[:, mid], d.labels, order)
+        level, level_var, shape_var = level_and_shape(means)
+        if label == "real":
+            real_level = level
         split_rows[label] = {
-            "level": dict(zip(order, map(float, level), strict=True)),
+            "level": dict(zip(order, map(float, means.mean(axis=1)), strict=True)),
             "level_var": level_var, "shape_var": shape_var,
             "spearman_height": float(stats.spearmanr(level, height).statistic),
         }
+    split_rows["real"]["r2_block_press"] = r_squared_on(real_level, press)
     return {
         "name": NAME, "seed": seed, "sim_trials_per_material": per_material,
         "descriptors": names,
@@ -168,16 +201,22 @@ def report(result: dict[str, Any]) -> str:
             f"{sp['sim_force0_speed0'][i]['within_sd']:.3g} |")
     split = result["mid_band_split"]
     lo, hi = MID_BANDS_HZ
-    for label in ("real", "sim"):
+    for label in ("real", "sim", "sim_texture_floor"):
         s = split[label]
+        press = (f", R² on the block's log press {s['r2_block_press']:.2f}"
+                 if label == "real" else "")
         lines.append(f"{label}: {lo:g}-{hi:g} Hz bands' between-material variance: level "
-                     f"{s['level_var']:.3f}, shape {s['shape_var']:.3f}; Spearman of the "
-                     f"level on the library's log RMS height {s['spearman_height']:+.2f}")
-    lines += ["| material | RMS height (um) | real level | sim level | sim - real |",
-              "|---|---|---|---|---|"]
+                     f"{s['level_var']:.3f}, shape {s['shape_var']:.3f}; the level's Spearman "
+                     f"on the library's log RMS height {s['spearman_height']:+.2f}{press}")
+    lines += [f"| material | RMS height (um) | {lo:g}-{hi:g} Hz level real | sim | sim, "
+              "texture at floor | sim - real, each about its mean of 20 |",
+              "|---|---|---|---|---|---|"]
+    mean = {k: float(np.mean(list(split[k]["level"].values()))) for k in ("real", "sim")}
     for m, h in result["rms_height_um"].items():
         r, s = split["real"]["level"][m], split["sim"]["level"][m]
-        lines.append(f"| {m} | {h:.3g} | {r:+.2f} | {s:+.2f} | {s - r:+.2f} |")
+        lines.append(f"| {m} | {h:.3g} | {r:.2f} | {s:.2f} | "
+                     f"{split['sim_texture_floor']['level'][m]:.2f} | "
+                     f"{(s - mean['sim']) - (r - mean['real']):+.2f} |")
     return "\n".join(lines)
 
 

@@ -51,6 +51,7 @@ from experiments.sim_texture import (
     level_and_shape,
     material_means,
     mid_band_names,
+    r_squared_on,
     rms_height_um,
     spreads,
 )
@@ -388,6 +389,9 @@ def test_level_and_shape_split_the_bands_between_material_variance():
     assert level_var + shape_var == pytest.approx(total, rel=1e-12)
     means = material_means(np.array([[1.0], [3.0], [10.0]]), ["x", "x", "y"], ["y", "x"])
     np.testing.assert_allclose(means, [[10.0], [2.0]])
+    x = np.arange(10.0)
+    assert r_squared_on(3.0 * x - 1.0, x) == pytest.approx(1.0)
+    assert r_squared_on(np.where(x % 2 == 0, 1.0, -1.0) + 0.0 * x, x) < 0.05
 
 
 def test_texture_bands_and_heights_come_from_the_descriptor_and_the_library():
