@@ -160,7 +160,7 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
     names = list(HJORTH) + pac_band_names(real.names)
     cols = [real.names.index(n) for n in names]
     table = {label: spreads(d.X[:, cols], d.labels)
-             for label, d in (("real", real), *sets.items()) if label != "sim_texture_floor"}
+             for label, d in (("real", real), *sets.items())}
     mid = [real.names.index(n) for n in mid_band_names(real.names)]
     height = np.log([rms_height_um(library, m) for m in order])
     split_rows: dict[str, dict[str, Any]] = {}
@@ -190,15 +190,17 @@ def report(result: dict[str, Any]) -> str:
     """The printed tables."""
     sp = result["spreads"]
     lines = ["| descriptor | real between SD | real within SD | real ratio | sim between SD "
-             "| sim within SD | sim ratio | sim within, force spread 0 | and speed spread 0 |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| sim within SD | sim ratio | sim within, force spread 0 | and speed spread 0 "
+             "| sim within, texture at floor |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for i, name in enumerate(result["descriptors"]):
         r, s = sp["real"][i], sp["sim"][i]
         lines.append(
             f"| {name} | {r['between_sd']:.3g} | {r['within_sd']:.3g} | {r['ratio']:.1f} | "
             f"{s['between_sd']:.3g} | {s['within_sd']:.3g} | {s['ratio']:.1f} | "
             f"{sp['sim_force0'][i]['within_sd']:.3g} | "
-            f"{sp['sim_force0_speed0'][i]['within_sd']:.3g} |")
+            f"{sp['sim_force0_speed0'][i]['within_sd']:.3g} | "
+            f"{sp['sim_texture_floor'][i]['within_sd']:.3g} |")
     split = result["mid_band_split"]
     lo, hi = MID_BANDS_HZ
     for label in ("real", "sim", "sim_texture_floor"):
