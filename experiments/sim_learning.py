@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Final
@@ -27,6 +28,7 @@ from threadpoolctl import threadpool_limits
 
 from experiments import compare_real
 from experiments.datasets import DescriptorSet
+from experiments.errors import ProtocolError
 from experiments.protocol import Protocol
 from experiments.sim_experimental import EXPERIMENTS, material_session
 from experiments.sim_stats import NAME, group_spread
@@ -75,18 +77,30 @@ def between_within_ratios(data: DescriptorSet) -> dict[str, float]:
             for name, b, w in zip(data.names, between, within, strict=True)}
 
 
+def without(data: DescriptorSet, drop: Sequence[str]) -> DescriptorSet:
+    """``data`` without the descriptors named in ``drop`` (each must be one of them)."""
+    unknown = sorted(set(drop) - set(data.names))
+    if unknown:
+        raise ProtocolError(f"{data.source}: no descriptors named {unknown}")
+    keep = [i for i, n in enumerate(data.names) if n not in set(drop)]
+    return DescriptorSet(data.X[:, keep], data.labels, tuple(data.names[i] for i in keep),
+                         data.source)
+
+
 def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS,
-                        experimental: str = "none") -> dict[str, Any]:
+                        experimental: str = "none", drop: Sequence[str] = ()
+                        ) -> dict[str, Any]:
     """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
     on the real descriptors and on simulated flat-slide trials of the same 20 materials
-    (the shipped simulator, or the tried model ``experimental`` names)."""
+    (the shipped simulator, or the tried model ``experimental`` names), both without the
+    descriptors named in ``drop``."""
     spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
                    variant_names=LEARNING_VARIANTS)
     ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
                      progress=False)
-    real = real_data(ctx)
-    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
-                                  experimental)
+    real = without(real_data(ctx), drop)
+    sim = without(simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
+                                          experimental), drop)
     curves = {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores

@@ -3,6 +3,7 @@
 Run from the project root::
 
     python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
+    python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -21,7 +22,9 @@ simulated, also with the texture pickup at its floor (``vibration_gain`` 0.05: w
 stage and the noise give), the rank correlation of the level with the library's RMS
 surface height, and the share of the real level's variance that the block's press (log
 PDC over 0.3-1 s, ``experiments.sim_sessions``) explains. No fit, no labels beyond the
-material of each trial.
+material of each trial. ``--learning NAME`` instead runs the learning comparison of that
+model with every descriptor and with the 18-141 Hz bands left out of the real and the
+simulated descriptors alike.
 """
 
 from __future__ import annotations
@@ -46,7 +49,8 @@ from texture_features.errors import SourceFormatError
 from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import DescriptorSet, real_set
 from experiments.errors import DatasetMissingError
-from experiments.sim_learning import simulated_materials_set
+from experiments.sim_experimental import EXPERIMENTS
+from experiments.sim_learning import LEARNING_REPS, learning_comparison, simulated_materials_set
 from experiments.sim_sessions import log_press
 from experiments.sim_stats import group_spread
 
@@ -222,6 +226,29 @@ def report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def learning_without_mid_bands(out: Path, seed: int, reps: int, experimental: str
+                               ) -> dict[str, Any]:
+    """The learning comparison (``experiments.sim_learning``) with every descriptor and
+    with the 18-141 Hz bands left out on both sides: do those bands make the simulated
+    materials easier?"""
+    from texture_features.descriptors import descriptor_names
+
+    mid = mid_band_names(descriptor_names(DEFAULT_CONFIG))
+    return {label: learning_comparison(out, seed, reps, experimental, drop)
+            for label, drop in (("all descriptors", ()), ("without 18-141 Hz", mid))}
+
+
+def learning_report(result: dict[str, Any]) -> str:
+    """The t = 1 accuracies and the largest gaps of each method, with and without."""
+    lines = ["| descriptors | method | real t = 1 | sim t = 1 | largest gap |",
+             "|---|---|---|---|---|"]
+    for label, run in result.items():
+        for name, gap in run["largest_gap"].items():
+            lines.append(f"| {label} | {name} | {run['curves']['real'][name][0]:.3f} | "
+                         f"{run['curves']['sim'][name][0]:.3f} | {gap:.3f} |")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the measurement; returns the exit status."""
     parser = argparse.ArgumentParser(prog="python -m experiments.sim_texture",
@@ -230,10 +257,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--cache", type=Path, default=None, help="descriptor cache folder")
     parser.add_argument("--per-material", type=int, default=50)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--learning", choices=sorted(EXPERIMENTS), default=None,
+                        help="instead: the learning gaps of this model (none: the shipped "
+                             "simulator) with and without the 18-141 Hz bands")
+    parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS)
+    parser.add_argument("--out", type=Path, default=Path("results"),
+                        help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
+        if args.learning is not None:
+            print(learning_report(learning_without_mid_bands(
+                args.out, args.seed, args.learning_reps, args.learning)))
+            return 0
         result = analyse(args.data, args.cache, args.per_material, args.seed)
     except (RecordingError, SourceFormatError, FileNotFoundError, DatasetMissingError) as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)

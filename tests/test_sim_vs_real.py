@@ -413,3 +413,19 @@ def test_texture_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys)
     (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
     assert sim_texture.main(["--data", str(tmp_path)]) == 2
     assert "not a readable npz dataset" in capsys.readouterr().err
+
+
+def test_learning_sets_without_named_descriptors_keep_the_rest_and_refuse_unknown_names():
+    from experiments.datasets import DescriptorSet
+    from experiments.errors import ProtocolError
+    from experiments.sim_learning import without
+
+    data = DescriptorSet(np.arange(12.0).reshape(4, 3), ("a", "a", "b", "b"),
+                         ("x", "y", "z"), "test")
+    kept = without(data, ["y"])
+    assert kept.names == ("x", "z")
+    np.testing.assert_array_equal(kept.X, data.X[:, [0, 2]])
+    assert kept.labels == data.labels
+    assert without(data, ()).names == data.names
+    with pytest.raises(ProtocolError, match="no descriptors named"):
+        without(data, ["w"])
