@@ -4,6 +4,7 @@ Run from the project root::
 
     python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
+    python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -24,12 +25,15 @@ surface height, and the share of the real level's variance that the block's pres
 PDC over 0.3-1 s, ``experiments.sim_sessions``) explains. No fit, no labels beyond the
 material of each trial. ``--learning NAME`` instead runs the learning comparison of that
 model with every descriptor and with the 18-141 Hz bands left out of the real and the
-simulated descriptors alike.
+simulated descriptors alike; ``--parts`` the level of the materials furthest above the
+real one as shipped and without each part of their surface (components, roughness,
+stick-slip).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Sequence
@@ -39,7 +43,7 @@ from typing import Any, Final
 
 import numpy as np
 from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR
-from biotac_driver_sim.objects import ObjectLibrary, materials_library
+from biotac_driver_sim.objects import ObjectLibrary, ObjectSpec, materials_library
 from numpy.typing import NDArray
 from scipy import stats
 from tactile_common.recordings import NpzRecording, RecordingError
@@ -59,6 +63,9 @@ NAME: Final[str] = "sim-texture"
 HJORTH: Final[tuple[str, ...]] = ("pac_log_activity", "pac_mobility", "pac_complexity")
 MID_BANDS_HZ: Final[tuple[float, float]] = (18.0, 141.0)
 """The bands whose simulated between/within ratio is 2-4 times the real one."""
+ROUGH_MATERIALS: Final[tuple[str, ...]] = (
+    "Carpet net", "Cork", "Cotton", "Bath towel", "Leather fake")
+"""The materials whose simulated 18-141 Hz level is furthest above the real one."""
 TEXTURE_FLOOR_GAIN: Final[float] = 0.05
 """The texture pickup's gain at the floor of its physical range (nothing of the texture)."""
 
@@ -226,6 +233,49 @@ def report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def without_part(obj: ObjectSpec, part: str) -> ObjectSpec:
+    """``obj`` without one part of its surface physics: its sinusoidal ``components``,
+    its random ``roughness`` or its ``stick_slip``; ``shipped`` is ``obj`` itself."""
+    surface, friction = obj.surface, obj.friction
+    changes: dict[str, dict[str, Any]] = {
+        "shipped": {},
+        "components": {"surface": dataclasses.replace(surface, components=())},
+        "roughness": {"surface": dataclasses.replace(surface, roughness_um=0.0)},
+        "stick_slip": {"friction": dataclasses.replace(friction, stick_slip=0.0)},
+    }
+    return dataclasses.replace(obj, **changes[part])
+
+
+PARTS: Final[tuple[str, ...]] = ("shipped", "components", "roughness", "stick_slip")
+
+
+def part_levels(names: Sequence[str], per_material: int, seed: int
+                ) -> dict[str, dict[str, float]]:
+    """Each material's simulated 18-141 Hz level as shipped and without each part of
+    its surface (:func:`without_part`; the same seed, so the same draws before the
+    texture)."""
+    library = materials_library()
+    out: dict[str, dict[str, float]] = {}
+    for part in PARTS:
+        lib = ObjectLibrary([without_part(library[m], part) for m in names],
+                            protocol=library.protocol)
+        data = simulated_materials_set(lib, per_material, seed)
+        mid = [data.names.index(n) for n in mid_band_names(data.names)]
+        means = material_means(data.X[:, mid], data.labels, list(names)).mean(axis=1)
+        out[part] = dict(zip(names, map(float, means), strict=True))
+    return out
+
+
+def parts_report(levels: dict[str, dict[str, float]]) -> str:
+    """One row per material: its level as shipped and without each part."""
+    lines = ["| material | " + " | ".join(
+        p if p == "shipped" else f"without {p}" for p in PARTS) + " |",
+        "|---|" + "---|" * len(PARTS)]
+    for m in levels["shipped"]:
+        lines.append(f"| {m} | " + " | ".join(f"{levels[p][m]:.2f}" for p in PARTS) + " |")
+    return "\n".join(lines)
+
+
 def learning_without_mid_bands(out: Path, seed: int, reps: int, experimental: str
                                ) -> dict[str, Any]:
     """The learning comparison (``experiments.sim_learning``) with every descriptor and
@@ -261,12 +311,18 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="instead: the learning gaps of this model (none: the shipped "
                              "simulator) with and without the 18-141 Hz bands")
     parser.add_argument("--learning-reps", type=int, default=LEARNING_REPS)
+    parser.add_argument("--parts", action="store_true",
+                        help="instead: the 18-141 Hz level of the rough materials as shipped "
+                             "and without each part of their surface")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
     if args.per_material < 2:
         parser.error("--per-material must be at least 2")
     try:
+        if args.parts:
+            print(parts_report(part_levels(ROUGH_MATERIALS, args.per_material, args.seed)))
+            return 0
         if args.learning is not None:
             print(learning_report(learning_without_mid_bands(
                 args.out, args.seed, args.learning_reps, args.learning)))

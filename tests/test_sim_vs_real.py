@@ -429,3 +429,19 @@ def test_learning_sets_without_named_descriptors_keep_the_rest_and_refuse_unknow
     assert without(data, ()).names == data.names
     with pytest.raises(ProtocolError, match="no descriptors named"):
         without(data, ["w"])
+
+
+def test_without_part_removes_one_part_of_a_surface_and_keeps_the_rest():
+    from experiments.sim_texture import PARTS, without_part
+
+    cork = materials_library()["Cork"]
+    assert without_part(cork, "shipped") == cork
+    bare = without_part(cork, "components")
+    assert bare.surface.components == () and bare.surface.roughness_um == 30.0
+    smooth = without_part(cork, "roughness")
+    assert smooth.surface.roughness_um == 0.0
+    assert smooth.surface.components == cork.surface.components
+    steady = without_part(cork, "stick_slip")
+    assert steady.friction.stick_slip == 0.0 and steady.surface == cork.surface
+    assert steady.friction.kinetic == cork.friction.kinetic
+    assert PARTS[0] == "shipped"
