@@ -8,12 +8,19 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
+from biotac_driver_sim.flat_slide import (
+    CONTACT_FORCE_SPREAD,
+    SPEED_SPREAD,
+    FlatSlideSensor,
+    draw_flat_slide,
+    sense_flat_slide,
+)
 from biotac_driver_sim.objects import ObjectLibrary, materials_library
 from texture_features.descriptors import DEFAULT_CONFIG, descriptor_names
 from texture_features.trial import TrialWindow
@@ -21,6 +28,7 @@ from threadpoolctl import threadpool_limits
 
 from experiments import compare_real
 from experiments.datasets import DescriptorSet
+from experiments.errors import ProtocolError
 from experiments.protocol import Protocol
 from experiments.sim_experimental import EXPERIMENTS, material_session
 from experiments.sim_stats import NAME, group_spread
@@ -31,18 +39,25 @@ LEARNING_REPS: Final[int] = 20
 
 
 def simulated_materials_set(
-    library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none"
+    library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none", *,
+    force_spread: float = CONTACT_FORCE_SPREAD, speed_spread: float = SPEED_SPREAD,
+    sensor: FlatSlideSensor | None = None,
 ) -> DescriptorSet:
     """Descriptors of simulated flat-slide trials of every material, processed like the
     real data (the touching finger's ``|x - rest|``, one finger per window); with an
-    ``experimental`` model its options, each material's trials one recording session."""
-    sensor, options = EXPERIMENTS[experimental]
+    ``experimental`` model its options, each material's trials one recording session;
+    ``force_spread`` and ``speed_spread`` as in ``draw_flat_slide``; ``sensor`` in place
+    of the model's constants."""
+    model_sensor, options = EXPERIMENTS[experimental]
+    sensor = sensor if sensor is not None else model_sensor
     rows, labels = [], []
     for name in library.names():
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
         session = material_session(name, seed, options)
         for i in range(per_material):
-            draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
+            draw = draw_flat_slide(library[name], rng, force_spread=force_spread,
+                                   speed_spread=speed_spread, experimental=options,
+                                   session=session)
             trial = sense_flat_slide(draw, sensor=sensor)
             offsets = compare_real.trial_offsets(trial)[1][0]
             window = TrialWindow(window=offsets[:, None, :], trial_id=i, label=name,
@@ -62,18 +77,30 @@ def between_within_ratios(data: DescriptorSet) -> dict[str, float]:
             for name, b, w in zip(data.names, between, within, strict=True)}
 
 
+def without(data: DescriptorSet, drop: Sequence[str]) -> DescriptorSet:
+    """``data`` without the descriptors named in ``drop`` (each must be one of them)."""
+    unknown = sorted(set(drop) - set(data.names))
+    if unknown:
+        raise ProtocolError(f"{data.source}: no descriptors named {unknown}")
+    keep = [i for i, n in enumerate(data.names) if n not in set(drop)]
+    return DescriptorSet(data.X[:, keep], data.labels, tuple(data.names[i] for i in keep),
+                         data.source)
+
+
 def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS,
-                        experimental: str = "none") -> dict[str, Any]:
+                        experimental: str = "none", drop: Sequence[str] = ()
+                        ) -> dict[str, Any]:
     """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
     on the real descriptors and on simulated flat-slide trials of the same 20 materials
-    (the shipped simulator, or the tried model ``experimental`` names)."""
+    (the shipped simulator, or the tried model ``experimental`` names), both without the
+    descriptors named in ``drop``."""
     spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
                    variant_names=LEARNING_VARIANTS)
     ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
                      progress=False)
-    real = real_data(ctx)
-    sim = simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
-                                  experimental)
+    real = without(real_data(ctx), drop)
+    sim = without(simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
+                                          experimental), drop)
     curves = {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores

@@ -4,7 +4,9 @@ The skin is pressed onto the core under the contact patch; electrodes near the p
 the conductive fluid layer thin and their readings drop, far electrodes rise a little as
 fluid is pushed towards them, and the fluid pressure (PDC) rises with the normal force
 and saturates near 2 N. The patch size follows a Hertz-like law in force, effective
-curvature and compliance, so curvature and compliance shape the electrode pattern.
+curvature and compliance, so curvature and compliance shape the electrode pattern. A
+press held at a fixed indentation (the flat-slide protocol) relaxes as the fingertip and
+the sample, springs in series, creep.
 """
 
 from __future__ import annotations
@@ -28,6 +30,10 @@ ELECTRODE_MAX_DROP: Final[float] = 900.0
 ELECTRODE_FAR_RISE_PER_N: Final[float] = 12.0
 PDC_MAX_RISE: Final[float] = 450.0
 PDC_SATURATION_N: Final[float] = 0.7
+SAMPLE_CREEP_TIME_S: Final[float] = 2.0
+"""Retardation time of the sample's creep under the held press (its ``creep_fraction``):
+a few seconds, the short-term creep of polymer foams, textiles and polypropylene at low
+stress; longer-term creep adds little within an 8 s trial."""
 SHEAR_SHIFT_MM_PER_N: Final[float] = 3.0
 ROLL_MM_PER_MM: Final[float] = 0.15
 SHEAR_TRAVEL_MM: Final[float] = 1.0
@@ -194,4 +200,30 @@ def path_force_change_n(
     drop = np.minimum(0.5 * curvature * x**2, MAX_PATH_INDENTATION_MM)
     stiffness = contact_stiffness_n_per_mm(compliance_mm_per_n)
     out: NDArray[np.float64] = -FORCE_CONTROL_RESIDUAL * stiffness * (drop - drop.mean())
+    return out
+
+
+def held_indentation_force(
+    rigid_relaxation: NDArray[np.float64], skin_compliance: float, sample_compliance: float,
+    sample_creep: NDArray[np.float64] | float = 1.0,
+) -> NDArray[np.float64]:
+    """Force over the touch-down force while the indentation is held, sample in series.
+
+    ``rigid_relaxation`` is that ratio on a rigid sample (the fingertip's own relaxation).
+    Quasi-static springs in series: the fingertip's compliance grows as its force on a
+    rigid sample relaxes (``c_s / g(t)``), the sample's as it creeps (``c_m·k(t)``,
+    ``sample_creep``; 1: an elastic sample), and the held indentation ``F0·(c_s + c_m)``
+    gives ``F(t)/F0 = (c_s + c_m) / (c_s / g(t) + c_m·k(t))``: ``g(t)`` on a rigid sample,
+    towards ``1/k(t)`` on one much softer than the fingertip."""
+    g = np.maximum(rigid_relaxation, 1e-9)
+    out: NDArray[np.float64] = (skin_compliance + sample_compliance) / (
+        skin_compliance / g + sample_compliance * np.asarray(sample_creep))
+    return out
+
+
+def sample_creep(time_s: NDArray[np.float64], creep_fraction: float) -> NDArray[np.float64]:
+    """The sample's compliance over its touch-down value after ``time_s`` under the press:
+    grows by ``creep_fraction`` with :data:`SAMPLE_CREEP_TIME_S` (one retardation time)."""
+    out: NDArray[np.float64] = 1.0 + creep_fraction * (
+        1.0 - np.exp(-np.maximum(time_s, 0.0) / SAMPLE_CREEP_TIME_S))
     return out

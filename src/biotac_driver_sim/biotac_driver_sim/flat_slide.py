@@ -50,7 +50,9 @@ from biotac_driver_sim.contact import (
     contact_radii_mm,
     contact_stiffness_n_per_mm,
     electrode_deltas,
+    held_indentation_force,
     pdc_delta,
+    sample_creep,
 )
 from biotac_driver_sim.errors import ConfigError
 from biotac_driver_sim.kinematics import JOINT_LOWER, JOINT_UPPER, rest_posture, smooth_noise
@@ -86,10 +88,6 @@ relaxation 0-0.6 x exponent 0 or 1, 20 trials per odd-numbered material, seed 0,
 on the quartiles over the materials of each coefficient of variation; simulated median
 CVs 0.089 and 0.131 against the real 0.093 and 0.167). 0: with the held press in series a
 varying relaxation spreads PAC RMS more than the real rig's."""
-SAMPLE_CREEP_TIME_S: Final[float] = 2.0
-"""Retardation time of the sample's creep under the held press (its ``creep_fraction``):
-a few seconds, the short-term creep of polymer foams, textiles and polypropylene at low
-stress; longer-term creep adds little within an 8 s trial."""
 SLIDE_SPEED_M_S: Final[float] = 0.015
 """Stage speed: 1.5 cm/s, 12 cm over an 8 s trial."""
 SPEED_SPREAD: Final[float] = 0.05
@@ -275,19 +273,22 @@ def draw_flat_slide(
     *,
     force_spread: float = CONTACT_FORCE_SPREAD,
     relaxation_spread: float = RELAXATION_SPREAD,
+    speed_spread: float = SPEED_SPREAD,
     experimental: fx.FlatSlideExperimental = fx.EXPERIMENTAL_OFF,
     session: fx.RecordingSession = fx.NO_SESSION,
 ) -> FlatSlideDraw:
     """Draw a trial's exploration and run the surface physics (no sensor constants).
 
-    ``force_spread`` is the relative standard deviation of the touch-down force and
-    ``relaxation_spread`` that of the log relaxation time (a calibration tries others on
-    the same random numbers); ``experimental`` the tried models (off by default) and
+    ``force_spread``, ``relaxation_spread`` and ``speed_spread`` are the relative SDs of
+    the touch-down force, the log relaxation time and the stage speed (a calibration tries
+    others on the same random numbers; the texture's grid follows the speed, so the draws
+    after it do not stay the same); ``experimental`` the tried models (off by default) and
     ``session`` the recording session's press (it draws no random numbers of its own)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
     check_number("flat-slide relaxation_spread", relaxation_spread, 0.0, 1.0)
+    check_number("flat-slide speed_spread", speed_spread, 0.0, 0.3)
     hand = HandSensors.from_seed(config.hand_seed)
     f = FINGERS.index(SLIDING_FINGER)
     duration = float(rng.choice(DURATIONS_S, p=DURATION_WEIGHTS))
@@ -296,7 +297,7 @@ def draw_flat_slide(
     n_all = n_pre + n_frames * N_PAC
     force0 = CONTACT_FORCE_N * session.press_factor * float(
         np.clip(1.0 + force_spread * rng.standard_normal(), 0.4, 1.8))
-    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, SPEED_SPREAD), 0.7, 1.3))
+    speed = SLIDE_SPEED_M_S * float(np.clip(rng.normal(1.0, speed_spread), 0.7, 1.3))
     orientation = float(rng.uniform(0.0, math.pi))
     location = np.array([rng.uniform(*CONTACT_ALONG_MM),
                          float(np.clip(rng.normal(0.0, CONTACT_LATERAL_STD_MM), -3.0, 3.0))])
@@ -333,32 +334,6 @@ def draw_flat_slide(
         relaxation_scale=relaxation_scale, experimental=experimental, pitch_deg=pitch,
         landing_force_n=landing, pdc_white=pdc_white,
     )
-
-
-def held_indentation_force(
-    rigid_relaxation: NDArray[np.float64], skin_compliance: float, sample_compliance: float,
-    sample_creep: NDArray[np.float64] | float = 1.0,
-) -> NDArray[np.float64]:
-    """Force over the touch-down force while the indentation is held, sample in series.
-
-    ``rigid_relaxation`` is that ratio on a rigid sample (the fingertip's own relaxation).
-    Quasi-static springs in series: the fingertip's compliance grows as its force on a
-    rigid sample relaxes (``c_s / g(t)``), the sample's as it creeps (``c_m·k(t)``,
-    ``sample_creep``; 1: an elastic sample), and the held indentation ``F0·(c_s + c_m)``
-    gives ``F(t)/F0 = (c_s + c_m) / (c_s / g(t) + c_m·k(t))``: ``g(t)`` on a rigid sample,
-    towards ``1/k(t)`` on one much softer than the fingertip."""
-    g = np.maximum(rigid_relaxation, 1e-9)
-    out: NDArray[np.float64] = (skin_compliance + sample_compliance) / (
-        skin_compliance / g + sample_compliance * np.asarray(sample_creep))
-    return out
-
-
-def sample_creep(time_s: NDArray[np.float64], creep_fraction: float) -> NDArray[np.float64]:
-    """The sample's compliance over its touch-down value after ``time_s`` under the press:
-    grows by ``creep_fraction`` with :data:`SAMPLE_CREEP_TIME_S` (one retardation time)."""
-    out: NDArray[np.float64] = 1.0 + creep_fraction * (
-        1.0 - np.exp(-np.maximum(time_s, 0.0) / SAMPLE_CREEP_TIME_S))
-    return out
 
 
 def sense_flat_slide(

@@ -21,7 +21,7 @@ from biotac_driver_sim.stream import ExplorationScheduler
 from biotac_driver_sim.synthesis import DEFAULT_CONFIG, generate_trial
 from tactile_common.layout import ELECTRODES, FINGERS, PAC, PDC
 
-from biotac_driver_sim import flat_slide
+from biotac_driver_sim import contact, flat_slide
 
 DATASET_MATERIALS = (
     "Carpet net", "Cotton", "Bath towel", "Leather fake", "Polypropileno", "Felt",
@@ -168,8 +168,8 @@ def test_held_press_relaxes_less_on_a_compliant_sample():
     wood, foam = _pdc_end_over_start("Wood hard"), _pdc_end_over_start("Foam")
     assert wood < 0.15 and foam > 0.25 and foam > 3.0 * wood
     g = np.array([1.0, 0.5, 0.1])
-    assert np.allclose(flat_slide.held_indentation_force(g, 1.0, 0.0), g)
-    assert np.allclose(flat_slide.held_indentation_force(g, 1.0, 4.0), 5.0 / (1.0 / g + 4.0))
+    assert np.allclose(contact.held_indentation_force(g, 1.0, 0.0), g)
+    assert np.allclose(contact.held_indentation_force(g, 1.0, 4.0), 5.0 / (1.0 / g + 4.0))
 
 
 def test_pac_level_is_mostly_common_to_all_materials():
@@ -189,6 +189,24 @@ def test_touch_down_force_spread_is_the_fitted_one_and_checked():
                                                              rel=0.5)
     with pytest.raises(ConfigError, match="force_spread"):
         flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), force_spread=-0.1)
+
+
+def test_speed_spread_zero_fixes_the_speed_and_keeps_the_draws_before_the_texture():
+    """The texture's grid follows the speed, so the draws after it change with it."""
+    library = materials_library()
+    default = flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(3))
+    fixed = flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(3),
+                                       speed_spread=0.0)
+    assert default.speed_m_s != flat_slide.SLIDE_SPEED_M_S
+    assert fixed.speed_m_s == flat_slide.SLIDE_SPEED_M_S
+    assert fixed.force0_n == default.force0_n
+    assert fixed.orientation_rad == default.orientation_rad
+    np.testing.assert_array_equal(fixed.location_mm, default.location_mm)
+    speeds = [flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(s)).speed_m_s
+              for s in range(40)]
+    assert np.std(speeds) / np.mean(speeds) == pytest.approx(flat_slide.SPEED_SPREAD, rel=0.5)
+    with pytest.raises(ConfigError, match="speed_spread"):
+        flat_slide.draw_flat_slide(library["Cork"], np.random.default_rng(0), speed_spread=0.5)
 
 
 def test_texture_vibration_follows_the_relaxing_force():
@@ -241,14 +259,14 @@ def test_a_creeping_sample_gives_way_under_the_held_press():
     t = np.array([0.0, 1.0, 4.0, 8.0])
     rigid = 0.05 + 0.95 * np.exp(-t / 2.0)
     for c_m, creep in ((4.0, 0.3), (0.01, 0.0)):
-        elastic = flat_slide.held_indentation_force(rigid, 1.0, c_m)
-        creeping = flat_slide.held_indentation_force(
-            rigid, 1.0, c_m, flat_slide.sample_creep(t, creep))
+        elastic = contact.held_indentation_force(rigid, 1.0, c_m)
+        creeping = contact.held_indentation_force(
+            rigid, 1.0, c_m, contact.sample_creep(t, creep))
         assert creeping[0] == pytest.approx(1.0)
         ratio = creeping / elastic
         if creep:
             assert np.all(ratio[1:] < 0.95)
-            k = 1.0 + creep * (1.0 - np.exp(-8.0 / flat_slide.SAMPLE_CREEP_TIME_S))
+            k = 1.0 + creep * (1.0 - np.exp(-8.0 / contact.SAMPLE_CREEP_TIME_S))
             expected = (1.0 / rigid[-1] + c_m) / (1.0 / rigid[-1] + c_m * k)
             assert ratio[-1] == pytest.approx(expected)
         else:
