@@ -5,6 +5,7 @@ Run from the project root::
     python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
     python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
+    python -m experiments.sim_texture --physics [--per-material 20] [--seed 0]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -27,7 +28,8 @@ material of each trial. ``--learning NAME`` instead runs the learning comparison
 model with every descriptor and with the 18-141 Hz bands left out of the real and the
 simulated descriptors alike; ``--parts`` the level of the materials furthest above the
 real one as shipped and without each part of their surface (components, roughness,
-stick-slip).
+stick-slip); ``--physics`` what the real level follows
+(``experiments.sim_texture_physics``).
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from tactile_common.recordings import NpzRecording, RecordingError
 from texture_features.descriptors import DEFAULT_CONFIG
 from texture_features.errors import SourceFormatError
 
+from experiments import sim_texture_physics as stp
 from experiments.compare_real import DEFAULT_DATA
 from experiments.datasets import DescriptorSet, real_set
 from experiments.errors import DatasetMissingError
@@ -299,6 +302,16 @@ def learning_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def physics(data: Path, per_material: int, seed: int) -> str:
+    """The ``--physics`` tables: real trials against ``per_material`` simulated ones."""
+    library = materials_library()
+    order = library.names()
+    real = stp.real_trial_bands(data / "biotac_slide_20_50.npz")
+    sim = stp.simulated_trial_bands(order, per_material, seed)
+    return stp.physics_report(stp.summary(real, library, order),
+                              stp.summary(sim, library, order))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Print the measurement; returns the exit status."""
     parser = argparse.ArgumentParser(prog="python -m experiments.sim_texture",
@@ -314,6 +327,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--parts", action="store_true",
                         help="instead: the 18-141 Hz level of the rough materials as shipped "
                              "and without each part of their surface")
+    parser.add_argument("--physics", action="store_true",
+                        help="instead: the 18-141 Hz level against the materials' physical "
+                             "fields, the trial's time course and the smooth samples' spectra")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -322,6 +338,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.parts:
             print(parts_report(part_levels(ROUGH_MATERIALS, args.per_material, args.seed)))
+            return 0
+        if args.physics:
+            print(physics(args.data, args.per_material, args.seed))
             return 0
         if args.learning is not None:
             print(learning_report(learning_without_mid_bands(

@@ -508,3 +508,89 @@ def test_without_part_removes_one_part_of_a_surface_and_keeps_the_rest():
     assert steady.friction.stick_slip == 0.0 and steady.surface == cork.surface
     assert steady.friction.kinetic == cork.friction.kinetic
     assert PARTS[0] == "shipped"
+
+
+def _bands_frames(pac_rate_signal, pdc):
+    """Offset frames (n, 44) whose PAC is ``pac_rate_signal`` and PDC ``pdc`` per frame."""
+    from tactile_common.layout import N_PAC, PAC
+
+    n = pdc.size
+    frames = np.zeros((n, 44))
+    frames[:, PAC] = pac_rate_signal.reshape(n, N_PAC)
+    frames[:, PDC] = pdc
+    return frames
+
+
+def test_trial_bands_tell_a_ringing_peak_from_a_noise_floor():
+    from tactile_common.layout import PAC_RATE_HZ
+
+    from experiments.sim_texture_physics import trial_bands
+
+    rng = np.random.default_rng(0)
+    n = 800
+    t = np.arange(n * 22) / PAC_RATE_HZ
+    pdc = np.full(n, 100.0)
+    noise = trial_bands("noise", _bands_frames(rng.standard_normal(t.size), pdc))
+    tone = trial_bands("tone", _bands_frames(
+        20.0 * np.sin(2 * np.pi * 60.0 * t) + rng.standard_normal(t.size), pdc))
+    assert abs(tone.peak_hz - 60.0) <= 2.0
+    assert tone.prominence > 50.0 > 5.0 > noise.prominence
+    assert abs(noise.slope) < 0.3
+    assert tone.mid.size == noise.mid.size == 14  # 0.5 s windows from 1 s of 8 s
+    assert tone.mid.mean() > noise.mid.mean() + 2.0
+    assert np.all(np.abs(tone.window_peak_hz - 60.0) <= 2.0)
+    assert tone.level > noise.level + 1.0
+    assert 0.1 < noise.burst < 0.3 and 0.1 < tone.burst < 0.3
+    bursts = np.zeros(t.size)
+    bursts[::round(PAC_RATE_HZ)] = 1.0  # one slip a second, ringing at 60 Hz for 50 ms
+    ring = np.convolve(bursts, np.exp(-t[:110] / 0.01) * np.sin(2 * np.pi * 60 * t[:110]))
+    slips = trial_bands("slips", _bands_frames(
+        100.0 * ring[:t.size] + rng.standard_normal(t.size), pdc))
+    assert slips.burst > 0.8
+
+
+def test_within_trial_correlation_follows_the_press_that_sets_the_band():
+    from experiments.sim_texture_physics import trial_bands, within_trial_r
+
+    rng = np.random.default_rng(1)
+    n = 800
+    press = np.linspace(200.0, 20.0, n)
+    amp = np.repeat(press / 200.0, 22)
+    follows = trial_bands("a", _bands_frames(amp * 30.0 * rng.standard_normal(amp.size), press))
+    steady = trial_bands("b", _bands_frames(30.0 * rng.standard_normal(amp.size), press))
+    assert within_trial_r([follows], "pdc") > 0.95
+    assert abs(within_trial_r([steady], "pdc")) < 0.6
+
+
+def test_physical_fields_and_within_material_ranks():
+    from experiments.sim_texture_physics import (
+        TrialBands,
+        field_spearman,
+        physical_fields,
+        within_material_spearman,
+    )
+
+    library = materials_library()
+    order = library.names()
+    fields = physical_fields(library, order)
+    assert order[int(np.argmin(fields["log compliance"]))] == "Metal"
+    assert fields["kinetic friction"][order.index("Metal")] == 0.28
+    assert field_spearman(fields["stick-slip"], fields)["stick-slip"] == pytest.approx(1.0)
+    empty = np.zeros(3)
+
+    def trial(label, press, mid):
+        return TrialBands(label, press, mid, 0.2, np.full(3, mid), empty, empty, empty,
+                          empty, 0.0, 0.0, 0.0)
+
+    # material A is louder and harder pressed than B, but within each the louder trial
+    # is the lighter press: the within-material rank is negative
+    trials = [trial("A", 5.0, 6.1), trial("A", 5.2, 6.0), trial("A", 5.4, 5.9),
+              trial("B", 3.0, 3.1), trial("B", 3.2, 3.0), trial("B", 3.4, 2.9)]
+    assert within_material_spearman(trials, "press", "mid") < -0.8
+
+
+def test_texture_physics_without_the_dataset_is_a_clear_error(tmp_path, capsys):
+    from experiments import sim_texture
+
+    assert sim_texture.main(["--physics", "--data", str(tmp_path)]) == 2
+    assert "sim-texture" in capsys.readouterr().err
