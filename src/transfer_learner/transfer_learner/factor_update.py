@@ -5,19 +5,21 @@ sample: ``l = L⁻¹k``, ``δ² = κ − lᵀl`` (``κ = k(x, x) + 1/C``), ``u =
 ``w = (b − lᵀW)/δ``, ``Z += t wᵀ`` with ``t = −u/δ``, a new row ``w/δ`` of Z, ``diag(M⁻¹)
 += t²`` and a new entry ``1/δ²``. At the paper's task size (n ≤ 120, 23 columns) these are
 some ten small numpy and BLAS calls whose fixed cost exceeds their arithmetic: one compiled
-loop does them all. Sums run in the order written (no fastmath), as the batch forward and
-back substitutions do.
+loop does them all. It reads the packed rows of L in memory order (both substitutions walk
+row by row) and may reorder sums for SIMD (the λ search's ``FASTMATH``), so it stays faster
+than BLAS's packed solves at a thousand samples too.
 """
 
-# ruff: noqa: RUF002 -- maths notation of the hybrid module (Greek)
+# ruff: noqa: RUF002, RUF003 -- maths notation of the hybrid module (Greek)
 
 import numba
 import numpy as np
 
+from transfer_learner.lambda_search import FASTMATH
 from transfer_learner.validation import FloatArray
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
 def border(chol: FloatArray, k: FloatArray, kappa: float, brow: FloatArray, W: FloatArray,
            Z: FloatArray, diag: FloatArray, n: int, floor: float) -> bool:  # pragma: no cover
     """Border the first n rows of the packed factor ``chol`` (row i of L at offset
@@ -36,23 +38,24 @@ def border(chol: FloatArray, k: FloatArray, kappa: float, brow: FloatArray, W: F
         d2 -= lk[i] * lk[i]
     if not d2 >= floor:
         return False
-    u = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        s = lk[i]
-        for j in range(i + 1, n):
-            s -= chol[j * (j + 1) // 2 + i] * u[j]
-        u[i] = s / chol[i * (i + 1) // 2 + i]
+    u = lk.copy()
+    for i in range(n - 1, -1, -1):  # Lᵀ u = lk, row i of L at a time (contiguous in chol)
+        off = i * (i + 1) // 2
+        ui = u[i] / chol[off + i]
+        u[i] = ui
+        row, head = chol[off : off + i], u[:i]  # views: the loop below then vectorises
+        for j in range(i):
+            head[j] -= row[j] * ui
     delta = np.sqrt(d2)
     off = n * (n + 1) // 2
     for i in range(n):
         chol[off + i] = lk[i]
     chol[off + n] = delta
-    w = np.empty(r)
-    for c in range(r):
-        s = brow[c]
-        for i in range(n):
-            s -= lk[i] * W[i, c]
-        w[c] = s / delta
+    w = brow.copy()
+    for i in range(n):  # w = (b − lᵀW)/δ, W a row at a time
+        for c in range(r):
+            w[c] -= lk[i] * W[i, c]
+    w /= delta
     for i in range(n):
         t = -u[i] / delta
         for c in range(r):

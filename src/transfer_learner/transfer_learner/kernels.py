@@ -11,7 +11,6 @@ symmetric with an exact unit diagonal (RBF).
 from dataclasses import dataclass
 from typing import Literal
 
-import numba
 import numpy as np
 
 from transfer_learner.errors import ConfigError
@@ -85,11 +84,14 @@ class Kernel:
 
     def row(self, x: FloatArray, Z: FloatArray, x_sq: float, z_sq: FloatArray) -> FloatArray:
         """Kernel values of one sample against many, with cached squared norms (hot path)."""
+        dots = Z @ x
         if self.kind == "linear":
-            dots: FloatArray = Z @ x
             return dots
-        out: FloatArray = rbf_row(x, Z, x_sq, z_sq, self.gamma)
-        return out
+        d2 = z_sq - 2.0 * dots
+        d2 += x_sq
+        np.maximum(d2, 0.0, out=d2)
+        d2 *= -self.gamma
+        return np.exp(d2, out=d2)
 
     def self_value(self, x_sq: float) -> float:
         """``k(x, x)``: 1 for RBF, ``‖x‖²`` for the linear kernel."""
@@ -100,23 +102,6 @@ class Kernel:
         if self.kind == "rbf":
             return np.ones(X.shape[0])
         return squared_norms(X)
-
-
-@numba.njit(cache=True, nogil=True)
-def rbf_row(x: FloatArray, Z: FloatArray, x_sq: float, z_sq: FloatArray,
-            gamma: float) -> FloatArray:  # pragma: no cover
-    """``exp(−γ max(‖z‖² − 2 zᵀx + ‖x‖², 0))`` for every row z of Z, in one loop: at the
-    online learner's sizes (one sample against some 100-300 rows) the five numpy calls it
-    replaces cost more than their arithmetic."""
-    n, d = Z.shape
-    out = np.empty(n)
-    for i in range(n):
-        s = 0.0
-        for j in range(d):
-            s += Z[i, j] * x[j]
-        d2 = z_sq[i] - 2.0 * s + x_sq
-        out[i] = np.exp(max(d2, 0.0) * -gamma)
-    return out
 
 
 def median_heuristic_gamma(X: FloatArray, max_samples: int = 2000, seed: int = 0) -> float:

@@ -34,14 +34,12 @@ assumption that values are finite (inputs are checked before)."""
 
 
 def compile_kernels() -> None:
-    """Compile the learner's loops, the search's, the factor's border
-    (:mod:`transfer_learner.factor_update`) and the RBF kernel row
-    (:func:`transfer_learner.kernels.rbf_row`), or load them from numba's cache beside their
+    """Compile the learner's loops, the search's and the factor's border
+    (:mod:`transfer_learner.factor_update`), or load them from numba's cache beside their
     modules, on a tiny problem, so that no request pays for it: some 20 s of CPU on a 2-core
     machine with nothing cached, about a second once cached. ``make build`` fills the
     install's cache; the learner node calls this before it offers its services."""
     from transfer_learner.factor_update import border
-    from transfer_learner.kernels import rbf_row
 
     n, M, K = 3, 2, 2
     Y = -np.ones((n, M))
@@ -52,12 +50,10 @@ def compile_kernels() -> None:
         subgradient_solver(2)(Y.T.copy(), np.ones((M, n, K)), np.ones((M, n)), 1.0)
         border(np.ones(3), np.ones(1), 2.0, np.ones(2), np.zeros((2, 2)), np.zeros((2, 2)),
                np.zeros(2), 1, 0.5)
-        rbf_row(np.ones(2), np.ones((3, 2)), 2.0, np.full(3, 2.0), 0.5)
     except Exception as exc:  # numba reads its cache with pickle: a damaged file raises
         raise CompiledKernelError(
             f"cannot load the learner's compiled loops ({type(exc).__name__}: {exc}); remove "
-            "numba's cache files lambda_search.*.nbi/.nbc, factor_update.*.nbi/.nbc and "
-            "kernels.*.nbi/.nbc (in "
+            "numba's cache files lambda_search.*.nbi/.nbc and factor_update.*.nbi/.nbc (in "
             f"{Path(__file__).parent / '__pycache__'}, or under NUMBA_CACHE_DIR if set) and "
             "start again: they are rebuilt, as by make build") from exc
 
