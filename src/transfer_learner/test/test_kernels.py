@@ -43,7 +43,7 @@ def test_kernel_row_equals_matrix():
 
 
 def test_kernel_row_of_a_near_duplicate_never_exceeds_one():
-    """The compiled row clips the squared distance at zero, as the matrix kernel does."""
+    """The row clips the squared distance at zero, as the matrix kernel does."""
     x = np.full(4, 1e8)
     X = np.vstack([x, x + 1e-9, x + 1.0])
     row = Kernel("rbf", 10.0).row(x, X, float(x @ x), np.einsum("ij,ij->i", X, X))
