@@ -37,10 +37,16 @@ _TILTED_FLUID: Final[tuple[float, ...]] = (
 experiments.sim_tilt --tilts 2 --relaxed 0.5``)."""
 
 
+STIFF_STAGE_LEVEL: Final[float] = 0.17
+"""The stage level with the stage passed on through the contact's stiffness (``python -m
+experiments.sim_texture --fit-stiffness``: the calibration half's pooled quartiles of the
+18-141 Hz level, 20 trials per material, seed 0)."""
+
+
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
-             stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0
-             ) -> FlatSlideExperimental:
+             stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0,
+             stiffness: bool = False) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
@@ -48,6 +54,7 @@ def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
         pdc_fluctuation=0.08 if pdc else 0.0, pdc_fluctuation_hz=10.0, landing_force=pdc,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
         stage_lag_s=stage_lag_s, indentation_tilt_mrad=indentation_tilt_mrad,
+        stage_stiffness_exponent=1.0 / 3.0 if stiffness else 0.0,
     )
 
 
@@ -75,6 +82,11 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         _options(pdc=True, session=True, pitch=True, stage_half_n=0.03,
                  texture_force_exponent=0.0, indentation_tilt_mrad=2.0),
     ),
+    "stiffness": (dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
+                  _options(stiffness=True)),
+    "stiffness-session": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
+        _options(stiffness=True, session=True)),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -84,7 +96,9 @@ independent of the press (β 0); ``lagged``: the composite with the contact's tr
 following the force 1.5 s late (F_half 0.07 N, level 0.146; ``python -m
 experiments.sim_pac_time --fit``); ``tilted``: the composite on a surface sloping 2 mrad
 away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid responses and
-stage level 0.136 re-set (``python -m experiments.sim_tilt``)."""
+stage level 0.136 re-set (``python -m experiments.sim_tilt``); ``stiffness``: the stage
+passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0.17 re-fitted;
+``stiffness-session``: that with the session press."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

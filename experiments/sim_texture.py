@@ -5,7 +5,8 @@ Run from the project root::
     python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
     python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
-    python -m experiments.sim_texture --physics [--per-material 20] [--seed 0]
+    python -m experiments.sim_texture --physics [--model NAME] [--per-material 20] [--seed 0]
+    python -m experiments.sim_texture --fit-stiffness [--per-material 20] [--seed 0]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -29,7 +30,8 @@ model with every descriptor and with the 18-141 Hz bands left out of the real an
 simulated descriptors alike; ``--parts`` the level of the materials furthest above the
 real one as shipped and without each part of their surface (components, roughness,
 stick-slip); ``--physics`` what the real level follows
-(``experiments.sim_texture_physics``).
+(``experiments.sim_texture_physics``); ``--fit-stiffness`` fits the stage level with the
+stage passed on through the contact's stiffness (the calibration half, no labels).
 """
 
 from __future__ import annotations
@@ -302,12 +304,13 @@ def learning_report(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def physics(data: Path, per_material: int, seed: int) -> str:
-    """The ``--physics`` tables: real trials against ``per_material`` simulated ones."""
+def physics(data: Path, per_material: int, seed: int, experimental: str = "none") -> str:
+    """The ``--physics`` tables: real trials against ``per_material`` simulated ones of the
+    tried model ``experimental``."""
     library = materials_library()
     order = library.names()
     real = stp.real_trial_bands(data / "biotac_slide_20_50.npz")
-    sim = stp.simulated_trial_bands(order, per_material, seed)
+    sim = stp.simulated_trial_bands(order, per_material, seed, experimental)
     return stp.physics_report(stp.summary(real, library, order),
                               stp.summary(sim, library, order))
 
@@ -330,6 +333,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--physics", action="store_true",
                         help="instead: the 18-141 Hz level against the materials' physical "
                              "fields, the trial's time course and the smooth samples' spectra")
+    parser.add_argument("--model", choices=sorted(EXPERIMENTS), default="none",
+                        help="with --physics: the simulated model (none: the shipped one)")
+    parser.add_argument("--fit-stiffness", action="store_true",
+                        help="instead: fit the stage level of the stiffness-coupled stage")
+    parser.add_argument("--levels", type=float, nargs="+", default=list(stp.FIT_STAGE_LEVELS),
+                        help="with --fit-stiffness: the stage levels tried")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -339,8 +348,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.parts:
             print(parts_report(part_levels(ROUGH_MATERIALS, args.per_material, args.seed)))
             return 0
+        if args.fit_stiffness:
+            for row in stp.fit_stage_level(args.data / "biotac_slide_20_50.npz",
+                                           args.per_material, args.seed,
+                                           levels=args.levels):
+                print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
+            return 0
         if args.physics:
-            print(physics(args.data, args.per_material, args.seed))
+            print(physics(args.data, args.per_material, args.seed, args.model))
             return 0
         if args.learning is not None:
             print(learning_report(learning_without_mid_bands(

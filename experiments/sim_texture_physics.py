@@ -120,6 +120,16 @@ def burst_share(pac: FloatArray, window_s: float = 0.1) -> float:
     return float(e[:max(1, n // 10)].sum() / max(float(e.sum()), 1e-12))
 
 
+def trial_level(frames: FloatArray) -> float:
+    """The descriptor's 18-141 Hz level of one trial's offset frames: the mean log power of
+    its PAC bands in that span, over the whole trial."""
+    pac = frames[:, PAC].ravel()
+    edges = DEFAULT_CONFIG.pac_band_edges
+    power = band_powers(pac - pac.mean(), PAC_RATE_HZ, edges)
+    return float(np.log(np.maximum(power, DEFAULT_CONFIG.log_floor))[
+        band_columns(edges, BANDS_HZ["mid"])].mean())
+
+
 def trial_bands(label: str, frames: FloatArray) -> TrialBands:
     """:class:`TrialBands` of one trial's offset frames ``(n, 44)``."""
     pac = frames[:, PAC].ravel()
@@ -135,9 +145,7 @@ def trial_bands(label: str, frames: FloatArray) -> TrialBands:
     def level(band: str) -> FloatArray:
         return np.asarray(power[:, band_columns(edges, BANDS_HZ[band])].mean(axis=1))
 
-    mid = band_columns(edges, BANDS_HZ["mid"])
-    whole = float(np.log(np.maximum(band_powers(pac, PAC_RATE_HZ, edges),
-                                    DEFAULT_CONFIG.log_floor))[mid].mean())
+    whole = trial_level(frames)
     lo, hi = BANDS_HZ["mid"]
     f, psd = signal.welch(wins, PAC_RATE_HZ, window="hann", nperseg=win, axis=1)
     sel = (f >= lo) & (f <= hi)
@@ -282,3 +290,52 @@ def physics_report(real: dict[str, Any], sim: dict[str, Any]) -> str:
         lines.append(f"| {m} | {v:.2f} | {sim['level'][m]:.2f} | {real['burst'][m]:.2f} | "
                      f"{sim['burst'][m]:.2f} |")
     return "\n".join(lines)
+
+
+STIFFNESS_EXPONENT: Final[float] = 1.0 / 3.0
+"""Hertz: a contact's normal stiffness goes as the cube root of its force."""
+FIT_STAGE_LEVELS: Final[tuple[float, ...]] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
+
+
+def quartile_cost(sim: Sequence[float], real: Sequence[float]) -> float:
+    """Sum of squared differences of the pooled quartiles of two samples."""
+    return float(np.sum(np.square(np.percentile(sim, [25, 50, 75])
+                                  - np.percentile(real, [25, 50, 75]))))
+
+
+def fit_stage_level(path: Path, per_material: int, seed: int,
+                    exponent: float = STIFFNESS_EXPONENT,
+                    levels: Sequence[float] = FIT_STAGE_LEVELS) -> list[dict[str, float]]:
+    """The stage level with the stage passed on through the contact's stiffness
+    (``stage_stiffness_exponent`` = ``exponent``), fitted on the calibration half without
+    labels: the pooled quartiles of the trials' 18-141 Hz level against the real ones of
+    the same materials; the same draws at every level. Best first."""
+    import dataclasses
+
+    from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR, sense_flat_slide
+    from biotac_driver_sim.objects import materials_library
+
+    from experiments.compare_real import trial_offsets
+    from experiments.sim_experimental import EXPERIMENTS
+    from experiments.sim_pac_time import simulated_draws
+    from experiments.sim_stats import split
+
+    names = split(materials_library())[0]
+    rec = NpzRecording.load(path)
+    frames = rec.frames.astype(np.float64)
+    real = [trial_level(frames[rec.offsets[i]:rec.offsets[i + 1]])
+            for i, m in enumerate(rec.material) if str(rec.material_names[m - 1]) in names]
+    options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent)
+    draws = simulated_draws(names, per_material, seed, options)
+    rows = []
+    for level in levels:
+        sensor = FLAT_SLIDE_SENSOR.replace(stage_fluctuation=level)
+        sim = [trial_level(trial_offsets(sense_flat_slide(d, sensor=sensor))[1][0])
+               for d in draws]
+        q = np.percentile(sim, [25, 50, 75])
+        rows.append({"stage_fluctuation": level, "cost": quartile_cost(sim, real),
+                     "q1": float(q[0]), "median": float(q[1]), "q3": float(q[2])})
+    rq = np.percentile(real, [25, 50, 75])
+    rows.append({"stage_fluctuation": math.nan, "cost": 0.0, "q1": float(rq[0]),
+                 "median": float(rq[1]), "q3": float(rq[2])})
+    return sorted(rows, key=lambda r: r["cost"])

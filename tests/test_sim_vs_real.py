@@ -594,3 +594,11 @@ def test_texture_physics_without_the_dataset_is_a_clear_error(tmp_path, capsys):
 
     assert sim_texture.main(["--physics", "--data", str(tmp_path)]) == 2
     assert "sim-texture" in capsys.readouterr().err
+
+
+def test_quartile_cost_is_zero_on_the_same_sample_and_grows_with_a_shift():
+    from experiments.sim_texture_physics import quartile_cost
+
+    x = np.random.default_rng(0).normal(5.0, 0.3, 200)
+    assert quartile_cost(x, x) == 0.0
+    assert quartile_cost(x + 1.0, x) == pytest.approx(3.0)

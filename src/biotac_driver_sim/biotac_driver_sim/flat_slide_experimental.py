@@ -20,6 +20,12 @@ here, off by default, so their numbers can be re-run from the repository
 - the lagging contact: that transmission following the force on the sample through a
   first-order lag (``stage_lag_s``; the real stage band follows PDC best about 1 s
   late, ``python -m experiments.sim_pac_time``);
+- the contact's stiffness passing the stage on: the stage's vibration, a displacement
+  ripple, reaches the fingertip as a force through the contact's stiffness, which goes
+  as ``F^(1/3)`` (Hertz), so its level follows the force on the sample as ``F^g``
+  (``stage_stiffness_exponent``) rather than the fingertip's creep (the real 18-141 Hz
+  amplitude follows PDC^0.36 within a trial on the smooth samples,
+  ``python -m experiments.sim_texture --physics``);
 - the tilted stroke: the sample's surface not parallel to the stage's travel, so the held
   indentation falls by ``indentation_tilt_mrad`` per unit of travel and the fingertip
   lifts off a hard sample once it is used up (the real PDC falls as a ramp, not a creep,
@@ -87,6 +93,9 @@ class FlatSlideExperimental:
     follows the force on the sample (0: at once; needs ``stage_half_n``)."""
     indentation_tilt_mrad: float = 0.0
     """Slope of the sample's surface away from the stage's travel, mrad (0: parallel)."""
+    stage_stiffness_exponent: float = 0.0
+    """g of the stage part ``∝ (F/F0)^g`` through the contact's stiffness (0: the stage
+    follows the fingertip's creep as shipped; Hertz 1/3)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
@@ -109,6 +118,11 @@ class FlatSlideExperimental:
                                   "stage: it needs stage_half_n > 0")
         check_number("experimental indentation_tilt_mrad", self.indentation_tilt_mrad,
                      0.0, 10.0)
+        check_number("experimental stage_stiffness_exponent", self.stage_stiffness_exponent,
+                     0.0, 1.0)
+        if self.stage_stiffness_exponent > 0.0 and self.stage_half_n > 0.0:
+            raise ConfigError("experimental stage_stiffness_exponent and stage_half_n are "
+                              "two laws of the same transmission: set one")
 
     @property
     def draws_pdc_extra(self) -> bool:
@@ -188,7 +202,12 @@ def stage_share(level: float, rigid: NDArray[np.float64], force0_n: float,
                 ) -> NDArray[np.float64]:
     """The stage part's level over time: following the fingertip's creep (``stage_half_n``
     0) or passed on by the contact as ``F/(F + F_half)`` over its touch-down value, ``F``
-    the force on the sample, lagged by ``stage_lag_s`` if set (``relax`` at PAC rate)."""
+    the force on the sample, lagged by ``stage_lag_s`` if set, or through the contact's
+    stiffness as ``(F/F0)^g`` (``stage_stiffness_exponent``; ``relax`` at PAC rate)."""
+    if options.stage_stiffness_exponent > 0.0:
+        stiff: NDArray[np.float64] = level * np.power(np.maximum(relax, 0.0),
+                                                      options.stage_stiffness_exponent)
+        return stiff
     half_n = options.stage_half_n
     if half_n == 0.0:
         return level * rigid

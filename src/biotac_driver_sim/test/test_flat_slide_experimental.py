@@ -58,7 +58,8 @@ def test_defaults_reproduce_the_flat_slide_bit_for_bit():
     ("pdc_fluctuation_hz", 60.0), ("stage_half_n", 0.001), ("stage_half_n", 2.0),
     ("texture_force_exponent", 1.2), ("pitch_spread_deg", float("nan")),
     ("stage_lag_s", 0.01), ("stage_lag_s", 6.0), ("indentation_tilt_mrad", -1.0),
-    ("indentation_tilt_mrad", 12.0),
+    ("indentation_tilt_mrad", 12.0), ("stage_stiffness_exponent", -0.1),
+    ("stage_stiffness_exponent", 1.5),
 ])
 def test_each_option_is_checked_against_its_physical_range(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -75,6 +76,8 @@ def test_flags_sessions_and_their_spread_are_checked():
     assert draw_session(np.random.default_rng(0), 0.0) == NO_SESSION
     with pytest.raises(ConfigError, match="needs stage_half_n"):
         FlatSlideExperimental(stage_lag_s=1.0)
+    with pytest.raises(ConfigError, match="two laws of the same transmission"):
+        FlatSlideExperimental(stage_half_n=0.03, stage_stiffness_exponent=1 / 3)
 
 
 def _pair(name: str, experimental: FlatSlideExperimental, seed: int = 3,
@@ -94,6 +97,13 @@ def _frames(off, on, sensor=FLAT_SLIDE_SENSOR):
 
 def _same(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.array_equal(a, b))
+
+
+def _late_over_early(frames: np.ndarray) -> float:
+    """PAC's SD over the trial's last third over that of its first (from the 10th frame)."""
+    pac = frames[:, F, PAC].astype(float)
+    third = pac.shape[0] // 3
+    return float(np.std(pac[-third:]) / np.std(pac[10:third]))
 
 
 def test_session_press_scales_the_touch_down_force_and_off_changes_nothing():
@@ -154,13 +164,7 @@ def test_contact_coupled_stage_keeps_the_stage_part_on_a_sample_that_holds_the_p
     sensor = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05)
     off, on = _pair("Foam", FlatSlideExperimental(stage_half_n=0.03))
     a, b = _frames(off, on, sensor)
-    third = a.shape[0] // 3
-
-    def late_over_early(frames: np.ndarray) -> float:
-        pac = frames[:, F, PAC].astype(float)
-        return float(np.std(pac[-third:]) / np.std(pac[10:third]))
-
-    assert late_over_early(b) > 1.5 * late_over_early(a)
+    assert _late_over_early(b) > 1.5 * _late_over_early(a)
     assert _same(a[:, F, PDC], b[:, F, PDC])
 
 
@@ -253,3 +257,21 @@ def test_indentation_left_falls_with_the_travel_and_stops_at_lift_off():
     # 0.2 mm lost after 100 mm of travel (6.67 s), halfway after 3.33 s
     assert left[int(3.333 * 2200)] == pytest.approx(0.5, abs=1e-3)
     assert left[int(7.0 * 2200)] == 0.0 and np.all(np.diff(left) <= 0.0)
+
+
+def test_stiffness_coupled_stage_follows_the_cube_root_of_the_force_and_nothing_else():
+    """On Metal the force falls to a few per cent of the touch-down one: the stage part
+    through the contact's stiffness, (F/F0)^(1/3), stays far larger late in the trial than
+    the fingertip's creep; it draws nothing, so every other channel is the same, and the
+    share itself is the cube root of the force."""
+    sensor = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05)
+    off, on = _pair("Metal", FlatSlideExperimental(stage_stiffness_exponent=1 / 3))
+    a, b = _frames(off, on, sensor)
+    assert _late_over_early(b) > 2.0 * _late_over_early(a)
+    others = np.ones(a.shape[2], dtype=bool)
+    others[PAC] = False
+    assert _same(a[:, :, others], b[:, :, others])
+    relax = np.array([1.0, 0.5, 0.125, 0.0])
+    share = stage_share(0.2, np.ones(4), 0.15, relax,
+                        FlatSlideExperimental(stage_stiffness_exponent=1 / 3))
+    np.testing.assert_allclose(share, 0.2 * np.array([1.0, 0.5 ** (1 / 3), 0.5, 0.0]))
