@@ -6,7 +6,7 @@ Run from the project root::
     python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
     python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --physics [--model NAME] [--per-material 20] [--seed 0]
-    python -m experiments.sim_texture --fit-stiffness [--per-material 20] [--seed 0]
+    python -m experiments.sim_texture --fit-stiffness [--exponent 0.333] [--levels L ...]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -339,6 +339,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="instead: fit the stage level of the stiffness-coupled stage")
     parser.add_argument("--levels", type=float, nargs="+", default=list(stp.FIT_STAGE_LEVELS),
                         help="with --fit-stiffness: the stage levels tried")
+    parser.add_argument("--exponent", type=float, default=stp.STIFFNESS_EXPONENT,
+                        help="with --fit-stiffness: the stage's exponent on the force (Hertz 1/3)")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -351,7 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.fit_stiffness:
             for row in stp.fit_stage_level(args.data / "biotac_slide_20_50.npz",
                                            args.per_material, args.seed,
-                                           levels=args.levels):
+                                           args.exponent, args.levels):
                 print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
             return 0
         if args.physics:
