@@ -200,10 +200,12 @@ FIT_MODEL: Final[str] = "composite"
 """The tried model the lag is fitted on (its F_half, level and exponent the start)."""
 
 
-def profile_cost(sim: Sequence[TimeCourse], real: Sequence[TimeCourse]) -> float:
-    """Sum of squared differences of the 8 s trials' per-second PAC RMS profiles."""
+def profile_cost(sim: Sequence[TimeCourse], real: Sequence[TimeCourse],
+                 key: str = "pac") -> float:
+    """Sum of squared differences of the 8 s trials' per-second ``key`` profiles (PAC RMS by
+    default)."""
     def profile(courses: Sequence[TimeCourse]) -> FloatArray:
-        return np.array(per_second([c for c in courses if round(c.duration_s) == 8], "pac"))
+        return np.array(per_second([c for c in courses if round(c.duration_s) == 8], key))
     return float(np.sum((profile(sim) - profile(real)) ** 2))
 
 

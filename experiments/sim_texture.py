@@ -60,7 +60,7 @@ from experiments.datasets import DescriptorSet, real_set
 from experiments.errors import DatasetMissingError
 from experiments.sim_experimental import EXPERIMENTS
 from experiments.sim_learning import LEARNING_REPS, learning_comparison, simulated_materials_set
-from experiments.sim_sessions import log_press
+from experiments.sim_sessions import log_press, r_squared
 from experiments.sim_stats import group_spread
 
 FloatArray = NDArray[np.float64]
@@ -152,11 +152,6 @@ def block_press(path: Path, order: Sequence[str]) -> FloatArray:
     return np.array([press[names == m].mean() for m in order])
 
 
-def r_squared_on(y: FloatArray, x: FloatArray) -> float:
-    """R² of the least-squares line of ``y`` on ``x``."""
-    return float(np.corrcoef(x, y)[0, 1] ** 2)
-
-
 def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dict[str, Any]:
     """The spreads, the level/shape split and the per-material levels (module docstring)."""
     library = materials_library()
@@ -192,7 +187,7 @@ def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dic
             "level_var": level_var, "shape_var": shape_var,
             "spearman_height": float(stats.spearmanr(level, height).statistic),
         }
-    split_rows["real"]["r2_block_press"] = r_squared_on(real_level, press)
+    split_rows["real"]["r2_block_press"] = r_squared(real_level, press)
     return {
         "name": NAME, "seed": seed, "sim_trials_per_material": per_material,
         "descriptors": names,

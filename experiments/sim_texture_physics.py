@@ -32,6 +32,7 @@ from texture_features.descriptors import DEFAULT_CONFIG
 from texture_features.signals import band_powers
 
 from experiments.sim_sessions import log_press
+from experiments.sim_stats import quartiles
 
 FloatArray = NDArray[np.float64]
 SMOOTH_MATERIALS: Final[tuple[str, ...]] = (
@@ -299,8 +300,7 @@ FIT_STAGE_LEVELS: Final[tuple[float, ...]] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0
 
 def quartile_cost(sim: Sequence[float], real: Sequence[float]) -> float:
     """Sum of squared differences of the pooled quartiles of two samples."""
-    return float(np.sum(np.square(np.percentile(sim, [25, 50, 75])
-                                  - np.percentile(real, [25, 50, 75]))))
+    return float(np.sum(np.square(np.subtract(quartiles(sim), quartiles(real)))))
 
 
 def fit_stage_level(path: Path, per_material: int, seed: int,

@@ -32,7 +32,7 @@ from experiments.compare_real import DEFAULT_DATA, TrialStats
 from experiments.sim_experimental import EXPERIMENTS
 from experiments.sim_pac_time import (
     TimeCourse,
-    per_second,
+    profile_cost,
     real_courses,
     simulated_draws,
     time_course,
@@ -42,13 +42,6 @@ from experiments.sim_stats import electrode_medians, split
 TILTS_MRAD: Final[tuple[float, ...]] = (0.0, 1.0, 1.5, 2.0, 3.0)
 RELAXED_FRACTIONS: Final[tuple[float, ...]] = (0.05, 0.2, 0.35, 0.5)
 BASE_MODEL: Final[str] = "composite"
-
-
-def profile_error(sim: Sequence[TimeCourse], real: Sequence[TimeCourse], key: str) -> float:
-    """Sum of squared differences of the 8 s trials' per-second ``key`` profiles."""
-    def profile(courses: Sequence[TimeCourse]) -> np.ndarray:
-        return np.array(per_second([c for c in courses if round(c.duration_s) == 8], key))
-    return float(np.sum((profile(sim) - profile(real)) ** 2))
 
 
 def _sense(draws: Sequence[FlatSlideDraw], sensor: FlatSlideSensor
@@ -91,12 +84,11 @@ def fit_tilt(data: Path, per_material: int, seed: int,
                 stage_fluctuation=float(np.clip(cand.stage_fluctuation * target / float(
                     np.median([c.rms for c in courses])), 0.0, 1.0)))
         stats, courses = _sense(tilted, cand)
+        pdc_error, pac_error = (profile_cost(courses, real, key) for key in ("pdc", "pac"))
         rows.append(({"tilt_mrad": tilt, "relaxed_fraction": frac,
                      "pdc_gain": cand.pdc_gain, "stage_fluctuation": cand.stage_fluctuation,
-                     "pdc_error": profile_error(courses, real, "pdc"),
-                     "pac_error": profile_error(courses, real, "pac"),
-                     "cost": profile_error(courses, real, "pdc")
-                     + profile_error(courses, real, "pac")}, cand))
+                     "pdc_error": pdc_error, "pac_error": pac_error,
+                     "cost": pdc_error + pac_error}, cand))
     return sorted(rows, key=lambda r: r[0]["cost"])
 
 

@@ -51,7 +51,6 @@ from experiments.sim_texture import (
     level_and_shape,
     material_means,
     mid_band_names,
-    r_squared_on,
     rms_height_um,
     spreads,
 )
@@ -413,14 +412,13 @@ def test_pac_time_course_finds_the_lag_and_the_fall_of_a_known_stage_band():
 
 
 def test_tilt_fit_scores_profiles_by_their_squared_differences():
-    from experiments.sim_pac_time import time_course
-    from experiments.sim_tilt import profile_error
+    from experiments.sim_pac_time import profile_cost, time_course
 
     slow = [time_course("x", _lagged_trial(6.0))]
     fast = [time_course("x", _lagged_trial(2.0))]
-    assert profile_error(slow, slow, "pdc") == 0.0
-    assert profile_error(fast, slow, "pdc") > profile_error(slow, fast, "texture") >= 0.0
-    assert profile_error(fast, slow, "pdc") == pytest.approx(profile_error(slow, fast, "pdc"))
+    assert profile_cost(slow, slow, "pdc") == 0.0
+    assert profile_cost(fast, slow, "pdc") > profile_cost(slow, fast, "texture") >= 0.0
+    assert profile_cost(fast, slow, "pdc") == pytest.approx(profile_cost(slow, fast, "pdc"))
 
 
 def test_texture_spreads_separate_the_material_means_from_the_trials_spread():
@@ -453,8 +451,8 @@ def test_level_and_shape_split_the_bands_between_material_variance():
     means = material_means(np.array([[1.0], [3.0], [10.0]]), ["x", "x", "y"], ["y", "x"])
     np.testing.assert_allclose(means, [[10.0], [2.0]])
     x = np.arange(10.0)
-    assert r_squared_on(3.0 * x - 1.0, x) == pytest.approx(1.0)
-    assert r_squared_on(np.where(x % 2 == 0, 1.0, -1.0) + 0.0 * x, x) < 0.05
+    assert r_squared(3.0 * x - 1.0, x) == pytest.approx(1.0)  # the level's R² on the press
+    assert r_squared(np.where(x % 2 == 0, 1.0, -1.0) + 0.0 * x, x) < 0.05
 
 
 def test_texture_bands_and_heights_come_from_the_descriptor_and_the_library():
