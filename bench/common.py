@@ -29,11 +29,6 @@ def quantiles(values: Iterable[Any], scale: float = 1.0) -> dict[str, float]:
             "min": float(arr.min())}
 
 
-def pick(q: Mapping[str, float], *keys: str) -> dict[str, float]:
-    """The named quantiles of ``q``: the columns of a table row."""
-    return {k: q[k] for k in keys}
-
-
 def ratio(numerator: float, denominator: float) -> float:
     """numerator / denominator, inf when the denominator is zero (never NaN)."""
     if denominator == 0.0:

@@ -1,12 +1,6 @@
 """The core computations on process CPU time (their cost whatever else runs on the machine;
-wall batches are shown too): the simulator's trials and the descriptor.
-
-``simulator``: whole trials (5 BioTacs, 2.2 kHz PAC, joints) of every shipped object as
-simulated seconds per CPU second, and ExplorationScheduler.tick (the 100 Hz stream), which
-bounds the node's time_scale from the library side. ``descriptor``: compute_descriptor per
-trial per finger on 800 random frames, beside a textbook numpy Hjorth of PAC and the 19
-electrodes (``np.var`` of the signal and its differences), the least any Hjorth descriptor
-of the window must compute.
+wall batches are shown too): the simulator's trials and scheduler tick, and the descriptor
+beside a textbook numpy Hjorth of the same window, the least any Hjorth descriptor costs.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign)

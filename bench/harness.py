@@ -51,10 +51,9 @@ class Graph(NodeGraph):
                           cwd=ROOT)
 
     def subscribe(self, msg_type: Any, topic: str, callback: Callable[[Any], object],
-                  qos: Any = SENSOR_STREAM_QOS, **kwargs: Any) -> None:
+                  qos: Any = SENSOR_STREAM_QOS) -> None:
         """A subscription of the client node, destroyed when the enclosing `session` ends."""
-        self.subs.append(self.client.node.create_subscription(msg_type, topic, callback, qos,
-                                                              **kwargs))
+        self.subs.append(self.client.node.create_subscription(msg_type, topic, callback, qos))
 
     def by_trial(self, msg_type: Any, topic: str, value: Callable[[Any], Any]) -> dict[int, Any]:
         """``value(msg)`` of each message on ``topic`` by its trial id, as they arrive."""

@@ -20,6 +20,7 @@ from transfer_learner.learner import LearnerConfig, TransferLearner
 from transfer_learner.lssvm import LSSVMGridSearch, LSSVMModel
 from transfer_learner.online import HybridLearner
 from transfer_learner.priors import PriorBank
+from transfer_learner.results import PreparedPriors
 
 from bench.common import contest, ratio, rss_mb, timed
 from experiments.records import Record, num, pct
@@ -45,19 +46,17 @@ class TrainTest:
 
 @dataclass(frozen=True)
 class Prepared:
-    """The data of every learner benchmark, the 10 prior LS-SVMs and the task stream."""
+    """The data of every learner benchmark: raw descriptors (what the façade and the nodes
+    are given), standardised ones (``z*``, what the library's learners are given), the 10
+    prior LS-SVMs as the façade prepared them; the new training set in arrival order."""
 
     names: tuple[str, ...]
     prior: TrainTest
     new: TrainTest
-    """Raw descriptors (what the façade and the nodes are given)."""
     zprior: TrainTest
     znew: TrainTest
-    """Standardised on the prior training set (what the library's learners are given)."""
+    priors: PreparedPriors
     bank: PriorBank
-    stream: NDArray[np.int64]
-    """Rows of the new training set in arrival order: t = 1 (one per class), then t = 2, ...
-    (0, 1, 2, ...: the set is stored in that order)."""
     classes: tuple[str, ...]
     labels: list[str]
     seconds_to_generate: float
@@ -65,19 +64,19 @@ class Prepared:
 
 def prepare(seed: int = 0) -> Prepared:
     """The paper's protocol (docs/method.md §7) on simulated descriptors of its 10 prior and
-    12 new objects, as the experiments draw and train it (`experiments.protocol`: priors 30
-    training and 20 test trials each, new objects 10 and 20, the façade's prior training);
-    the default descriptor (dimension 30). The new training set is in arrival order (t = 1,
-    one per class, then t = 2, ...); the same seed, the same data."""
+    12 new objects, drawn as the experiments draw it (`experiments.protocol`), the priors
+    trained by the façade; the new training set is in arrival order (t = 1, one per class,
+    then t = 2, ...); the same seed, the same data."""
     from biotac_driver_sim.objects import new_objects, prior_objects
 
     from experiments.datasets import simulated_set
-    from experiments.protocol import Protocol, draw_split, train_priors
+    from experiments.protocol import Protocol, draw_split
 
     protocol, priors, new = Protocol(), prior_objects(), new_objects()
     seconds, data = timed(lambda: simulated_set(priors + new, protocol.pool_size, seed))
     split = draw_split(data, priors, new, protocol, np.random.default_rng(seed))
-    trained = train_priors(data, split, LearnerConfig())
+    trained = TransferLearner(LearnerConfig()).prepare_priors(
+        data.X[split.prior_train], list(split.prior_train_labels), names=data.names)
     rows, labels = zip(*(row for at_t in split.rounds for row in at_t), strict=True)
 
     def part(train: Any, train_labels: Any, test: Any, test_labels: Any) -> TrainTest:
@@ -90,8 +89,8 @@ def prepare(seed: int = 0) -> Prepared:
     zprior, znew = (TrainTest(trained.standardizer.transform(s.X), s.y,
                               trained.standardizer.transform(s.X_test), s.y_test)
                     for s in (prior, new_set))
-    return Prepared(data.names, prior, new_set, zprior, znew, trained.bank,
-                    np.arange(len(rows), dtype=np.int64), split.new, list(labels), seconds)
+    return Prepared(data.names, prior, new_set, zprior, znew, trained,
+                    PriorBank([trained.model]), split.new, list(labels), seconds)
 
 
 def describe(p: Prepared) -> dict[str, Any]:
@@ -107,17 +106,17 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     (TransferLearner.add_sample: standardisation, validation, prediction before update)."""
     M, Z = len(p.classes), p.znew.X
     facade = TransferLearner(LearnerConfig())
-    facade.train_priors(p.prior.X, [str(v) for v in p.prior.y])
+    facade.commit_priors(p.priors)
 
     def core() -> dict[str, float]:
         c0, t0 = time.process_time(), time.perf_counter()
         h = HybridLearner(p.bank)
-        for i in p.stream[:M]:
+        for i in range(M):
             h.learn_one(Z[i], p.labels[i])
         t1 = time.perf_counter()
         h.lambdas()  # Multi-KT now (it would otherwise run inside the next update)
         t2 = time.perf_counter()
-        for i in p.stream[M:]:
+        for i in range(M, len(p.labels)):
             h.learn_one(Z[i], p.labels[i])
         h.lambdas()  # the refit of the whole task, which the last samples made due
         t3 = time.perf_counter()
@@ -127,7 +126,7 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
     def via_facade() -> dict[str, float]:
         facade.reset_task("hybrid")
         return {"total": timed(lambda: [facade.add_sample(p.new.X[i], p.labels[i])
-                                        for i in p.stream])[0]}
+                                        for i in range(len(p.labels))])[0]}
 
     res, q = contest({"core": core, "facade": via_facade}, repeats, 1e3, lambda r: r["total"])
     seg = {k: 1e3 * float(np.median([s[k] for s in res["core"]])) for k in res["core"][0]}
@@ -137,7 +136,7 @@ def transfer_step(p: Prepared, repeats: int) -> dict[str, Any]:
             ("library, process CPU time", {"median": seg["cpu"]}),
             ("façade (TransferLearner.add_sample × 120: standardise, predict, learn)", fac)]
     return {
-        "repeats": repeats, "samples": int(p.stream.shape[0]), "priors": p.bank.n_priors,
+        "repeats": repeats, "samples": len(p.labels), "priors": p.bank.n_priors,
         "classes": M, "core_segments_median_ms": seg,
         "table": [{"path": path, "median": x["median"], "p10": x.get("p10", ""),
                    "p90": x.get("p90", ""), "vs the paper's 360 ms":
@@ -202,16 +201,9 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
 
 
 def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -> LSSVMModel:
-    """One LS-SVM group of ``n_priors`` priors: the 10 real ones first, then random problems.
-
-    Every prior is an LS-SVM on the same support set (the 300 standardised prior training
-    descriptors) with the real priors' kernel and C, so one eigendecomposition solves them
-    all (``U diag(1/(s + 1/C)) Uᵀ Y`` for 100,000 target columns at once). The 10 real
-    priors are the one-vs-all models of the prior objects; each synthetic one is a random
-    label problem (a random union of 1-3 prior objects against the rest, a random 0-30 % of
-    the labels flipped). Being functions of real texture classes, some are informative for
-    new objects and many redundant or noisy; each carries its exact LOO AUC, so the
-    library's reliability filter applies as for trained priors.
+    """One LS-SVM group of ``n_priors`` priors: the 10 real ones, then random label problems
+    on the same support, kernel and C (so one eigendecomposition solves them all), each with
+    its exact LOO AUC so the library's reliability filter applies as to trained priors.
     """
     real = p.bank.groups[0]
     classes = np.unique(p.prior.y)

@@ -1,7 +1,6 @@
 """Online learning benchmarks on bench.learning's data and stream: one update against
 SGDClassifier.partial_fit, add_sample's cost as the task grows (against refitting
-scikit-learn's SVC and the earlier batch Multi-KT), the exact learner's drift from a fresh
-solve, and classify's cost.
+scikit-learn's SVC and the earlier batch Multi-KT), and classify's cost.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, dashes, Greek)
@@ -15,10 +14,9 @@ from typing import Any
 
 import numpy as np
 from transfer_learner.hybrid import FACTOR_BYTES_PER_N2, HybridConfig, HybridLearner
-from transfer_learner.multikt import SharedSystem, fit_multikt
 from transfer_learner.online import KernelPA
 
-from bench.common import contest, pick, ratio, timed_each
+from bench.common import contest, ratio, timed_each
 from bench.learning import Prepared
 from experiments.paper_hybrid import BatchMultiKT
 from experiments.records import Record, num, pct
@@ -28,7 +26,6 @@ GOAL_VS_SVC_REFIT = 10.0
 """add_sample at the paper's task size against refitting scikit-learn's SVC on all samples."""
 GOAL_WORST_MS_AT_1000 = 15.0
 """Worst add_sample (predict, then learn) of 100 once the task holds 1000 samples."""
-DRIFT_UPDATES = 1000
 WINDOW = 100
 """add_sample calls timed once the task holds n samples."""
 PAPER_ROWS = {"exact": "exact online Multi-KT (HybridLearner, shipped)",
@@ -40,12 +37,9 @@ Step = tuple[Any, Callable[[int], object]]
 
 
 def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
-    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit.
-
-    Each repetition replays the stream from scratch: the first sample of every class (t = 1,
-    with Multi-KT for the hybrid) untimed, then each update of t = 2..10 timed on its own.
-    The test accuracy is the last repetition's learners', after the whole stream.
-    """
+    """Per-update time of hybrid and kernel-PA steps vs SGDClassifier.partial_fit, each
+    repetition replaying the stream from scratch (t = 1 untimed); the test accuracy is the
+    last repetition's learners'."""
     from sklearn.linear_model import SGDClassifier
 
     M, Z = len(p.classes), p.znew.X
@@ -69,9 +63,9 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
 
     def replay(make: Callable[[], Step]) -> tuple[list[float], Any]:
         learner, step = make()
-        for i in p.stream[:M]:
-            step(int(i))
-        return timed_each(step, p.stream[M:]), learner
+        for i in range(M):
+            step(i)
+        return timed_each(step, range(M, len(p.labels))), learner
 
     steps = {"hybrid": ("HybridLearner.learn_one + ensure_fit (exact Multi-KT)", hybrid),
              "no_transfer_pa": ("KernelPA.learn_one (RBF)", pa),
@@ -86,36 +80,16 @@ def online_updates(p: Prepared, repeats: int) -> dict[str, Any]:
     for key, (label, _) in steps.items():
         predicted = np.asarray(res[key][-1][1].predict(p.znew.X_test))
         rows.append({"update": label, "median of repeat medians (µs)": us[key],
-                     **pick(pooled[key], "p10", "p90", "p99"),
+                     **{c: pooled[key][c] for c in ("p10", "p90", "p99")},
                      "speed vs partial_fit": f"{num(speed[key])}×",
                      "test accuracy after t = 10": pct(np.mean(predicted == p.new.y_test))})
-    return {"updates_per_repeat": int(p.stream.shape[0]) - M, "repeats": repeats,
+    return {"updates_per_repeat": len(p.labels) - M, "repeats": repeats,
             "classes": M, "descriptor_dim": int(Z.shape[1]), "table": rows, "records": [Record(
                 label, f"≥ {num(GOAL_UPDATE_SPEEDUP)}× faster than SGDClassifier.partial_fit",
                 f"{num(us[key])} µs", f"partial_fit {num(us['sklearn_sgd_partial_fit'])} µs",
                 f"{num(speed[key])}× faster", speed[key] >= GOAL_UPDATE_SPEEDUP).row()
                 for key, label in (("hybrid", "Online update, hybrid"),
                                    ("no_transfer_pa", "Online update, no-transfer PA"))]}
-
-
-def _drift(h: HybridLearner) -> dict[str, float]:
-    """Largest relative difference of the learner's system and model to a fresh solve."""
-    n, M, X = h.n_samples, h.n_classes, h.samples
-    Minv = np.asarray(np.linalg.inv(h.kernel(X) + np.eye(n) / h.C), dtype=np.float64)
-    Y = -np.ones((n, M))
-    Y[np.arange(n), h._y[:n]] = 1.0
-    fresh, mine = SharedSystem.from_inverse(Minv, Y, h._P[:n]), h.system()
-    rel = {k: float(np.max(np.abs(getattr(mine, k) - getattr(fresh, k))))
-           / max(float(np.max(np.abs(getattr(fresh, k)))), 1e-300)
-           for k in ("v", "MinvY", "MinvP", "diag")}
-    mk = h.config.multikt
-    sol = fit_multikt(h.kernel(X), Y, h._P[:n], h.C, mk,
-                      h.priors.eligible(mk.min_prior_auc, mk.min_prior_z))
-    h.ensure_fit()
-    rel["alpha"] = float(np.max(np.abs(h._A[:n, :M] - sol.alpha))) / float(
-        np.max(np.abs(sol.alpha)))
-    rel["lambda"] = float(np.max(np.abs(h._lam[:M] - sol.lambda_dense(h.priors.n_priors))))
-    return rel
 
 
 def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner:
@@ -136,22 +110,15 @@ def _padded(h: HybridLearner, n: int, rng: np.random.Generator) -> HybridLearner
 
 def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1000)
                 ) -> dict[str, Any]:
-    """add_sample's cost (predict, then learn) as the task grows, the drift after
-    DRIFT_UPDATES updates, and classify's cost at n = 100, 1000, 10,000.
-
-    Over the paper's task (n = 1..120, ``repeats`` interleaved repetitions): the exact
-    learner (with the refit of the previous sample's λ search: the prediction reads the
-    model), the earlier default (Multi-KT re-solved on all samples, no class weights: the
-    batch solve it equals) and scikit-learn's SVC refit on all samples (its prediction the
-    previous fit's). Once the task holds n (``sizes``): one more sample untimed, the next
-    WINDOW timed, 20 without the prediction; the batch re-solve on 3. Samples: the stream,
-    then cycled with small jitter.
+    """add_sample's cost (predict, then learn) over the paper's task against refitting, then
+    once the task holds n (``sizes``); classify's cost at n = 100 to 10,000. Past the
+    stream, the samples are the stream again, jittered.
     """
     from sklearn.svm import SVC
 
-    rng, cfg, big, m = np.random.default_rng(0), HybridConfig(), max(sizes), len(p.stream)
+    rng, cfg, big, m = np.random.default_rng(0), HybridConfig(), max(sizes), len(p.labels)
     batch = partial(BatchMultiKT, p.bank, cfg.multikt, cfg.C)
-    idx = np.resize(p.stream, max(big, DRIFT_UPDATES) + 21 + WINDOW)
+    idx = np.resize(np.arange(m), big + 21 + WINDOW)
     X, labels = p.znew.X[idx], [p.labels[i] for i in idx]
     X[m:] += 0.05 * rng.standard_normal((len(idx) - m, X.shape[1]))
 
@@ -188,15 +155,13 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
                      "system update only (median)": float(np.median(learn_only)),
                      "batch re-solve (earlier default)": batch_ms,
                      "factor (MB)": FACTOR_BYTES_PER_N2 * n * n / 1e6})
-    h = held(HybridLearner(p.bank), DRIFT_UPDATES)
-    drift = {"updates": DRIFT_UPDATES, **_drift(h), "refactors": h.refactors}
-    largest = max(v for k, v in drift.items() if k not in ("updates", "refactors"))
     classify = [{"n": str(n), "classify (ms)": 1e3 * float(np.median(timed_each(
         _padded(h, n, rng).decision_function, [X[:1]] * 50)))} for n in (100, 1000, 10_000)]
     speedup = ratio(med["svc_refit"], med["exact"])
-    return {"window": WINDOW, "table": rows, "drift": drift, "classify": classify,
+    return {"window": WINDOW, "table": rows, "classify": classify,
             "paper": {"samples": m, "repeats": repeats, "table": [
-                {"add_sample (predict, then learn)": label, **pick(q[k], "median", "p90", "p99")}
+                {"add_sample (predict, then learn)": label,
+                 **{c: q[k][c] for c in ("median", "p90", "p99")}}
                 for k, label in PAPER_ROWS.items()]},
             "records": [
         Record(f"add_sample at the paper's task size (n = 1..{m}, {len(p.classes)} classes)",
@@ -206,7 +171,4 @@ def task_growth(p: Prepared, repeats: int, sizes: tuple[int, ...] = (100, 300, 1
                speedup >= GOAL_VS_SVC_REFIT).row(),
         Record(f"add_sample at n = {big} task samples, worst of {WINDOW}",
                f"≤ {num(GOAL_WORST_MS_AT_1000)} ms", f"{num(worst)} ms",
-               f"batch re-solve {num(batch_ms)} ms", "", worst <= GOAL_WORST_MS_AT_1000).row(),
-        Record(f"Drift from a fresh solve after {DRIFT_UPDATES} updates", "≤ 1e-8 relative",
-               f"{largest:.1e}", f"re-factors: {drift['refactors']}", "",
-               largest <= 1e-8).row()]}
+               f"batch re-solve {num(batch_ms)} ms", "", worst <= GOAL_WORST_MS_AT_1000).row()]}

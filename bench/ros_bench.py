@@ -1,12 +1,6 @@
-"""The ROS sections of `make bench`, on bench.harness.
-
-``run``: the learner node's round trips and memory (also with prior_scale's large prior
-group, loaded through load_models), the simulator's /rh/tactile stream, the feature node.
-``load``, the graph under load: what /clock and sim time cost (simulator + feature node +
-learner at time_scale 4: the feature node and learner on ``use_sim_time`` with /clock at its
-bounded rate, as shipped with no node on sim time, and with /clock on every frame as before
-the bound), and whether a busy machine (the bag recorder and a process spinning a core)
-loses the trials of explorations requested through the service.
+"""The ROS sections of `make bench`, on bench.harness: ``run`` (the learner node's round
+trips and memory, the simulator's stream, the feature node) and ``load`` (what sim time
+costs the graph, and whether a busy machine loses trials); docs/performance.md says how.
 """
 
 # ruff: noqa: RUF001 -- the records are typeset (multiplication sign, sigma)
@@ -16,7 +10,6 @@ from __future__ import annotations
 import itertools
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
@@ -90,23 +83,15 @@ def load(quick: bool = False) -> dict[str, Any]:
 
 
 def save_big_learner(p: Prepared, model: LSSVMModel, directory: Path) -> dict[str, Any]:
-    """A learner state with the big prior group, saved with the library's store: the façade
-    trains its 10 priors on the same standardised data as the group (so its support, kernel
-    and C are the group's), then its prior models are replaced by the group's."""
+    """A learner state with the big prior group (it extends the 10 priors on their support,
+    kernel and C: `bench.learning.synthesise`), saved with the library's store."""
     from transfer_learner.learner import TransferLearner
     from transfer_learner.store import save_state
 
     learner = TransferLearner()
-    learner.train_priors(p.prior.X, [str(v) for v in p.prior.y], names=p.names)
-    state = learner.snapshot()
-    assert state.priors is not None
-    mine = state.priors.model
-    if not (np.allclose(mine.support, model.support) and np.isclose(mine.C, model.C)
-            and np.isclose(mine.kernel.gamma, model.kernel.gamma)):
-        raise RuntimeError("the synthetic prior group does not share the façade's priors")
-    priors = replace(state.priors, model=model,
-                     result=replace(state.priors.result, priors=model.classes))
-    save_s, _ = timed(lambda: save_state(replace(state, priors=priors), directory))
+    learner.commit_priors(replace(p.priors, model=model,
+                                  result=replace(p.priors.result, priors=model.classes)))
+    save_s, _ = timed(lambda: save_state(learner.snapshot(), directory))
     arrays = (model.alpha, model.support, model.bias)
     return {"priors": model.n_classes, "save_s": save_s,
             "state_mb": sum(f.stat().st_size for f in directory.iterdir()) / 2**20,
@@ -127,7 +112,7 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
         g.client.call(ResetTask, LEARNER + "reset_task", method="hybrid")
         return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
             values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
-            for i in p.stream])
+            for i in range(len(p.labels))])
 
     classify = partial(g.timed_calls, Classify, LEARNER + "classify")
     X = p.new.X_test
@@ -182,10 +167,8 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
 
 
 def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[str, Any]:
-    """After the first message and a 1 s warm-up, record ``window_s`` with the publisher's CPU:
-    rate, receipt jitter, lateness against the stamp, frames lost (stamp gaps, 10 ms a frame).
-    A sensor-QoS subscriber counts (a RELIABLE one is not matched with the best-effort
-    stream at all: tests/test_sim_node.py)."""
+    """After the first message and a 1 s warm-up, ``window_s`` of a sensor-QoS subscriber with
+    the publisher's CPU: rate, jitter, lateness against the stamp, frames lost (stamp gaps)."""
     from texture_features.messages import stamp_to_ns
 
     from tactile_interfaces.msg import BiotacAll
@@ -244,8 +227,8 @@ def simulator_stream(g: Graph, window_s: float) -> dict[str, Any]:
 
 
 def time_scale_sweep(g: Graph, window_s: float) -> dict[str, Any]:
-    """The highest time_scale below which every tested one was sustained: no stamp gaps and
-    the stamps advance at >= 98 % of time_scale x wall time; stops after two misses in a row."""
+    """The highest time_scale below which every tested one was sustained (no stamp gaps, the
+    stamps at >= 98 % of time_scale x wall time); stops after two misses in a row."""
     highest, misses, missed = 0.0, 0, False
     for scale in SCALES:
         r = _sim(g, scale, window_s)
@@ -262,10 +245,9 @@ def time_scale_sweep(g: Graph, window_s: float) -> dict[str, Any]:
 
 def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
                        trigger_ms: float | None) -> dict[str, Any]:
-    """Trial end → descriptor (the bench client's receipts of the trial's end event and of
-    the descriptor), for the feature node as shipped and with grace_s 0, on short trials at
-    time_scale 1; CPU shares beside a do-nothing sensor-QoS subscriber (the floor of reading
-    the stream); ``trigger_ms`` (a Trigger round trip) is the floor of one hop."""
+    """Trial end → descriptor (the bench client's receipts of both) for the feature node as
+    shipped and with grace_s 0, with CPU shares beside a do-nothing sensor-QoS subscriber;
+    ``trigger_ms`` (a Trigger round trip) is the floor of one hop."""
     from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
 
     topics = {"shipped": DESCRIPTORS, "grace_0": f"/{NOGRACE_NODE}/descriptors"}
@@ -327,14 +309,15 @@ def _start_graph(g: Graph, sim_extra: dict[str, object], node_params: dict[str, 
     return procs
 
 
+def _clock_ns(kept: list[int], msg: Any) -> None:
+    kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+
+
 def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
     """CPU shares of the three nodes in each configuration over ``window_s`` of streaming."""
     from rosgraph_msgs.msg import Clock
 
     from tactile_interfaces.msg import TextureDescriptor
-
-    def on_clock(kept: list[int]) -> Callable[[Any], None]:
-        return lambda msg: kept.append(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
     rows: list[dict[str, Any]] = []
     totals: dict[str, float] = {}
@@ -344,7 +327,7 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
         clocks: list[int] = []
         with g.session():
             g.subscribe(TextureDescriptor, DESCRIPTORS, got.append, EVENT_QOS)
-            g.subscribe(Clock, CLOCK, on_clock(clocks), 10)
+            g.subscribe(Clock, CLOCK, partial(_clock_ns, clocks), 10)
             procs = _start_graph(g, {**sim_extra, **exploring}, node_params)
             g.client.spin_until(lambda got=got: len(got) > 0, 60.0, "the first descriptor")
             g.client.spin_for(2.0, 0.005)
@@ -400,8 +383,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         procs = _start_graph(g, {}, {})
         procs["bag_recorder"] = g.run("bag_recorder", use_sim_time=True,
                                        path=str(g.workdir / "busy.bag"))
-        g.client.wait_for_peers({TACTILE: 2, TRIAL: 2},
-                   "the feature node and the recorder")
+        g.client.wait_for_peers({TACTILE: 2, TRIAL: 2}, "the feature node and the recorder")
         for _ in range(5):  # warm-up: the graph has matched end to end (not counted)
             first = int(g.client.explore("spray", 1, False)[0].trial_ids[0])
             g.client.spin_until(partial(got.__contains__, first), 15.0, "a warm-up descriptor",

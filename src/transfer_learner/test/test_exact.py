@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import transfer_learner.hybrid as hybrid
 from transfer_learner.hybrid import HybridConfig, HybridLearner
-from transfer_learner.multikt import MultiKTConfig, fit_multikt
+from transfer_learner.multikt import MultiKTConfig, SharedSystem, fit_multikt
 
 RTOL = 1e-8
 
@@ -101,3 +101,23 @@ def test_a_tripped_guard_refactors_and_stays_exact(prior_world, monkeypatch):
         learner.learn_one(x, lab)
     assert learner.refactors == 40
     _check_equal(learner, probe)
+
+
+def test_a_long_task_keeps_its_system_equal_to_a_fresh_inverse(prior_world):
+    """After 1000 updates the products the learner carries (M⁻¹ applied to the ones, the
+    prior outputs and the labels, and diag(M⁻¹)) and its model equal those of a fresh
+    inverse of Ω + I/C: the rank-one updates accumulate no error past round-off."""
+    learner = HybridLearner(prior_world["bank"])
+    for x, lab in _stream(prior_world, 1000, seed=6):
+        learner.learn_one(x, lab)
+    n, X, bank = learner.n_samples, learner.samples, learner.priors
+    Y = -np.ones((n, learner.n_classes))
+    Y[np.arange(n), [learner.classes.index(lab) for lab in learner.sample_labels]] = 1.0
+    inverse = np.linalg.inv(learner.kernel(X) + np.eye(n) / learner.C)
+    fresh, mine = SharedSystem.from_inverse(inverse, Y, bank.decision_function(X)), learner.system()
+    for name in ("v", "MinvY", "MinvP", "diag"):
+        a, b = getattr(mine, name), getattr(fresh, name)
+        err = float(np.max(np.abs(a - b))) / float(np.max(np.abs(b)))
+        assert err <= RTOL, f"{name} differs by {err:.2e} (relative) at n = {n}"
+    _check_equal(learner, np.random.default_rng(7).normal(size=(5, 6)) * 2.5)
+    assert learner.refactors == 0
