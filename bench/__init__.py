@@ -1,11 +1,8 @@
 """`make bench`: every performance figure of the project beside its peer or floor.
 
-Importing the package, before numpy or a package is first imported, pins OpenBLAS to one
-thread unless the caller chose otherwise (on 2 cores the learners' small matrices run 5-10x
-faster without BLAS threading; scikit-learn, the peers, gets the same), and puts the
-checkout's library packages first on sys.path so the library measured is this tree's
-(tactile_bringup, which starts the installed nodes, stays the installed one: with the
-checkout's copy first the busy-machine run lost explore replies).
+Importing it pins OpenBLAS to one thread unless the caller chose (on 2 cores the learners'
+small matrices run 5-10x faster so; the peers get the same) and puts the checkout's library
+packages first on sys.path (not tactile_bringup: the installed nodes are the ones started).
 """
 
 import os

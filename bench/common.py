@@ -44,8 +44,7 @@ def timed(fn: Callable[[], R]) -> tuple[float, R]:
 
 
 def timed_each(fn: Callable[[T], object], items: Iterable[T]) -> list[float]:
-    """Wall seconds of ``fn(item)`` for each item in turn: the one per-call timing loop (no
-    wrapper inside the timed region: per-update figures are microseconds)."""
+    """Wall seconds of each ``fn(item)`` in turn (nothing else in the timed region: µs count)."""
     out = []
     for item in items:
         t0 = time.perf_counter()

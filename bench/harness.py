@@ -93,8 +93,7 @@ class Graph(NodeGraph):
 
 @contextlib.contextmanager
 def graph(domain: int, workdir: Path) -> Iterator[Graph]:
-    """A Graph with its client node (on an rclpy context of its own); on leaving, every
-    process is stopped, then the client closed."""
+    """A Graph and its client node (own rclpy context); on leaving, every process stops."""
     with private_client("bench_client", domain, step_s=0.02) as client:
         g = Graph(domain, workdir, client)
         with g:
@@ -102,9 +101,8 @@ def graph(domain: int, workdir: Path) -> Iterator[Graph]:
 
 
 def measure(parts: dict[str, Callable[[Graph], dict[str, Any]]]) -> dict[str, Any]:
-    """Run each part on one graph, on a domain that varies with the process id (to dodge a
-    concurrent run); one that fails is recorded with its error, the rest still run; the
-    parts' records are collected in order."""
+    """Run each part on one graph (the domain varies with the process id, to dodge a
+    concurrent run); a part that fails is recorded with its error, the rest still run."""
     out: dict[str, Any] = {"domain_id": 90 + os.getpid() % 10}
     with tempfile.TemporaryDirectory(prefix="bench-ros-") as tmp, graph(
             out["domain_id"], Path(tmp)) as g:

@@ -14,6 +14,7 @@ from functools import partial
 from typing import Any
 
 import numpy as np
+from biotac_driver_sim.objects import new_objects, prior_objects
 from numpy.typing import NDArray
 from transfer_learner.kernels import median_heuristic_gamma
 from transfer_learner.learner import LearnerConfig, TransferLearner
@@ -23,6 +24,8 @@ from transfer_learner.priors import PriorBank
 from transfer_learner.results import PreparedPriors
 
 from bench.common import contest, ratio, rss_mb, timed
+from experiments.datasets import simulated_set
+from experiments.protocol import Protocol, draw_split
 from experiments.records import Record, num, pct
 from transfer_learner import lssvm
 
@@ -47,13 +50,12 @@ class TrainTest:
 @dataclass(frozen=True)
 class Prepared:
     """The data of every learner benchmark: raw descriptors (what the façade and the nodes
-    are given), standardised ones (``z*``, what the library's learners are given), the 10
+    are given), standardised ones (``znew``, what the library's learners are given), the 10
     prior LS-SVMs as the façade prepared them; the new training set in arrival order."""
 
     names: tuple[str, ...]
     prior: TrainTest
     new: TrainTest
-    zprior: TrainTest
     znew: TrainTest
     priors: PreparedPriors
     bank: PriorBank
@@ -67,11 +69,6 @@ def prepare(seed: int = 0) -> Prepared:
     12 new objects, drawn as the experiments draw it (`experiments.protocol`), the priors
     trained by the façade; the new training set is in arrival order (t = 1, one per class,
     then t = 2, ...); the same seed, the same data."""
-    from biotac_driver_sim.objects import new_objects, prior_objects
-
-    from experiments.datasets import simulated_set
-    from experiments.protocol import Protocol, draw_split
-
     protocol, priors, new = Protocol(), prior_objects(), new_objects()
     seconds, data = timed(lambda: simulated_set(priors + new, protocol.pool_size, seed))
     split = draw_split(data, priors, new, protocol, np.random.default_rng(seed))
@@ -86,10 +83,9 @@ def prepare(seed: int = 0) -> Prepared:
     prior = part(split.prior_train, split.prior_train_labels, split.prior_test,
                  split.prior_test_labels)
     new_set = part(rows, labels, split.new_test, split.new_test_labels)
-    zprior, znew = (TrainTest(trained.standardizer.transform(s.X), s.y,
-                              trained.standardizer.transform(s.X_test), s.y_test)
-                    for s in (prior, new_set))
-    return Prepared(data.names, prior, new_set, zprior, znew, trained,
+    z = trained.standardizer.transform
+    znew = TrainTest(z(new_set.X), new_set.y, z(new_set.X_test), new_set.y_test)
+    return Prepared(data.names, prior, new_set, znew, trained,
                     PriorBank([trained.model]), split.new, list(labels), seconds)
 
 
@@ -156,7 +152,8 @@ def prior_training(p: Prepared, repeats: int) -> dict[str, Any]:
     from sklearn.kernel_ridge import KernelRidge
     from sklearn.model_selection import GridSearchCV, StratifiedKFold
 
-    Z, y, Zt, yt = p.zprior.X, p.prior.y, p.zprior.X_test, p.prior.y_test
+    Z, Zt = (p.priors.standardizer.transform(x) for x in (p.prior.X, p.prior.X_test))
+    y, yt = p.prior.y, p.prior.y_test
     gammas = (median_heuristic_gamma(Z) * np.asarray(lssvm.DEFAULT_GAMMA_FACTORS)).tolist()
     cs = list(lssvm.DEFAULT_CS)
     classes = np.unique(y)
@@ -231,10 +228,10 @@ def synthesise(p: Prepared, n_priors: int, seed: int = 0, block: int = 10_000) -
 
 
 def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
-                sizes: tuple[int, ...] = SIZES) -> tuple[dict[str, Any], LSSVMModel]:
+                sizes: tuple[int, ...] = SIZES) -> dict[str, Any]:
     """Selection (the shipped hybrid's Multi-KT on the first sample of each new class) time
     and memory per bank size; accuracy at t = 1, top-k vs exhaustive, over ``task_draws``
-    choices of those samples. Also returns the largest prior group (for the ROS section)."""
+    choices of those samples."""
     rss0, (synth_s, big), rss_big = rss_mb(), timed(lambda: synthesise(p, max(sizes))), rss_mb()
     rng, y, base = np.random.default_rng(1), p.new.y, LearnerConfig().hybrid
     streams = [rng.permutation([int(rng.choice(np.flatnonzero(y == c))) for c in p.classes])
@@ -278,13 +275,9 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
                      "floor: evaluate all ms": floor_ms,
                      "over floor": f"{num(ratio(select_ms, floor_ms))}×",
                      "exhaustive ms": "not run" if full is None else exhaustive_ms,
-                     "accuracy top-50": pct(top),
-                     "accuracy exhaustive": pct(full)})
+                     "accuracy top-50": pct(top), "accuracy exhaustive": pct(full)})
     k = sizes[-1]
     return {
-        "how": "LS-SVMs on one shared support (300 prior descriptors): 10 real one-vs-all "
-               "priors + random label problems (1-3 prior objects vs rest, 0-30% labels "
-               "flipped), one eigendecomposition for all",
         "synthesis_s": synth_s, "rss_mb_before": rss0, "rss_mb_with_100k_bank": rss_big,
         "task_draws": task_draws, "timing_repeats": timing_repeats, "largest_bank_mb": bank_mb,
         "table": rows, "records": [Record(
@@ -293,4 +286,4 @@ def prior_scale(p: Prepared, timing_repeats: int, task_draws: int,
             "every size", f"evaluating all priors once: {num(floor_ms)} ms",
             f"{num(ratio(select_ms, floor_ms))}× the floor", k >= 100_000
             and select_ms < 1e3 * GOAL_SECONDS_100K and min(gaps, default=0.0) >= 0.0).row()],
-    }, big
+    }

@@ -13,20 +13,26 @@ import time
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+from biotac_driver_sim.objects import prior_objects
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 from tactile_common.qos import EVENT_QOS
 from tactile_common.topics import CLOCK, DESCRIPTORS, TACTILE, TRIAL
+from texture_features.messages import stamp_to_ns
+from texture_features.table import DescriptorTable
+from transfer_learner.learner import TransferLearner
+from transfer_learner.lssvm import LSSVMModel
+from transfer_learner.store import save_state
 
 from bench.common import contest, quantiles, ratio, rss_mb, timed
 from bench.harness import TRIGGER_SERVICE, Graph, measure
+from bench.learning import SIZES, Prepared, synthesise
 from experiments.records import Record, num, pct, verdict
-
-if TYPE_CHECKING:
-    from transfer_learner.lssvm import LSSVMModel
-
-    from bench.learning import Prepared
+from tactile_interfaces import srv
+from tactile_interfaces.msg import BiotacAll, ExplorationTrial, TextureDescriptor
 
 LEARNER = "/transfer_learner/"
 BLOCK = 25
@@ -58,12 +64,12 @@ CONFIGS: tuple[tuple[str, str, dict[str, object], dict[str, object]], ...] = (
 BUSY_LOOP = "import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n"
 
 
-def run(p: Prepared, big: LSSVMModel | None, quick: bool = False) -> dict[str, Any]:
+def run(p: Prepared, quick: bool = False) -> dict[str, Any]:
     """The ROS section: the learner's round trips, the stream, the feature node."""
     trigger_ms: list[float] = []  # the learner part's Trigger p50, the floor of one hop
 
     def learner(g: Graph) -> dict[str, Any]:
-        out = round_trips(g, p, 100 if quick else 500, big)
+        out = round_trips(g, p, 100 if quick else 500, synthesise(p, SIZES[-1]))
         trigger_ms.append(out["trigger_floor_ms"]["median"])
         return out
 
@@ -85,9 +91,6 @@ def load(quick: bool = False) -> dict[str, Any]:
 def save_big_learner(p: Prepared, model: LSSVMModel, directory: Path) -> dict[str, Any]:
     """A learner state with the big prior group (it extends the 10 priors on their support,
     kernel and C: `bench.learning.synthesise`), saved with the library's store."""
-    from transfer_learner.learner import TransferLearner
-    from transfer_learner.store import save_state
-
     learner = TransferLearner()
     learner.commit_priors(replace(p.priors, model=model,
                                   result=replace(p.priors.result, priors=model.classes)))
@@ -98,34 +101,27 @@ def save_big_learner(p: Prepared, model: LSSVMModel, directory: Path) -> dict[st
             "bank_arrays_mb": sum(a.nbytes for a in arrays) / 2**20}
 
 
-def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> dict[str, Any]:
-    """classify and add_sample latency vs Trigger; learner RSS at 10 and (given big) many
-    priors. ``calls`` (a multiple of BLOCK) classify and as many Trigger calls, interleaved
-    in blocks so both see the same load, after a block of each untimed."""
-    from std_srvs.srv import Trigger
-    from texture_features.table import DescriptorTable
-
-    from tactile_interfaces.srv import AddSample, Classify, LoadModels, ResetTask, TrainPriors
-
+def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel) -> dict[str, Any]:
+    """classify and add_sample latency vs Trigger (``calls``, a multiple of BLOCK, of each,
+    interleaved in blocks); learner RSS at 10 and at ``big``'s many priors."""
     def task_stream() -> list[float]:
         """A new hybrid task, then the task stream through add_sample: ms per call."""
-        g.client.call(ResetTask, LEARNER + "reset_task", method="hybrid")
-        return g.timed_calls(AddSample, LEARNER + "add_sample", [AddSample.Request(
+        g.client.call(srv.ResetTask, LEARNER + "reset_task", method="hybrid")
+        return g.timed_calls(srv.AddSample, LEARNER + "add_sample", [srv.AddSample.Request(
             values=p.new.X[i].tolist(), names=list(p.names), label=p.labels[i])
             for i in range(len(p.labels))])
 
-    classify = partial(g.timed_calls, Classify, LEARNER + "classify")
+    classify = partial(g.timed_calls, srv.Classify, LEARNER + "classify")
     X = p.new.X_test
-    creq = [Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
+    creq = [srv.Classify.Request(values=X[i % X.shape[0]].tolist(), names=list(p.names))
             for i in range(calls)]
     blocks = (creq[s : s + BLOCK] for s in itertools.cycle(range(0, calls, BLOCK)))
     out: dict[str, Any] = {"calls": calls, "learner_openblas_num_threads":
                            g.env.get("OPENBLAS_NUM_THREADS", "unset")}
     with g.session():
         learner, trigger = g.run("transfer_learner_node"), g.helper("trigger")
-        table = DescriptorTable.from_rows(p.prior.X, p.names, [str(v) for v in p.prior.y],
-                                          "bench")
-        g.client.call(TrainPriors, LEARNER + "train_priors",
+        table = DescriptorTable.from_rows(p.prior.X, p.names, p.prior.y.tolist(), "bench")
+        g.client.call(srv.TrainPriors, LEARNER + "train_priors",
                       descriptor_file=str(table.save(g.workdir / "priors.npz")))
         add_ms = quantiles(task_stream())
         _, q = contest({"classify": lambda: classify(next(blocks)), "trigger": lambda:
@@ -135,16 +131,15 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
         out["classify_ms"], out["trigger_floor_ms"] = c, t
         mine, bare = rss_mb(learner.pid), rss_mb(trigger.pid)
         out["rss_mb"] = {"learner_10_priors": mine, "floor_trigger_node": bare}
-        if big is not None:
-            directory = g.workdir / "big-model"
-            mp = out["many_priors"] = save_big_learner(p, big, directory)
-            mp["load_models_s"] = timed(lambda: g.client.call(
-                LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory)))[0]
-            adds = task_stream()
-            mp["add_sample_ms"], mp["first_repeat_add_sample_ms"] = quantiles(adds), adds[len(
-                p.classes)]
-            mp["classify_ms"] = quantiles(classify(creq[:100]))
-            mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
+        directory = g.workdir / "big-model"
+        mp = out["many_priors"] = save_big_learner(p, big, directory)
+        mp["load_models_s"] = timed(lambda: g.client.call(
+            srv.LoadModels, LEARNER + "load_models", timeout_s=120.0, directory=str(directory)))[0]
+        adds = task_stream()
+        mp["add_sample_ms"], mp["first_repeat_add_sample_ms"] = quantiles(adds), adds[len(
+            p.classes)]
+        mp["classify_ms"] = quantiles(classify(creq[:100]))
+        mp["rss_mb"], mp["peak_rss_mb"] = rss_mb(learner.pid), rss_mb(learner.pid, True)
     p50, p99 = ratio(c["median"], t["median"]), ratio(c["p99"], t["p99"])
     out["classify_over_floor_p50"], out["classify_over_floor_p99"] = p50, p99
     out["table"] = [{"call": label, "p50": q["median"], "p90": q["p90"], "p99": q["p99"]}
@@ -156,23 +151,17 @@ def round_trips(g: Graph, p: Prepared, calls: int, big: LSSVMModel | None) -> di
                f"Trigger p50 {num(t['median'])} ms, p99 {num(t['p99'])} ms",
                f"{num(p50)}× (p50), {num(p99)}× (p99)").row(),
         Record("Learner node memory, 10 priors", "–", f"{num(mine)} MB",
-               f"bare rclpy node (Trigger) {num(bare)} MB", f"{num(mine / bare)}×").row()]
-    if big is not None:
-        out["records"].append(Record(
-            f"Learner node memory, {mp['priors']:,} priors (loaded via load_models)", "–",
-            f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",
-            f"the bank's arrays: {num(mp['bank_arrays_mb'])} MB",
-            f"{num(mp['rss_mb'] / mp['bank_arrays_mb'])}×").row())
+               f"bare rclpy node (Trigger) {num(bare)} MB", f"{num(mine / bare)}×").row(),
+        Record(f"Learner node memory, {mp['priors']:,} priors (loaded via load_models)", "–",
+               f"{num(mp['rss_mb'])} MB (peak {num(mp['peak_rss_mb'])} MB)",
+               f"the bank's arrays: {num(mp['bank_arrays_mb'])} MB",
+               f"{num(mp['rss_mb'] / mp['bank_arrays_mb'])}×").row()]
     return out
 
 
 def _measure_stream(g: Graph, proc: Any, topic: str, window_s: float) -> dict[str, Any]:
     """After the first message and a 1 s warm-up, ``window_s`` of a sensor-QoS subscriber with
     the publisher's CPU: rate, jitter, lateness against the stamp, frames lost (stamp gaps)."""
-    from texture_features.messages import stamp_to_ns
-
-    from tactile_interfaces.msg import BiotacAll
-
     got: list[tuple[int, int, int]] = []  # (receipt monotonic, stamp, receipt wall) in ns
     with g.session():
         g.subscribe(BiotacAll, topic, lambda m: got.append(
@@ -248,8 +237,6 @@ def descriptor_latency(g: Graph, max_wait_s: float, n_trials: int,
     """Trial end → descriptor (the bench client's receipts of both) for the feature node as
     shipped and with grace_s 0, with CPU shares beside a do-nothing sensor-QoS subscriber;
     ``trigger_ms`` (a Trigger round trip) is the floor of one hop."""
-    from tactile_interfaces.msg import ExplorationTrial, TextureDescriptor
-
     topics = {"shipped": DESCRIPTORS, "grace_0": f"/{NOGRACE_NODE}/descriptors"}
 
     def until_enough() -> None:
@@ -315,10 +302,6 @@ def _clock_ns(kept: list[int], msg: Any) -> None:
 
 def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
     """CPU shares of the three nodes in each configuration over ``window_s`` of streaming."""
-    from rosgraph_msgs.msg import Clock
-
-    from tactile_interfaces.msg import TextureDescriptor
-
     rows: list[dict[str, Any]] = []
     totals: dict[str, float] = {}
     exploring = {"explore_objects": EXPLORE, "trials_per_object": 1000}
@@ -353,11 +336,6 @@ def sim_time_cpu(g: Graph, window_s: float) -> dict[str, Any]:
 def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, Any]:
     """Explorations on a loaded machine: requested ``in_flight`` at a time, each one trial of
     a labelled prior object; counts descriptors received and replies lost."""
-    from biotac_driver_sim.objects import prior_objects
-
-    from tactile_interfaces.msg import TextureDescriptor
-    from tactile_interfaces.srv import GetStatus
-
     objects = prior_objects()
     budget_s = n_explorations * (1.0 + 0.3 + 0.6) / TIME_SCALE + 60.0
     ids: list[int] = []
@@ -394,7 +372,7 @@ def busy_graph(g: Graph, n_explorations: int, in_flight: int = 3) -> dict[str, A
         procs["busy_loop"] = g.start([sys.executable, "-c", BUSY_LOOP.format(s=budget_s)],
                                      "busy-loop")
         cpu = g.cpu_window(procs, explore_all)
-        status = g.client.call(GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
+        status = g.client.call(srv.GetStatus, "/transfer_learner/get_status", timeout_s=10.0)
     received = [i for i in ids if i in got]
     lost = n_explorations - len(received)
     return {

@@ -23,10 +23,13 @@ import os
 import sys
 import time
 import traceback
+from collections import defaultdict
 from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
 from string import Template
 from typing import Any
+
+from tactile_common.atomic_io import atomic_write
 
 from bench.common import ROOT, environment, git_commit
 from experiments.records import num, pct, summary_lines, summary_table, table
@@ -41,25 +44,18 @@ SECTIONS: tuple[str, ...] = ("simulator_core", "features_core", "online_update",
 
 
 def _json_safe(value: Any) -> Any:
-    """Floats that JSON cannot hold (inf, NaN) become strings; numpy scalars plain numbers."""
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    value = value.item() if hasattr(value, "item") and not isinstance(value, str) else value
-    return str(value) if isinstance(value, float) and not abs(value) < float("inf") else value
+    """Plain JSON: numpy scalars become numbers, the floats JSON cannot hold (inf, NaN) strings."""
+    return json.loads(json.dumps(value, default=lambda o: o.item()), parse_constant=str)
 
 
 def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
     """Run the chosen sections in order; each result carries its run (errors recorded).
 
-    The learner sections share one prepared data set, made when the first needs it; the
-    ROS section measures the learner node with the big prior group of prior_scale if run.
+    The learner and ROS sections share one prepared data set, made when the first needs it.
     """
     from bench import cores, learning, online, ros_bench
 
     results: dict[str, Any] = {}
-    big: list[Any] = []  # the prior_scale section's large prior group, once it ran
 
     def n(quick_value: Any, full_value: Any) -> Any:
         return quick_value if quick else full_value
@@ -69,11 +65,6 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         results["data"] = learning.describe(p := learning.prepare())
         return p
 
-    def scale() -> dict[str, Any]:
-        out, group = learning.prior_scale(prepared(), n(3, 7), n(2, 5))
-        big.append(group)
-        return out
-
     jobs: dict[str, Callable[[], dict[str, Any]]] = {
         "simulator_core": lambda: cores.simulator(n(2, 5), n(1000, 5000)),
         "features_core": lambda: cores.descriptor(n(50, 300)),
@@ -82,11 +73,11 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         "task_growth": lambda: online.task_growth(prepared(), n(3, 5),
                                                    n((100, 300), (100, 300, 1000))),
         "prior_training": lambda: learning.prior_training(prepared(), n(2, 7)),
-        "prior_scale": scale,
-        "ros": lambda: ros_bench.run(prepared(), next(iter(big), None), quick),
+        "prior_scale": lambda: learning.prior_scale(prepared(), n(3, 7), n(2, 5)),
+        "ros": lambda: ros_bench.run(prepared(), quick),
         "load": lambda: ros_bench.load(quick)}
     for name in sections:
-        started, load0, t0 = datetime.now(UTC), _loadavg(), time.monotonic()
+        started, load0, t0 = datetime.now(UTC), os.getloadavg(), time.monotonic()
         print(f"bench: {name} ...", flush=True)
         try:
             results[name] = jobs[name]()
@@ -96,26 +87,16 @@ def run(sections: Sequence[str], quick: bool, command: str) -> dict[str, Any]:
         results[name]["run"] = {"started_utc": started.isoformat(timespec="seconds"),
                                 "seconds": time.monotonic() - t0, "command": command,
                                 "commit": git_commit(), "quick": quick,
-                                "loadavg_start": load0, "loadavg_end": _loadavg()}
+                                "loadavg_start": [round(x, 2) for x in load0],
+                                "loadavg_end": [round(x, 2) for x in os.getloadavg()]}
         print(f"bench: {name} done in {time.monotonic() - t0:.1f} s", flush=True)
     return results
-
-
-def _loadavg() -> list[float]:
-    """The 1, 5 and 15 min load averages as the kernel prints them (two decimals)."""
-    return [round(x, 2) for x in os.getloadavg()]
 
 
 def merge(previous: dict[str, Any], fresh: dict[str, Any], env: dict[str, Any]
           ) -> dict[str, Any]:
     """The previous results with the sections just run replaced (each keeps its own run)."""
-    merged: dict[str, Any] = _json_safe({**previous, **fresh, "environment": env})
-    return merged
-
-
-class _Fields(dict[str, str]):
-    def __missing__(self, key: str) -> str:
-        return "–"
+    return dict(_json_safe({**previous, **fresh, "environment": env}))
 
 
 def _flatten(prefix: str, value: Any, out: dict[str, str]) -> None:
@@ -153,9 +134,9 @@ def runs(results: dict[str, Any], sections: tuple[str, ...]) -> str:
 
 
 def render(results: dict[str, Any], sections: tuple[str, ...]) -> str:
-    """The whole document."""
-    fields = _Fields(summary=summary_table(records(results, sections)),
-                     runs=runs(results, sections))
+    """The whole document ("–" where the results hold no value the template names)."""
+    fields: defaultdict[str, str] = defaultdict(lambda: "–", runs=runs(results, sections),
+                                                summary=summary_table(records(results, sections)))
     _flatten("", {k: v for k, v in results.items() if k not in fields}, fields)
     return Template(TEMPLATE.read_text()).substitute(fields)
 
@@ -167,14 +148,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--only", nargs="+", choices=SECTIONS, help="sections to run")
     args = parser.parse_args(argv)
     sections = tuple(args.only) if args.only else SECTIONS
-    if "ros" in sections and "prior_scale" not in sections:
-        print("bench: ros without prior_scale measures the learner at 10 priors only")
     command = " ".join(["python -m bench.run_all", *(sys.argv[1:] if argv is None else argv)])
     merged = merge(json.loads(RESULTS.read_text()) if RESULTS.is_file() else {},
                    run(sections, args.quick, command), environment())
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(merged, indent=1) + "\n")
-    REPORT.write_text(render(merged, SECTIONS))
+    atomic_write(RESULTS, (json.dumps(merged, indent=1) + "\n").encode())
+    atomic_write(REPORT, render(merged, SECTIONS).encode())
     print(f"bench: wrote {RESULTS.relative_to(ROOT)} and {REPORT.relative_to(ROOT)}")
     print(summary_lines(records(merged, SECTIONS)))
     return 1 if any("error" in merged[s] for s in sections) else 0

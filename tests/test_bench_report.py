@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+from collections import defaultdict
 from typing import Any
 
 from bench import run_all
@@ -46,7 +47,7 @@ def test_records_become_the_summary_with_the_verdict_decided_by_the_section() ->
 
 
 def test_template_fields_name_values_by_their_path() -> None:
-    fields = run_all._Fields()
+    fields: defaultdict[str, str] = defaultdict(lambda: "–")
     run_all._flatten("", {"simulator_core": _section("c", "f", True)}, fields)
     assert fields["simulator_core_trial_s"] == "3"
     assert fields["simulator_core_busy_cpu_share_learner"] == "1.5 %"
@@ -66,7 +67,7 @@ def test_every_template_field_is_a_value_of_the_last_results() -> None:
     if not path.is_file():
         pytest.skip("no results/bench.json: run `make bench` first")
     results = json.loads(path.read_text())
-    fields = run_all._Fields()
+    fields: dict[str, str] = {}
     run_all._flatten("", results, fields)
     names = {m.group("named") or m.group("braced")
              for m in Template.pattern.finditer(run_all.TEMPLATE.read_text())} - {None}
