@@ -41,12 +41,16 @@ STIFF_STAGE_LEVEL: Final[float] = 0.17
 """The stage level with the stage passed on through the contact's stiffness (``python -m
 experiments.sim_texture --fit-stiffness``: the calibration half's pooled quartiles of the
 18-141 Hz level, 20 trials per material, seed 0)."""
+STIFF_PATCH_STAGE_LEVEL: Final[float] = 0.21
+"""That level with the fine roughness averaged over the contact patch (``python -m
+experiments.sim_texture --fit-stiffness --patch --levels 0.18 0.19 0.2 0.21 0.22``, the
+same half, trials and seed: cost 0.018, IQR 4.93-5.44 against the real 4.97-5.51)."""
 
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
              stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0,
-             stiffness: bool = False) -> FlatSlideExperimental:
+             stiffness: bool = False, patch: bool = False) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
@@ -55,6 +59,7 @@ def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
         stage_lag_s=stage_lag_s, indentation_tilt_mrad=indentation_tilt_mrad,
         stage_stiffness_exponent=1.0 / 3.0 if stiffness else 0.0,
+        fine_patch_averaging=patch,
     )
 
 
@@ -87,6 +92,13 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
     "stiffness-session": (
         dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
         _options(stiffness=True, session=True)),
+    "patch": (FLAT_SLIDE_SENSOR, _options(patch=True)),
+    "stiffness-patch": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_PATCH_STAGE_LEVEL),
+        _options(stiffness=True, patch=True)),
+    "stiffness-session-patch": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_PATCH_STAGE_LEVEL),
+        _options(stiffness=True, session=True, patch=True)),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -98,7 +110,10 @@ experiments.sim_pac_time --fit``); ``tilted``: the composite on a surface slopin
 away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid responses and
 stage level 0.136 re-set (``python -m experiments.sim_tilt``); ``stiffness``: the stage
 passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0.17 re-fitted;
-``stiffness-session``: that with the session press."""
+``stiffness-session``: that with the session press; ``patch``: the fine roughness averaged
+over the contact patch (``fine_patch_averaging``); ``stiffness-patch`` and
+``stiffness-session-patch``: the stiffness-coupled stage (and the session press) with it,
+the stage level re-fitted with it."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

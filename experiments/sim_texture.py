@@ -3,10 +3,12 @@
 Run from the project root::
 
     python -m experiments.sim_texture [--data DIR] [--cache DIR] [--per-material 50] [--seed 0]
+                                      [--model NAME]
     python -m experiments.sim_texture --learning session [--seed 0] [--out DIR]
     python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --physics [--model NAME] [--per-material 20] [--seed 0]
     python -m experiments.sim_texture --fit-stiffness [--exponent 0.333] [--levels L ...]
+                                      [--patch]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -46,7 +48,6 @@ from pathlib import Path
 from typing import Any, Final
 
 import numpy as np
-from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR
 from biotac_driver_sim.objects import ObjectLibrary, ObjectSpec, materials_library
 from numpy.typing import NDArray
 from scipy import stats
@@ -152,21 +153,26 @@ def block_press(path: Path, order: Sequence[str]) -> FloatArray:
     return np.array([press[names == m].mean() for m in order])
 
 
-def analyse(data: Path, cache: Path | None, per_material: int, seed: int) -> dict[str, Any]:
-    """The spreads, the level/shape split and the per-material levels (module docstring)."""
+def analyse(data: Path, cache: Path | None, per_material: int, seed: int,
+            experimental: str = "none") -> dict[str, Any]:
+    """The spreads, the level/shape split and the per-material levels (module docstring)
+    of the shipped simulator or the tried model ``experimental``."""
     library = materials_library()
     order = library.names()
     path = data / "biotac_slide_20_50.npz"
     real = real_set(DEFAULT_CONFIG, path=path, cache_dir=cache)
     press = block_press(path, order)
+    sensor = EXPERIMENTS[experimental][0]
     sets: dict[str, DescriptorSet] = {
-        "sim": simulated_materials_set(library, per_material, seed),
-        "sim_force0": simulated_materials_set(library, per_material, seed, force_spread=0.0),
+        "sim": simulated_materials_set(library, per_material, seed, experimental),
+        "sim_force0": simulated_materials_set(library, per_material, seed, experimental,
+                                              force_spread=0.0),
         "sim_force0_speed0": simulated_materials_set(library, per_material, seed,
-                                                     force_spread=0.0, speed_spread=0.0),
+                                                     experimental, force_spread=0.0,
+                                                     speed_spread=0.0),
         "sim_texture_floor": simulated_materials_set(
-            library, per_material, seed,
-            sensor=FLAT_SLIDE_SENSOR.replace(vibration_gain=TEXTURE_FLOOR_GAIN)),
+            library, per_material, seed, experimental,
+            sensor=sensor.replace(vibration_gain=TEXTURE_FLOOR_GAIN)),
     }
     names = list(HJORTH) + pac_band_names(real.names)
     cols = [real.names.index(n) for n in names]
@@ -329,13 +335,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="instead: the 18-141 Hz level against the materials' physical "
                              "fields, the trial's time course and the smooth samples' spectra")
     parser.add_argument("--model", choices=sorted(EXPERIMENTS), default="none",
-                        help="with --physics: the simulated model (none: the shipped one)")
+                        help="the simulated model of the spreads and of --physics (none: "
+                             "the shipped one)")
     parser.add_argument("--fit-stiffness", action="store_true",
                         help="instead: fit the stage level of the stiffness-coupled stage")
     parser.add_argument("--levels", type=float, nargs="+", default=list(stp.FIT_STAGE_LEVELS),
                         help="with --fit-stiffness: the stage levels tried")
     parser.add_argument("--exponent", type=float, default=stp.STIFFNESS_EXPONENT,
                         help="with --fit-stiffness: the stage's exponent on the force (Hertz 1/3)")
+    parser.add_argument("--patch", action="store_true",
+                        help="with --fit-stiffness: the fine roughness averaged over the "
+                             "contact patch too")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -348,7 +358,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.fit_stiffness:
             for row in stp.fit_stage_level(args.data / "biotac_slide_20_50.npz",
                                            args.per_material, args.seed,
-                                           args.exponent, args.levels):
+                                           args.exponent, args.levels, args.patch):
                 print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
             return 0
         if args.physics:
@@ -358,7 +368,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(learning_report(learning_without_mid_bands(
                 args.out, args.seed, args.learning_reps, args.learning)))
             return 0
-        result = analyse(args.data, args.cache, args.per_material, args.seed)
+        result = analyse(args.data, args.cache, args.per_material, args.seed, args.model)
     except (RecordingError, SourceFormatError, FileNotFoundError, DatasetMissingError) as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2

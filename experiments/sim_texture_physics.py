@@ -305,11 +305,13 @@ def quartile_cost(sim: Sequence[float], real: Sequence[float]) -> float:
 
 def fit_stage_level(path: Path, per_material: int, seed: int,
                     exponent: float = STIFFNESS_EXPONENT,
-                    levels: Sequence[float] = FIT_STAGE_LEVELS) -> list[dict[str, float]]:
+                    levels: Sequence[float] = FIT_STAGE_LEVELS,
+                    patch: bool = False) -> list[dict[str, float]]:
     """The stage level with the stage passed on through the contact's stiffness
-    (``stage_stiffness_exponent`` = ``exponent``), fitted on the calibration half without
-    labels: the pooled quartiles of the trials' 18-141 Hz level against the real ones of
-    the same materials; the same draws at every level. Best first."""
+    (``stage_stiffness_exponent`` = ``exponent``; with ``patch`` the fine roughness
+    averaged over the contact patch too), fitted on the calibration half without labels:
+    the pooled quartiles of the trials' 18-141 Hz level against the real ones of the same
+    materials; the same draws at every level. Best first."""
     import dataclasses
 
     from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR, sense_flat_slide
@@ -325,7 +327,8 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
     frames = rec.frames.astype(np.float64)
     real = [trial_level(frames[rec.offsets[i]:rec.offsets[i + 1]])
             for i, m in enumerate(rec.material) if str(rec.material_names[m - 1]) in names]
-    options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent)
+    options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent,
+                                  fine_patch_averaging=patch)
     draws = simulated_draws(names, per_material, seed, options)
     rows = []
     for level in levels:

@@ -313,7 +313,7 @@ def draw_flat_slide(
     radii = contact_radii_mm(obj.geometry, compliance, force0)
     texture, pickup = surface_pickup(
         obj, rng, position_m, velocity, speed, force0, math.cos(orientation), radii,
-        float(hand.slip_resonance_hz[f]),
+        float(hand.slip_resonance_hz[f]), patch_averaging=experimental.fine_patch_averaging,
     )
     drag_white = rng.standard_normal(n_all)
     noise_white = rng.standard_normal((n_frames, N_FINGERS, N_COLUMNS))

@@ -1,6 +1,6 @@
 """Experimental options of the flat-slide protocol: models tried, measured and not adopted.
 
-Four rounds of simulator work tried models that each moved some statistics towards the
+Rounds of simulator work tried models that each moved some statistics towards the
 real recordings and others away (``docs/simulator.md``, "What is left"). They are kept
 here, off by default, so their numbers can be re-run from the repository
 (``python -m experiments.sim_vs_real --experimental composite``):
@@ -29,7 +29,13 @@ here, off by default, so their numbers can be re-run from the repository
 - the tilted stroke: the sample's surface not parallel to the stage's travel, so the held
   indentation falls by ``indentation_tilt_mrad`` per unit of travel and the fingertip
   lifts off a hard sample once it is used up (the real PDC falls as a ramp, not a creep,
-  on three trials in four, and reaches 0 on the hard samples 4-6 s after touch-down).
+  on three trials in four, and reaches 0 on the hard samples 4-6 s after touch-down);
+- the fine roughness averaged over the contact patch: the fine height the skin picks up
+  averaged across the slide over the patch's width (``fine_patch_averaging``;
+  ``texture.across_patch_transfer``), so a broadband roughness much finer than the patch
+  falls as the square root of its correlation length over the patch radius, most on a
+  soft sample (a large patch), while a long-period component passes (the real rough
+  samples' 18-141 Hz level is below what their height says, the smooth ones' above).
 
 Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
 random numbers come from streams spawned off the trial's generator, so every other draw
@@ -96,6 +102,10 @@ class FlatSlideExperimental:
     stage_stiffness_exponent: float = 0.0
     """g of the stage part ``∝ (F/F0)^g`` through the contact's stiffness (0: the stage
     follows the fingertip's creep as shipped; Hertz 1/3)."""
+    fine_patch_averaging: bool = False
+    """The fine height averaged across the slide over the contact patch (incoherently for
+    the random roughness, coherently for the sinusoidal components; False: a point pickup
+    as shipped)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
@@ -105,6 +115,9 @@ class FlatSlideExperimental:
         if not isinstance(self.landing_force, bool):
             raise ConfigError(f"experimental landing_force must be a bool, "
                               f"got {self.landing_force!r}")
+        if not isinstance(self.fine_patch_averaging, bool):
+            raise ConfigError(f"experimental fine_patch_averaging must be a bool, "
+                              f"got {self.fine_patch_averaging!r}")
         if self.stage_half_n != 0.0:
             check_number("experimental stage_half_n (0 or a force)", self.stage_half_n,
                          0.005, 1.0)

@@ -254,9 +254,12 @@ def surface_pickup(
     direction_cos: float,
     radii_mm: tuple[float, float],
     resonance_hz: float,
+    *,
+    patch_averaging: bool = False,
 ) -> tuple[PathTexture, NDArray[np.float64]]:
     """The surface under a sliding fingertip and the vibration it picks up (texture
-    vibration plus stick-slip ringing, counts before any PAC gain); both protocols use it."""
+    vibration plus stick-slip ringing, counts before any PAC gain); both protocols use it.
+    ``patch_averaging`` as in ``sample_texture`` (an experimental flat-slide option)."""
     compliance = obj.compliance_mm_per_n
     texture = sample_texture(
         obj.surface,
@@ -266,6 +269,7 @@ def surface_pickup(
         contact_radius_mm=0.5 * (radii_mm[0] + radii_mm[1]),
         compliance_mm_per_n=compliance,
         dx_mm=speed_m_s * 1000.0 / (2.0 * PAC_RATE_HZ),
+        patch_averaging=patch_averaging,
     )
     vib = texture_vibration(texture.fine_um, velocity_m_s, force_n, compliance)
     slips = ring(

@@ -4,11 +4,14 @@ The height is built in space, then read at the fingertip's position x(t); that i
 makes the vibration frequency f = v/λ (and lets a finger that strokes back and forth
 retrace the same bumps). Two spatially filtered versions are returned: the fine one the
 skin picks up as vibration (PAC) and the coarse one averaged over the contact patch,
-which modulates the normal force (electrodes, PDC).
+which modulates the normal force (electrodes, PDC). The fine one can also be averaged
+over the patch's width across the slide (``patch_averaging``, an experimental option of
+the flat-slide protocol, :func:`across_patch_transfer`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Final
@@ -67,11 +70,14 @@ def sample_texture(
     contact_radius_mm: float,
     compliance_mm_per_n: float,
     dx_mm: float,
+    patch_averaging: bool = False,
 ) -> PathTexture:
     """Height of one random patch of ``surface`` read along the path ``x_mm``.
 
     ``dx_mm`` is the spatial grid step (choose about half the distance travelled per
     sample at full speed, so the grid resolves everything the sampling rate can show).
+    ``patch_averaging``: the fine height averaged across the slide over the contact patch
+    (:func:`across_patch_transfer`; off, a point pickup as shipped). It draws nothing.
     """
     lo, hi = float(x_mm.min()), float(x_mm.max())
     n = int(np.ceil((hi - lo) / dx_mm)) + 4
@@ -100,6 +106,9 @@ def sample_texture(
             rng.standard_normal(k.size) + 1j * rng.standard_normal(k.size)
         )
         fine = fft.irfft(spectrum * h_fine, n=n)
+        if patch_averaging:
+            fine *= broadband_patch_factor(surface.spectral_slope,
+                                           surface.correlation_length_mm, contact_radius_mm)
         coarse = fft.irfft(spectrum * h_coarse, n=n)
 
     if surface.patchiness > 0.0:
@@ -116,12 +125,71 @@ def sample_texture(
         amps = np.array([c.amplitude_um for c in surface.components])
         phases = rng.uniform(0.0, 2.0 * np.pi, periods.size)
         env_path = np.interp(x_mm, grid, envelope)
-        for period, amp, phase in zip(periods, amps, phases, strict=True):
+        across = (across_patch_transfer(across_wavenumbers_per_mm(surface, direction_cos)
+                                        * contact_radius_mm)
+                  if patch_averaging else np.ones(periods.size))
+        for period, amp, phase, gain in zip(periods, amps, phases, across, strict=True):
             wave = np.sin((2.0 * np.pi / period) * x_mm + phase) * (amp * env_path)
             kc = 1.0 / period
-            fine_path += wave * float(_fine_filter(np.array(kc), conform_mm))
+            fine_path += wave * (float(_fine_filter(np.array(kc), conform_mm)) * float(gain))
             coarse_path += wave / (1.0 + (kc * contact_radius_mm) ** 2)
     return PathTexture(fine_um=fine_path, coarse_um=coarse_path)
+
+
+def across_patch_transfer(ka: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Transfer function, at ``ka`` = wavenumber (cycles/mm) x patch radius, of the average
+    across the slide over a Hertz patch.
+
+    Why across only: the fluid sees the fine height weighted by the contact pressure over
+    the patch. Across the slide the strips of a 2-D patch read different profiles at the
+    same time, so they average; along it each strip reads the same profile at a delay, a
+    moving average whose cut-off (about 1/a) leaves nothing of the 18-141 Hz band — that
+    part is the coarse channel (the patch-averaged force). The vibration the fine channel
+    stands for arises where the skin meets the asperities, at the patch's leading edge:
+    point-like along the slide (its spectrum kept), a line of the patch's width across it.
+    So a 2-D patch sliding in 1-D averages the fine height in one dimension: a broadband
+    roughness of correlation length L << a falls as sqrt(L/a) in RMS
+    (:func:`broadband_patch_factor`), not as the area ratio L/a a patch at rest would give.
+    The weight across is the Hertz pressure integrated along the slide, ``1 - y²/a²`` on
+    ``|y| < a``, whose transform is ``3(sin u - u cos u)/u³`` at ``u = 2π·k·a``.
+    """
+    u = 2.0 * np.pi * np.abs(np.asarray(ka, dtype=np.float64))
+    small = u < 1e-3
+    safe = np.where(small, 1.0, u)
+    out: NDArray[np.float64] = np.where(
+        small, 1.0 - u**2 / 10.0, 3.0 * (np.sin(safe) - safe * np.cos(safe)) / safe**3)
+    return out
+
+
+def broadband_patch_factor(slope: float, corr_mm: float, radius_mm: float) -> float:
+    """RMS of the random roughness averaged across the patch over its RMS at a point.
+
+    The roughness is isotropic, so across the slide it has the spectrum it has along it:
+    the averaged power is that spectrum times :func:`across_patch_transfer` squared. For
+    a correlation length much shorter than the patch this is ``sqrt(∫C dy · ∫w² dy)``
+    (``C`` the height's correlation, ``w`` the weight: ``3/(5a)``), about
+    ``sqrt(1.2·L/a)`` for a spectral slope of 2 (``∫C = 2L``), a little less where the
+    patch's pass band reaches the roughness band's longest wavelength (20 mm); 1 for a
+    patch much smaller than ``L``. A larger patch (a softer sample, a harder press) picks
+    up less."""
+    k = np.geomspace(*ROUGHNESS_BAND_PER_MM, 4000)
+    shape = (1.0 + (2.0 * np.pi * k * corr_mm) ** 2) ** (-slope / 2.0)
+    across = across_patch_transfer(k * radius_mm)
+    return float(np.sqrt(np.trapezoid(shape * across**2, k) / np.trapezoid(shape, k)))
+
+
+def across_wavenumbers_per_mm(surface: Surface, direction_cos: float) -> NDArray[np.float64]:
+    """Wavenumbers across the slide of the sinusoidal components (cycles/mm).
+
+    A grating (anisotropy 1) whose normal is at θ to the slide varies across it as
+    ``|sin θ|/λ``; an isotropic structure (anisotropy 0) as ``1/λ`` in every direction;
+    between, as :func:`effective_periods_mm` interpolates along the slide. A component is
+    the same at every point of the patch up to its phase, so it is averaged coherently:
+    :func:`across_patch_transfer` at this wavenumber (a long period passes, a short one
+    across the slide is averaged out)."""
+    a = surface.anisotropy
+    sin = math.sqrt(max(1.0 - direction_cos**2, 0.0))
+    return np.array([(1.0 - a + a * sin) / c.period_mm for c in surface.components])
 
 
 def _fine_filter(k: NDArray[np.float64], conform_mm: float) -> NDArray[np.float64]:

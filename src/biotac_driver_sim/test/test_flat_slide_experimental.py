@@ -275,3 +275,56 @@ def test_stiffness_coupled_stage_follows_the_cube_root_of_the_force_and_nothing_
     share = stage_share(0.2, np.ones(4), 0.15, relax,
                         FlatSlideExperimental(stage_stiffness_exponent=1 / 3))
     np.testing.assert_allclose(share, 0.2 * np.array([1.0, 0.5 ** (1 / 3), 0.5, 0.0]))
+
+
+def test_patch_averaging_lowers_the_broadband_pickup_more_on_a_larger_patch():
+    """Across the slide the patch averages a roughness much finer than itself: its RMS
+    falls about as sqrt(1.2·L/a) and further on a larger patch, while a component whose
+    period is long against the patch passes nearly whole and a short one is averaged out."""
+    from biotac_driver_sim.objects import Surface, TextureComponent
+    from biotac_driver_sim.texture import (
+        across_patch_transfer,
+        broadband_patch_factor,
+        sample_texture,
+    )
+
+    # far inside the roughness band (0.05-100 per mm) the asymptotic law holds
+    assert broadband_patch_factor(2.0, 0.02, 0.5) == pytest.approx(np.sqrt(1.2 * 0.02 / 0.5),
+                                                                   rel=0.06)
+    small, large = broadband_patch_factor(2.0, 0.1, 2.0), broadband_patch_factor(2.0, 0.1, 4.0)
+    assert large < 0.75 * small < 0.75 * broadband_patch_factor(2.0, 0.3, 2.0)
+    assert broadband_patch_factor(2.0, 0.1, 0.01) == pytest.approx(1.0, abs=0.03)
+    assert across_patch_transfer(np.array([0.0]))[0] == 1.0
+    x = np.linspace(0.0, 120.0, 40000)
+    kwargs = {"direction_cos": 1.0, "compliance_mm_per_n": 0.0, "dx_mm": 0.003}
+
+    def rms(surface: Surface, radius: float, patch: bool) -> float:
+        texture = sample_texture(surface, x, np.random.default_rng(5), patch_averaging=patch,
+                                 contact_radius_mm=radius, **kwargs)
+        return float(np.std(texture.fine_um))
+
+    rough = Surface(components=(), roughness_um=20.0, spectral_slope=2.0,
+                    correlation_length_mm=0.1, anisotropy=0.0, patchiness=0.0)
+    point = rms(rough, 2.0, False)
+    assert rms(rough, 2.0, True) == pytest.approx(small * point, rel=1e-6)
+    assert rms(rough, 4.0, True) < 0.75 * rms(rough, 2.0, True)
+    assert rms(rough, 4.0, False) == point  # the point pickup does not see the patch
+    for period, low, high in ((20.0, 0.9, 1.0), (0.4, 0.0, 0.05)):
+        wave = Surface(components=(TextureComponent(period_mm=period, amplitude_um=10.0),),
+                       roughness_um=0.0, spectral_slope=2.0, correlation_length_mm=0.1,
+                       anisotropy=0.0, patchiness=0.0)
+        ratio = rms(wave, 3.0, True) / rms(wave, 3.0, False)
+        assert low <= ratio <= high
+
+
+def test_patch_averaging_changes_pac_only_and_quiets_a_rough_sample():
+    """On Cork (30 µm, correlation 0.3 mm, a 2.3 mm patch) the averaged fine roughness
+    lowers PAC; it draws nothing, so every other channel is the same."""
+    off, on = _pair("Cork", FlatSlideExperimental(fine_patch_averaging=True))
+    a, b = _frames(off, on)
+    assert np.std(b[10:, F, PAC].astype(float)) < 0.8 * np.std(a[10:, F, PAC].astype(float))
+    others = np.ones(a.shape[2], dtype=bool)
+    others[PAC] = False
+    assert _same(a[:, :, others], b[:, :, others])
+    with pytest.raises(ConfigError, match="fine_patch_averaging must be a bool"):
+        FlatSlideExperimental(fine_patch_averaging=1)  # type: ignore[arg-type]
