@@ -21,6 +21,7 @@ from biotac_driver_sim.flat_slide import (
     draw_flat_slide,
     sense_flat_slide,
 )
+from biotac_driver_sim.flat_slide_experimental import EXPERIMENTAL_OFF, FlatSlideExperimental
 from biotac_driver_sim.objects import ObjectLibrary
 from numpy.typing import NDArray
 
@@ -100,6 +101,10 @@ def with_stage_share(
 
 
 VIBRATION_GAIN_GRID: Final[tuple[float, ...]] = (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 6.5, 7.0, 7.5, 8.0)
+PATCH_VIBRATION_GAIN_GRID: Final[tuple[float, ...]] = (5.0, 5.25, 5.5, 5.75, 6.0, 6.5, 7.0, 8.0,
+                                                      10.0, 14.0, 20.0)
+"""The gains tried for a tried model whose texture pickup is weaker (the fine roughness
+averaged over the contact patch), up to the physical range's 20."""
 """Texture-vibration gains the noise/vibration split tries."""
 
 
@@ -173,8 +178,10 @@ def calibrate_vibration(
     per_material: int = FIT_PER_MATERIAL, seed: int = 0,
     sensor: FlatSlideSensor = flat_slide.FLAT_SLIDE_SENSOR,
     gains: Sequence[float] = VIBRATION_GAIN_GRID,
+    experimental: FlatSlideExperimental = EXPERIMENTAL_OFF,
 ) -> tuple[FlatSlideSensor, list[dict[str, float]]]:
-    """Split the 100-1100 Hz PAC power between texture vibration and sensor noise.
+    """Split the 100-1100 Hz PAC power between texture vibration and sensor noise
+    (``experimental``: the tried models the trials are drawn with; off by default).
 
     The nine medians fix only the sum (the band's power fraction), so each vibration gain
     of ``gains`` gets the PAC noise that keeps that fraction at the real median of
@@ -185,7 +192,8 @@ def calibrate_vibration(
     """
     real_vib, fraction = _real_vibration(real, real_frames, materials)
     rng = np.random.default_rng(seed)
-    draws = [draw_flat_slide(library[m], rng) for m in materials for _ in range(per_material)]
+    draws = [draw_flat_slide(library[m], rng, experimental=experimental)
+             for m in materials for _ in range(per_material)]
     return _vibration_split(sensor, draws, real_vib, fraction, gains)
 
 

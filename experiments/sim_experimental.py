@@ -37,14 +37,26 @@ _TILTED_FLUID: Final[tuple[float, ...]] = (
 experiments.sim_tilt --tilts 2 --relaxed 0.5``)."""
 
 
+PATCH_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(
+    FLAT_SLIDE_SENSOR, vibration_gain=5.5, pac_noise_counts=6.76)
+"""The shipped constants with the noise/vibration split re-fitted on the fine roughness
+averaged over the contact patch (``python -m experiments.sim_vs_real --fit-vibration
+--experimental patch``: the calibration half, 6 trials per material, seed 0; cost 0.023,
+flatness 0.530 against 0.529, slope 0.178 against 0.235)."""
 STIFF_STAGE_LEVEL: Final[float] = 0.17
 """The stage level with the stage passed on through the contact's stiffness (``python -m
 experiments.sim_texture --fit-stiffness``: the calibration half's pooled quartiles of the
 18-141 Hz level, 20 trials per material, seed 0)."""
-STIFF_PATCH_STAGE_LEVEL: Final[float] = 0.21
-"""That level with the fine roughness averaged over the contact patch (``python -m
-experiments.sim_texture --fit-stiffness --patch --levels 0.18 0.19 0.2 0.21 0.22``, the
-same half, trials and seed: cost 0.018, IQR 4.93-5.44 against the real 4.97-5.51)."""
+STIFF_PATCH_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(
+    FLAT_SLIDE_SENSOR, stage_fluctuation=0.21, vibration_gain=8.0, pac_noise_counts=11.95)
+"""The stiffness-coupled stage with the fine roughness averaged over the contact patch,
+one round of fits on the calibration half (seed 0): the stage level 0.21 at the shipped
+split (``python -m experiments.sim_texture --fit-stiffness --patch --per-material 20``:
+cost 0.018 against 0.044 at 0.2 and 0.040 at 0.22), then the noise/vibration split
+(``python -m experiments.sim_vs_real --fit-vibration --experimental stiffness-patch``:
+gain 8, noise 11.95, cost 0.53, flatness 0.610 against 0.529, slope 0.091 against 0.235),
+then the level again at that split (``--fit-stiffness --patch --vibration-gain 8
+--pac-noise 11.95``: 0.21 again, cost 0.037)."""
 
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
@@ -92,13 +104,11 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
     "stiffness-session": (
         dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
         _options(stiffness=True, session=True)),
-    "patch": (FLAT_SLIDE_SENSOR, _options(patch=True)),
+    "patch": (PATCH_SENSOR, _options(patch=True)),
     "stiffness-patch": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_PATCH_STAGE_LEVEL),
-        _options(stiffness=True, patch=True)),
+        STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True)),
     "stiffness-session-patch": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_PATCH_STAGE_LEVEL),
-        _options(stiffness=True, session=True, patch=True)),
+        STIFF_PATCH_SENSOR, _options(stiffness=True, session=True, patch=True)),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -111,9 +121,9 @@ away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid resp
 stage level 0.136 re-set (``python -m experiments.sim_tilt``); ``stiffness``: the stage
 passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0.17 re-fitted;
 ``stiffness-session``: that with the session press; ``patch``: the fine roughness averaged
-over the contact patch (``fine_patch_averaging``); ``stiffness-patch`` and
-``stiffness-session-patch``: the stiffness-coupled stage (and the session press) with it,
-the stage level re-fitted with it."""
+over the contact patch (``fine_patch_averaging``), the noise/vibration split re-fitted;
+``stiffness-patch`` and ``stiffness-session-patch``: the stiffness-coupled stage (and the
+session press) with it, its stage level and split re-fitted."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

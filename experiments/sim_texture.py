@@ -8,7 +8,7 @@ Run from the project root::
     python -m experiments.sim_texture --parts [--per-material 50] [--seed 0]
     python -m experiments.sim_texture --physics [--model NAME] [--per-material 20] [--seed 0]
     python -m experiments.sim_texture --fit-stiffness [--exponent 0.333] [--levels L ...]
-                                      [--patch]
+                                      [--patch] [--vibration-gain G --pac-noise N]
 
 A descriptor's between/within ratio (``experiments.sim_learning.between_within_ratios``)
 can be too high because the material means are too far apart or because one material's
@@ -346,6 +346,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--patch", action="store_true",
                         help="with --fit-stiffness: the fine roughness averaged over the "
                              "contact patch too")
+    parser.add_argument("--vibration-gain", type=float, default=None,
+                        help="with --fit-stiffness: the texture pickup's gain (default: shipped)")
+    parser.add_argument("--pac-noise", type=float, default=None,
+                        help="with --fit-stiffness: the PAC noise, counts (default: shipped)")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -358,7 +362,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.fit_stiffness:
             for row in stp.fit_stage_level(args.data / "biotac_slide_20_50.npz",
                                            args.per_material, args.seed,
-                                           args.exponent, args.levels, args.patch):
+                                           args.exponent, args.levels, args.patch,
+                                           args.vibration_gain, args.pac_noise):
                 print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
             return 0
         if args.physics:

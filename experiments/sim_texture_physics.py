@@ -306,12 +306,14 @@ def quartile_cost(sim: Sequence[float], real: Sequence[float]) -> float:
 def fit_stage_level(path: Path, per_material: int, seed: int,
                     exponent: float = STIFFNESS_EXPONENT,
                     levels: Sequence[float] = FIT_STAGE_LEVELS,
-                    patch: bool = False) -> list[dict[str, float]]:
+                    patch: bool = False, vibration_gain: float | None = None,
+                    pac_noise_counts: float | None = None) -> list[dict[str, float]]:
     """The stage level with the stage passed on through the contact's stiffness
     (``stage_stiffness_exponent`` = ``exponent``; with ``patch`` the fine roughness
     averaged over the contact patch too), fitted on the calibration half without labels:
     the pooled quartiles of the trials' 18-141 Hz level against the real ones of the same
-    materials; the same draws at every level. Best first."""
+    materials; the same draws at every level; ``vibration_gain`` and ``pac_noise_counts``
+    in place of the shipped ones if given. Best first."""
     import dataclasses
 
     from biotac_driver_sim.flat_slide import FLAT_SLIDE_SENSOR, sense_flat_slide
@@ -330,9 +332,12 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
     options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent,
                                   fine_patch_averaging=patch)
     draws = simulated_draws(names, per_material, seed, options)
+    base = FLAT_SLIDE_SENSOR.replace(
+        vibration_gain=vibration_gain or FLAT_SLIDE_SENSOR.vibration_gain,
+        pac_noise_counts=pac_noise_counts or FLAT_SLIDE_SENSOR.pac_noise_counts)
     rows = []
     for level in levels:
-        sensor = FLAT_SLIDE_SENSOR.replace(stage_fluctuation=level)
+        sensor = base.replace(stage_fluctuation=level)
         sim = [trial_level(trial_offsets(sense_flat_slide(d, sensor=sensor))[1][0])
                for d in draws]
         q = np.percentile(sim, [25, 50, 75])

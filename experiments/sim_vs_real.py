@@ -5,6 +5,7 @@ Run from the project root::
     python -m experiments.run sim-vs-real --out results      # or: make experiment NAME=sim-vs-real
     python -m experiments.sim_vs_real --fit                   # re-calibrate the sensor model
     python -m experiments.sim_vs_real --fit-vibration         # only the noise/vibration split
+    python -m experiments.sim_vs_real --fit-vibration --experimental patch  # a tried model's
     python -m experiments.sim_vs_real --fit-contact           # only the fingertip's creep
     python -m experiments.sim_vs_real --fit-spectrum          # only the PAC spectrum's shape
     python -m experiments.sim_vs_real --experimental composite  # a tried model, not adopted
@@ -38,6 +39,7 @@ from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA, real_trials
 from experiments.results_io import write_json
 from experiments.sim_calibration import (
+    PATCH_VIBRATION_GAIN_GRID,
     calibrate,
     calibrate_contact,
     calibrate_spreads,
@@ -148,8 +150,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
     for flag, text in (
         ("--fit", "fit the sensor constants on the calibration half and print them"),
-        ("--fit-vibration", "fit the texture-vibration gain and PAC noise (then the spreads) "
-                            "on the calibration half"),
+        ("--fit-vibration", "fit the texture-vibration gain and PAC noise (then the spreads; "
+                            "with --experimental NAME that model's split alone) on the "
+                            "calibration half"),
         ("--fit-spread", "fit only the touch-down force and relaxation spreads on the "
                          "calibration half"),
         ("--fit-contact", "fit only the fingertip's compliance and creep (with the PDC and "
@@ -183,6 +186,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             library = materials_library()
             fit, _ = split(library)
             real, real_raw, _ = real_trials(args.data)
+            sensor, options = EXPERIMENTS[args.experimental]
+            if args.fit_vibration and args.experimental != "none":
+                sensor, _ = calibrate_vibration(
+                    real, real_raw, library, fit, seed=args.seed, sensor=sensor,
+                    gains=PATCH_VIBRATION_GAIN_GRID, experimental=options)
+                print(f"# {args.experimental}: vibration gain {sensor.vibration_gain:g}, "
+                      f"PAC noise {sensor.pac_noise_counts:.3g}")
+                return 0
             sensor = flat_slide.FLAT_SLIDE_SENSOR
             if args.fit:
                 sensor, cost = calibrate(real, library, fit, seed=args.seed,
