@@ -58,11 +58,25 @@ gain 8, noise 11.95, cost 0.53, flatness 0.610 against 0.529, slope 0.091 agains
 then the level again at that split (``--fit-stiffness --patch --vibration-gain 8
 --pac-noise 11.95``: 0.21 again, cost 0.037)."""
 
+THROUGH_STAGE_LEVEL: Final[float] = 0.8
+"""The stage level with its vibration passed on through the sample (``python -m
+experiments.sim_texture --fit-stiffness --exponent 0 --through --per-material 20``: the
+calibration half's pooled quartiles of the 18-141 Hz level, seed 0; cost 0.56, of 0.28-1)."""
+STIFF_THROUGH_LEVEL: Final[float] = 0.3
+"""The same with the stage passed on through the contact's stiffness too (``--fit-stiffness
+--through --per-material 20``: cost 0.34, of 0.17-0.35)."""
+STIFF_THROUGH_PATCH_SENSOR: Final[FlatSlideSensor] = STIFF_PATCH_SENSOR.replace(
+    stage_fluctuation=0.45)
+"""The stiffness-coupled stage through the sample with the fine roughness averaged over the
+contact patch, at that model's split (``--fit-stiffness --through --patch --vibration-gain 8
+--pac-noise 11.95 --per-material 20``: cost 1.00, of 0.25-0.5)."""
+
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
              stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0,
-             stiffness: bool = False, patch: bool = False) -> FlatSlideExperimental:
+             stiffness: bool = False, patch: bool = False,
+             through: bool = False) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
@@ -71,7 +85,7 @@ def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
         stage_lag_s=stage_lag_s, indentation_tilt_mrad=indentation_tilt_mrad,
         stage_stiffness_exponent=1.0 / 3.0 if stiffness else 0.0,
-        fine_patch_averaging=patch,
+        fine_patch_averaging=patch, stage_through_sample=through,
     )
 
 
@@ -109,6 +123,16 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True)),
     "stiffness-session-patch": (
         STIFF_PATCH_SENSOR, _options(stiffness=True, session=True, patch=True)),
+    "through": (dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=THROUGH_STAGE_LEVEL),
+                _options(through=True)),
+    "stiffness-through": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_THROUGH_LEVEL),
+        _options(stiffness=True, through=True)),
+    "stiffness-session-through": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_THROUGH_LEVEL),
+        _options(stiffness=True, session=True, through=True)),
+    "stiffness-through-patch": (
+        STIFF_THROUGH_PATCH_SENSOR, _options(stiffness=True, through=True, patch=True)),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -123,7 +147,11 @@ passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0
 ``stiffness-session``: that with the session press; ``patch``: the fine roughness averaged
 over the contact patch (``fine_patch_averaging``), the noise/vibration split re-fitted;
 ``stiffness-patch`` and ``stiffness-session-patch``: the stiffness-coupled stage (and the
-session press) with it, its stage level and split re-fitted."""
+session press) with it, its stage level and split re-fitted; ``through``,
+``stiffness-through``, ``stiffness-session-through``, ``stiffness-through-patch``: the
+stage's vibration passed on through the sample (``stage_through_sample``), alone, with the
+stiffness-coupled stage (and the session press, or the patch averaging), its level
+re-fitted."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental

@@ -346,6 +346,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--patch", action="store_true",
                         help="with --fit-stiffness: the fine roughness averaged over the "
                              "contact patch too")
+    parser.add_argument("--through", action="store_true",
+                        help="with --fit-stiffness: the stage passed on through the sample")
     parser.add_argument("--vibration-gain", type=float, default=None,
                         help="with --fit-stiffness: the texture pickup's gain (default: shipped)")
     parser.add_argument("--pac-noise", type=float, default=None,
@@ -363,7 +365,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             for row in stp.fit_stage_level(args.data / "biotac_slide_20_50.npz",
                                            args.per_material, args.seed,
                                            args.exponent, args.levels, args.patch,
-                                           args.vibration_gain, args.pac_noise):
+                                           args.vibration_gain, args.pac_noise,
+                                           args.through):
                 print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
             return 0
         if args.physics:

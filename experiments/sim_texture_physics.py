@@ -307,10 +307,12 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
                     exponent: float = STIFFNESS_EXPONENT,
                     levels: Sequence[float] = FIT_STAGE_LEVELS,
                     patch: bool = False, vibration_gain: float | None = None,
-                    pac_noise_counts: float | None = None) -> list[dict[str, float]]:
+                    pac_noise_counts: float | None = None, through: bool = False
+                    ) -> list[dict[str, float]]:
     """The stage level with the stage passed on through the contact's stiffness
-    (``stage_stiffness_exponent`` = ``exponent``; with ``patch`` the fine roughness
-    averaged over the contact patch too), fitted on the calibration half without labels:
+    (``stage_stiffness_exponent`` = ``exponent``, 0: following the fingertip's creep; with
+    ``patch`` the fine roughness averaged over the contact patch too, with ``through`` the
+    stage's vibration passed on through the sample), fitted on the calibration half without labels:
     the pooled quartiles of the trials' 18-141 Hz level against the real ones of the same
     materials; the same draws at every level; ``vibration_gain`` and ``pac_noise_counts``
     in place of the shipped ones if given. Best first."""
@@ -330,7 +332,7 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
     real = [trial_level(frames[rec.offsets[i]:rec.offsets[i + 1]])
             for i, m in enumerate(rec.material) if str(rec.material_names[m - 1]) in names]
     options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent,
-                                  fine_patch_averaging=patch)
+                                  fine_patch_averaging=patch, stage_through_sample=through)
     draws = simulated_draws(names, per_material, seed, options)
     base = FLAT_SLIDE_SENSOR.replace(
         vibration_gain=vibration_gain or FLAT_SLIDE_SENSOR.vibration_gain,

@@ -368,7 +368,9 @@ def sense_flat_slide(
         draw.force0_n * (draw.velocity_m_s / draw.speed_m_s)
         * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
            * relax
-           + fx.stage_share(sensor.stage_fluctuation, rigid, draw.force0_n, relax, ex)
+           + fx.stage_share(sensor.stage_fluctuation * fx.stage_transmission(
+               sensor.skin_compliance_mm_per_n, obj.compliance_mm_per_n, ex),
+               rigid, draw.force0_n, relax, ex)
            * (CONTACT_FORCE_N / draw.force0_n) ** (1.0 - sensor.stage_force_exponent))
         * unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)
     )

@@ -35,7 +35,12 @@ here, off by default, so their numbers can be re-run from the repository
   ``texture.across_patch_transfer``), so a broadband roughness much finer than the patch
   falls as the square root of its correlation length over the patch radius, most on a
   soft sample (a large patch), while a long-period component passes (the real rough
-  samples' 18-141 Hz level is below what their height says, the smooth ones' above).
+  samples' 18-141 Hz level is below what their height says, the smooth ones' above);
+- the stage's vibration through the sample: the rig's drive vibration is a displacement
+  ripple of the platform carrying the sample, which reaches the fingertip as a force
+  through the sample and the skin, springs in series, so a compliant sample passes on
+  ``C_skin / (C_skin + C_sample)`` of what a rigid one does (``stage_through_sample``;
+  the real smooth rigid samples are among the loudest in 18-141 Hz).
 
 Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
 random numbers come from streams spawned off the trial's generator, so every other draw
@@ -106,6 +111,10 @@ class FlatSlideExperimental:
     """The fine height averaged across the slide over the contact patch (incoherently for
     the random roughness, coherently for the sinusoidal components; False: a point pickup
     as shipped)."""
+    stage_through_sample: bool = False
+    """The stage's displacement ripple passed on through sample and skin in series: the
+    stage part times ``C_skin / (C_skin + C_sample)`` (1 on a rigid sample; False: the
+    same relative fluctuation on every sample as shipped)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
@@ -118,6 +127,9 @@ class FlatSlideExperimental:
         if not isinstance(self.fine_patch_averaging, bool):
             raise ConfigError(f"experimental fine_patch_averaging must be a bool, "
                               f"got {self.fine_patch_averaging!r}")
+        if not isinstance(self.stage_through_sample, bool):
+            raise ConfigError(f"experimental stage_through_sample must be a bool, "
+                              f"got {self.stage_through_sample!r}")
         if self.stage_half_n != 0.0:
             check_number("experimental stage_half_n (0 or a force)", self.stage_half_n,
                          0.005, 1.0)
@@ -230,6 +242,16 @@ def stage_share(level: float, rigid: NDArray[np.float64], force0_n: float,
     out: NDArray[np.float64] = (level * (force / (force + half_n))
                                 / (force0_n / (force0_n + half_n)))
     return out
+
+
+def stage_transmission(skin_compliance_mm_per_n: float, sample_compliance_mm_per_n: float,
+                       options: FlatSlideExperimental) -> float:
+    """Share of a rigid sample's stage force that reaches the fingertip: the platform's
+    displacement ripple ``δ`` gives ``δ / (C_skin + C_sample)`` through the two springs in
+    series, so ``C_skin / (C_skin + C_sample)`` of ``δ / C_skin`` (1 when off)."""
+    if not options.stage_through_sample:
+        return 1.0
+    return skin_compliance_mm_per_n / (skin_compliance_mm_per_n + sample_compliance_mm_per_n)
 
 
 def indentation_left(velocity_m_s: NDArray[np.float64], indentation_mm: float,

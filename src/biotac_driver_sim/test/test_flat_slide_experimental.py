@@ -23,6 +23,7 @@ from biotac_driver_sim.flat_slide_experimental import (
     draw_session,
     indentation_left,
     stage_share,
+    stage_transmission,
 )
 from biotac_driver_sim.objects import materials_library
 from tactile_common.layout import ELECTRODES, FRAME_RATE_HZ, PAC, PDC, TAC, TDC
@@ -328,3 +329,27 @@ def test_patch_averaging_changes_pac_only_and_quiets_a_rough_sample():
     assert _same(a[:, :, others], b[:, :, others])
     with pytest.raises(ConfigError, match="fine_patch_averaging must be a bool"):
         FlatSlideExperimental(fine_patch_averaging=1)  # type: ignore[arg-type]
+
+
+def test_stage_through_the_sample_leaves_a_rigid_sample_and_quiets_a_soft_one():
+    """The platform's displacement ripple reaches the fingertip through sample and skin in
+    series: on Metal (0.005 mm/N) the stage part is all but the rigid one, on Sponge soft
+    (6 mm/N) a seventh of it, PAC falling with it down to the noise; it draws nothing, so
+    every other channel is the same."""
+    on_options = FlatSlideExperimental(stage_through_sample=True)
+    assert stage_transmission(1.0, 6.0, on_options) == pytest.approx(1.0 / 7.0)
+    assert stage_transmission(1.0, 0.0, on_options) == 1.0
+    assert stage_transmission(1.0, 6.0, EXPERIMENTAL_OFF) == 1.0
+    sensor = FLAT_SLIDE_SENSOR.replace(vibration_gain=0.05)
+    ratios = {}
+    for name in ("Metal", "Sponge soft"):
+        off, on = _pair(name, on_options)
+        a, b = _frames(off, on, sensor)
+        ratios[name] = np.std(b[10:, F, PAC].astype(float)) / np.std(a[10:, F, PAC].astype(float))
+        others = np.ones(a.shape[2], dtype=bool)
+        others[PAC] = False
+        assert _same(a[:, :, others], b[:, :, others])
+    assert ratios["Metal"] == pytest.approx(1.0, abs=0.02)
+    assert ratios["Sponge soft"] < 0.35
+    with pytest.raises(ConfigError, match="stage_through_sample must be a bool"):
+        FlatSlideExperimental(stage_through_sample=1)  # type: ignore[arg-type]
