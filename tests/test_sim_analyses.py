@@ -371,3 +371,28 @@ def test_quartile_cost_is_zero_on_the_same_sample_and_grows_with_a_shift():
     x = np.random.default_rng(0).normal(5.0, 0.3, 200)
     assert quartile_cost(x, x) == 0.0
     assert quartile_cost(x + 1.0, x) == pytest.approx(3.0)
+
+
+def test_stage_through_the_sample_quiets_a_soft_sample_and_leaves_a_rigid_one():
+    """The variants with the stage's vibration passed on through the sample: on the same
+    draws a rigid sample (Metal) keeps the stiffness-coupled stage's 18-141 Hz level up to
+    the re-fitted stage level, a soft one (Foam, 4 mm/N, a fifth of the force) falls well
+    below it, so the level follows the compliance (the measured negative result)."""
+    from experiments.sim_experimental import EXPERIMENTS, STIFF_STAGE_LEVEL, STIFF_THROUGH_LEVEL
+    from experiments.sim_texture_physics import simulated_trial_bands
+
+    for name in ("through", "stiffness-through", "stiffness-session-through",
+                 "stiffness-through-patch"):
+        assert EXPERIMENTS[name][1].stage_through_sample
+    assert not any(options.stage_through_sample for name, (_, options) in EXPERIMENTS.items()
+                   if "through" not in name)
+
+    def levels(model: str) -> dict[str, float]:
+        trials = simulated_trial_bands(("Metal", "Foam"), 2, 0, model)
+        return {m: float(np.mean([t.level for t in trials if t.label == m]))
+                for m in ("Metal", "Foam")}
+
+    stiff, through = levels("stiffness"), levels("stiffness-through")
+    rigid_gain = 2.0 * np.log(STIFF_THROUGH_LEVEL / STIFF_STAGE_LEVEL)
+    assert through["Metal"] - stiff["Metal"] == pytest.approx(rigid_gain, abs=0.3)
+    assert through["Foam"] - stiff["Foam"] < rigid_gain - 1.0
