@@ -71,15 +71,25 @@ STIFF_THROUGH_PATCH_SENSOR: Final[FlatSlideSensor] = STIFF_PATCH_SENSOR.replace(
 contact patch, at that model's split (``--fit-stiffness --through --patch --vibration-gain 8
 --pac-noise 11.95 --per-material 20``: cost 1.00, of 0.25-0.5)."""
 
+SESSION_STAGE_SPREAD: Final[float] = 0.24
+"""The session stage factor's log SD with the stiffness-coupled stage and the fine roughness
+averaged over the contact patch (``python -m experiments.sim_texture --fit-session-stage
+--model stiffness-session-patch --per-material 20``, seed 0: the calibration half's
+between-material variance of the 18-141 Hz level, real 0.276 against 0.107 simulated,
+topped up; 0.2406 also on ``stiffness-patch``)."""
+PATCH_SESSION_STAGE_SPREAD: Final[float] = 0.2
+"""The same with the patch averaging alone (``--model patch``: 0.197, simulated 0.188)."""
+
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
              stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0,
              stiffness: bool = False, patch: bool = False,
-             through: bool = False) -> FlatSlideExperimental:
+             through: bool = False, stage_spread: float = 0.0) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
+        session_stage_spread=stage_spread,
         pitch_spread_deg=PITCH_SPREAD_DEG if pitch else 0.0,
         pdc_fluctuation=0.08 if pdc else 0.0, pdc_fluctuation_hz=10.0, landing_force=pdc,
         stage_half_n=stage_half_n, texture_force_exponent=texture_force_exponent,
@@ -133,6 +143,13 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         _options(stiffness=True, session=True, through=True)),
     "stiffness-through-patch": (
         STIFF_THROUGH_PATCH_SENSOR, _options(stiffness=True, through=True, patch=True)),
+    "patch-rig": (PATCH_SENSOR, _options(patch=True, stage_spread=PATCH_SESSION_STAGE_SPREAD)),
+    "stiffness-patch-rig": (
+        STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True,
+                                     stage_spread=SESSION_STAGE_SPREAD)),
+    "stiffness-session-patch-rig": (
+        STIFF_PATCH_SENSOR, _options(stiffness=True, session=True, patch=True,
+                                     stage_spread=SESSION_STAGE_SPREAD)),
 }
 """``session``, ``pitch``, ``pitch-session``: the recording-session and re-touch rounds;
 ``pdc``: the PDC model (floor 0.7 counts, fluctuation 0.08 at 10 Hz, the landing's force);
@@ -151,7 +168,8 @@ session press) with it, its stage level and split re-fitted; ``through``,
 ``stiffness-through``, ``stiffness-session-through``, ``stiffness-through-patch``: the
 stage's vibration passed on through the sample (``stage_through_sample``), alone, with the
 stiffness-coupled stage (and the session press, or the patch averaging), its level
-re-fitted."""
+re-fitted; ``patch-rig``, ``stiffness-patch-rig``, ``stiffness-session-patch-rig``: the
+patch models with the recording session's stage factor (``session_stage_spread``)."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental
@@ -159,7 +177,7 @@ def material_session(name: str, seed: int, options: FlatSlideExperimental
     """The recording session of one simulated material's trials at ``seed``: drawn from its
     own random numbers (the material's name and the seed), so the trials' draws do not
     change with it and the comparison and the learning runs share it; none when off."""
-    if options.session_press_spread == 0.0:
+    if options.session_press_spread == 0.0 and options.session_stage_spread == 0.0:
         return NO_SESSION
     rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 13]))
-    return draw_session(rng, options.session_press_spread)
+    return draw_session(rng, options.session_press_spread, options.session_stage_spread)

@@ -352,6 +352,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="with --fit-stiffness: the texture pickup's gain (default: shipped)")
     parser.add_argument("--pac-noise", type=float, default=None,
                         help="with --fit-stiffness: the PAC noise, counts (default: shipped)")
+    parser.add_argument("--fit-session-stage", action="store_true",
+                        help="fit the session stage factor's spread of --model on the "
+                             "calibration half")
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="with --learning: folder of the real descriptors' cache")
     args = parser.parse_args(argv)
@@ -368,6 +371,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                                            args.vibration_gain, args.pac_noise,
                                            args.through):
                 print(" ".join(f"{k} {v:.4g}" for k, v in row.items()))
+            return 0
+        if args.fit_session_stage:
+            fit = stp.fit_session_stage(args.data / "biotac_slide_20_50.npz",
+                                        args.per_material, args.seed, args.model)
+            print(" ".join(f"{k} {v:.4g}" for k, v in fit.items()))
             return 0
         if args.physics:
             print(physics(args.data, args.per_material, args.seed, args.model))

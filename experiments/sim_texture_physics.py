@@ -327,10 +327,7 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
     from experiments.sim_stats import split
 
     names = split(materials_library())[0]
-    rec = NpzRecording.load(path)
-    frames = rec.frames.astype(np.float64)
-    real = [trial_level(frames[rec.offsets[i]:rec.offsets[i + 1]])
-            for i, m in enumerate(rec.material) if str(rec.material_names[m - 1]) in names]
+    real = [level for _, level in real_trial_levels(path, names)]
     options = dataclasses.replace(EXPERIMENTS["none"][1], stage_stiffness_exponent=exponent,
                                   fine_patch_averaging=patch, stage_through_sample=through)
     draws = simulated_draws(names, per_material, seed, options)
@@ -349,3 +346,72 @@ def fit_stage_level(path: Path, per_material: int, seed: int,
     rows.append({"stage_fluctuation": math.nan, "cost": 0.0, "q1": float(rq[0]),
                  "median": float(rq[1]), "q3": float(rq[2])})
     return sorted(rows, key=lambda r: r["cost"])
+
+
+def real_trial_levels(path: Path, names: Sequence[str]) -> list[tuple[str, float]]:
+    """(material, 18-141 Hz level) of every real trial of the materials ``names``."""
+    rec = NpzRecording.load(path)
+    frames = rec.frames.astype(np.float64)
+    labels = [str(rec.material_names[m - 1]) for m in rec.material]
+    return [(labels[i], trial_level(frames[rec.offsets[i]:rec.offsets[i + 1]]))
+            for i in range(len(labels)) if labels[i] in names]
+
+
+SESSION_STAGE_STEP: Final[float] = 0.3
+"""Log stage factor either side of 1 at which the level's response to it is measured."""
+
+
+def session_stage_spread(real: FloatArray, sim: FloatArray, slope: FloatArray,
+                         noise_var: float) -> dict[str, float]:
+    """The session stage factor's log SD from per-material 18-141 Hz levels: the variance
+    across materials of the real level about the simulated one (each about its mean), less
+    the trial-sampling ``noise_var`` of the two means, over the mean square of each
+    material's ``slope`` (d level / d log stage factor); also the spread that only tops the
+    simulated level's variance up to the real one (``topping_up``)."""
+    d = (real - real.mean()) - (sim - sim.mean())
+    gain = float(np.mean(np.square(slope)))
+    unexplained = max(float(np.var(d, ddof=1)) - noise_var, 0.0)
+    missing = max(float(np.var(real, ddof=1) - np.var(sim, ddof=1)), 0.0)
+    return {"spread": math.sqrt(unexplained / gain), "topping_up": math.sqrt(missing / gain),
+            "unexplained_var": unexplained, "real_var": float(np.var(real, ddof=1)),
+            "sim_var": float(np.var(sim, ddof=1)), "mean_slope": float(np.mean(slope))}
+
+
+def fit_session_stage(path: Path, per_material: int, seed: int, experimental: str
+                      ) -> dict[str, float]:
+    """:func:`session_stage_spread` of the tried model ``experimental`` (its session stage
+    off) on the calibration half without labels: the real blocks' levels against the same
+    materials simulated, the slope from the same draws at stage factors ``exp(±step)``."""
+    import dataclasses
+
+    from biotac_driver_sim.flat_slide import sense_flat_slide
+    from biotac_driver_sim.objects import materials_library
+
+    from experiments.compare_real import trial_offsets
+    from experiments.sim_experimental import EXPERIMENTS
+    from experiments.sim_pac_time import simulated_draws
+    from experiments.sim_stats import split
+
+    names = split(materials_library())[0]
+    real = real_trial_levels(path, names)
+    sensor, options = EXPERIMENTS[experimental]
+    options = dataclasses.replace(options, session_stage_spread=0.0)
+    draws = simulated_draws(names, per_material, seed, options)
+
+    def levels(factor: float) -> FloatArray:
+        return np.array([trial_level(trial_offsets(sense_flat_slide(
+            dataclasses.replace(d, stage_factor=d.stage_factor * factor), sensor=sensor))[1][0])
+            for d in draws])
+
+    base, up, down = (levels(math.exp(h)) for h in (0.0, SESSION_STAGE_STEP,
+                                                    -SESSION_STAGE_STEP))
+    sim_labels = np.array([d.obj.name for d in draws])
+    real_labels = np.array([m for m, _ in real])
+    real_levels = np.array([v for _, v in real])
+    mean = {k: np.array([x[lab == m].mean() for m in names])
+            for k, x, lab in (("real", real_levels, real_labels), ("sim", base, sim_labels),
+                              ("slope", (up - down) / (2 * SESSION_STAGE_STEP), sim_labels))}
+    noise = float(np.mean([x[lab == m].var(ddof=1) / (lab == m).sum()
+                           for x, lab in ((real_levels, real_labels), (base, sim_labels))
+                           for m in names]) * 2)
+    return session_stage_spread(mean["real"], mean["sim"], mean["slope"], noise)

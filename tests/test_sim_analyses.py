@@ -396,3 +396,36 @@ def test_stage_through_the_sample_quiets_a_soft_sample_and_leaves_a_rigid_one():
     rigid_gain = 2.0 * np.log(STIFF_THROUGH_LEVEL / STIFF_STAGE_LEVEL)
     assert through["Metal"] - stiff["Metal"] == pytest.approx(rigid_gain, abs=0.3)
     assert through["Foam"] - stiff["Foam"] < rigid_gain - 1.0
+
+
+def test_session_stage_spread_recovers_a_known_session_factor_and_nothing_without_one():
+    from experiments.sim_texture_physics import session_stage_spread
+
+    rng = np.random.default_rng(0)
+    sim = rng.normal(5.0, 0.3, 400)
+    slope = np.full(400, 2.0)  # log power = 2 log amplitude: a stage-only band
+    real = sim + 0.7 + slope * 0.25 * rng.standard_normal(400)
+    fit = session_stage_spread(real, sim, slope, 0.0)
+    assert fit["spread"] == pytest.approx(0.25, rel=0.1)
+    assert fit["topping_up"] == pytest.approx(0.25, rel=0.15)
+    same = session_stage_spread(sim + 0.7, sim, slope, 0.0)
+    assert same["spread"] == pytest.approx(0.0, abs=1e-6) and same["topping_up"] == 0.0
+    # sampling noise of the means is not taken for a session effect
+    noisy = session_stage_spread(real, sim, slope, float(np.var(real - sim, ddof=1)))
+    assert noisy["spread"] == 0.0
+
+
+def test_session_stage_variants_keep_the_press_of_their_press_only_sessions():
+    from experiments.sim_experimental import EXPERIMENTS, material_session
+
+    rig = EXPERIMENTS["stiffness-session-patch-rig"][1]
+    press = EXPERIMENTS["stiffness-session-patch"][1]
+    assert rig.session_stage_spread > 0.0 and press.session_stage_spread == 0.0
+    for name in ("Cork", "Metal", "Foam"):
+        a, b = material_session(name, 0, rig), material_session(name, 0, press)
+        assert a.press_factor == b.press_factor and b.stage_factor == 1.0
+        assert a.stage_factor != 1.0
+    only = material_session("Cork", 0, EXPERIMENTS["stiffness-patch-rig"][1])
+    assert only.press_factor == 1.0 and only.stage_factor != 1.0
+    assert all(EXPERIMENTS[n][1].session_stage_spread == 0.0 for n in EXPERIMENTS
+               if not n.endswith("-rig"))

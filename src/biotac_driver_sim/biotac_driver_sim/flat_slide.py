@@ -263,6 +263,7 @@ class FlatSlideDraw:
     pitch_deg: float = 0.0  # the re-touch's pitch offset
     landing_force_n: float | None = None  # the landing's force (None: the press's)
     pdc_white: NDArray[np.float64] | None = None  # (n_frames,) unit PDC fluctuation
+    stage_factor: float = 1.0  # the recording session's drive vibration over the nominal
 
 
 def draw_flat_slide(
@@ -283,7 +284,8 @@ def draw_flat_slide(
     the touch-down force, the log relaxation time and the stage speed (a calibration tries
     others on the same random numbers; the texture's grid follows the speed, so the draws
     after it do not stay the same); ``experimental`` the tried models (off by default) and
-    ``session`` the recording session's press (it draws no random numbers of its own)."""
+    ``session`` the recording session's press and stage factor (it draws no random numbers of
+    its own)."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("flat-slide force_spread", force_spread, 0.0, 0.5)
@@ -332,7 +334,7 @@ def draw_flat_slide(
         texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
         drag_white=drag_white, noise_white=noise_white, joints=joints,
         relaxation_scale=relaxation_scale, experimental=experimental, pitch_deg=pitch,
-        landing_force_n=landing, pdc_white=pdc_white,
+        landing_force_n=landing, pdc_white=pdc_white, stage_factor=session.stage_factor,
     )
 
 
@@ -368,8 +370,9 @@ def sense_flat_slide(
         draw.force0_n * (draw.velocity_m_s / draw.speed_m_s)
         * (sensor.drag_fluctuation * obj.friction.kinetic * (1.0 + obj.friction.stick_slip)
            * relax
-           + fx.stage_share(sensor.stage_fluctuation * fx.stage_transmission(
-               sensor.skin_compliance_mm_per_n, obj.compliance_mm_per_n, ex),
+           + fx.stage_share(sensor.stage_fluctuation * draw.stage_factor
+                            * fx.stage_transmission(sensor.skin_compliance_mm_per_n,
+                                                    obj.compliance_mm_per_n, ex),
                rigid, draw.force0_n, relax, ex)
            * (CONTACT_FORCE_N / draw.force0_n) ** (1.0 - sensor.stage_force_exponent))
         * unit_lowpass(draw.drag_white, sensor.drag_bandwidth_hz)

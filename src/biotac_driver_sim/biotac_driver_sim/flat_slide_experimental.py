@@ -7,6 +7,10 @@ here, off by default, so their numbers can be re-run from the repository
 
 - the recording session's press: one press factor for every trial of a material's block
   (:class:`RecordingSession`, drawn by the caller with ``session_press_spread``);
+- the recording session's stage: the rig's drive vibration (stage, motor, mounting and
+  tightening of that day) one log-normal factor on the stage part for every trial of a
+  block (``RecordingSession.stage_factor``, drawn with ``session_stage_spread``; the real
+  18-141 Hz level follows none of the samples' documented properties);
 - the re-touch's pitch: each trial's fingertip lands at a pitch offset that scales the
   electrodes' fluid response (``pitch_spread_deg``);
 - the PDC model: a fluid-pressure fluctuation proportional to the press
@@ -65,6 +69,8 @@ from biotac_driver_sim.sensor import unit_lowpass
 
 SESSION_PRESS_LIMIT: Final[float] = 0.7
 """Bound on a session's log press factor (0.5-2x the nominal press)."""
+SESSION_STAGE_LIMIT: Final[float] = 1.2
+"""Bound on a session's log stage factor (0.3-3.3x the nominal stage level)."""
 PITCH_LIMIT_DEG: Final[float] = 20.0
 """Bound on a trial's pitch offset (a re-touch that far off would be seen and redone)."""
 NOMINAL_PITCH_DEG: Final[float] = 45.0
@@ -86,6 +92,9 @@ class FlatSlideExperimental:
 
     session_press_spread: float = 0.0
     """SD of the log press of one recording session (the measured composite: 0.29)."""
+    session_stage_spread: float = 0.0
+    """SD of the log stage factor of one recording session (0: the same stage level in
+    every session, as shipped)."""
     pitch_spread_deg: float = 0.0
     """SD of a trial's re-touch pitch offset, degrees (measured best: 6)."""
     pdc_fluctuation: float = 0.0
@@ -118,6 +127,7 @@ class FlatSlideExperimental:
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
+        check_number("experimental session_stage_spread", self.session_stage_spread, 0.0, 0.6)
         check_number("experimental pitch_spread_deg", self.pitch_spread_deg, 0.0, 15.0)
         check_number("experimental pdc_fluctuation", self.pdc_fluctuation, 0.0, 0.2)
         check_number("experimental pdc_fluctuation_hz", self.pdc_fluctuation_hz, 1.0, 50.0)
@@ -182,23 +192,36 @@ class RecordingSession:
 
     press_factor: float = 1.0
     """The press this session's set-up gives, over the nominal touch-down force."""
+    stage_factor: float = 1.0
+    """The rig's drive vibration in this session's set-up, over the nominal stage level
+    (it scales the stage part of the force fluctuation, whatever the sample)."""
 
     def __post_init__(self) -> None:
         check_number("recording session press_factor", self.press_factor,
                      math.exp(-SESSION_PRESS_LIMIT), math.exp(SESSION_PRESS_LIMIT))
+        check_number("recording session stage_factor", self.stage_factor,
+                     math.exp(-SESSION_STAGE_LIMIT), math.exp(SESSION_STAGE_LIMIT))
 
 
 NO_SESSION: Final[RecordingSession] = RecordingSession()
 
 
-def draw_session(rng: np.random.Generator, press_spread: float) -> RecordingSession:
-    """One recording session's set-up: a log-normal press factor of ``press_spread``."""
+def draw_session(rng: np.random.Generator, press_spread: float, stage_spread: float = 0.0
+                 ) -> RecordingSession:
+    """One recording session's set-up: a log-normal press factor of ``press_spread`` and,
+    drawn after it only when ``stage_spread`` > 0 (so a press-only session is the same
+    draw as before), a log-normal stage factor of ``stage_spread``."""
     if not isinstance(rng, np.random.Generator):
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("session press_spread", press_spread, 0.0, 1.0)
+    check_number("session stage_spread", stage_spread, 0.0, 0.6)
     log_press = float(np.clip(press_spread * rng.standard_normal(),
                               -SESSION_PRESS_LIMIT, SESSION_PRESS_LIMIT))
-    return RecordingSession(press_factor=math.exp(log_press))
+    log_stage = 0.0
+    if stage_spread > 0.0:
+        log_stage = float(np.clip(stage_spread * rng.standard_normal(),
+                                  -SESSION_STAGE_LIMIT, SESSION_STAGE_LIMIT))
+    return RecordingSession(press_factor=math.exp(log_press), stage_factor=math.exp(log_stage))
 
 
 def electrode_pitch_gain(pitch_deg: float, contact_along_mm: float) -> NDArray[np.float64]:

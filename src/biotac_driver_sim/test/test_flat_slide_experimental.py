@@ -60,7 +60,8 @@ def test_defaults_reproduce_the_flat_slide_bit_for_bit():
     ("texture_force_exponent", 1.2), ("pitch_spread_deg", float("nan")),
     ("stage_lag_s", 0.01), ("stage_lag_s", 6.0), ("indentation_tilt_mrad", -1.0),
     ("indentation_tilt_mrad", 12.0), ("stage_stiffness_exponent", -0.1),
-    ("stage_stiffness_exponent", 1.5),
+    ("stage_stiffness_exponent", 1.5), ("session_stage_spread", -0.1),
+    ("session_stage_spread", 0.8),
 ])
 def test_each_option_is_checked_against_its_physical_range(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -119,6 +120,37 @@ def test_session_press_scales_the_touch_down_force_and_off_changes_nothing():
     assert np.median(b.frames[:, F, PDC] - a.frames[:, F, PDC]) > 5.0
     same = draw_flat_slide(cork, np.random.default_rng(3), session=NO_SESSION)
     assert _same(sense_flat_slide(same).frames, a.frames)
+
+
+def test_session_stage_factor_scales_the_stage_part_only_and_keeps_press_sessions():
+    # a press-only session is the same draw with the stage spread's option added at 0
+    for seed in range(5):
+        press = draw_session(np.random.default_rng(seed), 0.29)
+        both = draw_session(np.random.default_rng(seed), 0.29, 0.24)
+        assert both.press_factor == press.press_factor and press.stage_factor == 1.0
+    factors = [draw_session(np.random.default_rng(s), 0.0, 0.24).stage_factor
+               for s in range(200)]
+    assert np.std(np.log(factors)) == pytest.approx(0.24, rel=0.15)
+    with pytest.raises(ConfigError, match="stage_factor"):
+        RecordingSession(stage_factor=5.0)
+    with pytest.raises(ConfigError, match="stage_spread"):
+        draw_session(np.random.default_rng(0), 0.0, 0.7)
+    metal = materials_library()["Metal"]
+    off = draw_flat_slide(metal, np.random.default_rng(3))
+    on = draw_flat_slide(metal, np.random.default_rng(3),
+                         session=RecordingSession(stage_factor=2.0))
+    assert on.stage_factor == 2.0 and on.force0_n == off.force0_n
+    a, b = _frames(off, on)
+    for column in (PDC, TDC, TAC, ELECTRODES):
+        assert _same(a[:, F, column], b[:, F, column])
+    # Metal's PAC is mostly the stage's (low frequencies): twice the ripple, about twice
+    # the PAC RMS, while its sample-to-sample steps (the high band: texture, noise) hardly move
+    pac_a, pac_b = (x[10:, F, PAC].astype(float).ravel() for x in (a, b))
+    assert 1.7 < np.std(pac_b) / np.std(pac_a) < 2.05
+    assert np.std(np.diff(pac_b)) / np.std(np.diff(pac_a)) < 1.2
+    quiet = sense_flat_slide(off, sensor=FLAT_SLIDE_SENSOR.replace(stage_fluctuation=0.0))
+    none = sense_flat_slide(on, sensor=FLAT_SLIDE_SENSOR.replace(stage_fluctuation=0.0))
+    assert _same(quiet.frames, none.frames)  # without a stage part the factor does nothing
 
 
 def test_pitch_changes_the_electrodes_only():
