@@ -78,7 +78,8 @@ averaged over the contact patch (``python -m experiments.sim_texture --fit-sessi
 between-material variance of the 18-141 Hz level, real 0.276 against 0.107 simulated,
 topped up; 0.2406 also on ``stiffness-patch``)."""
 PATCH_SESSION_STAGE_SPREAD: Final[float] = 0.2
-"""The same with the patch averaging alone (``--model patch``: 0.197, simulated 0.188)."""
+"""The same with the patch averaging alone (``--model patch``: 0.197, simulated 0.188; with
+the session press, ``--model session-patch-rig``, 0.2025, simulated 0.184)."""
 
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
@@ -144,6 +145,9 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
     "stiffness-through-patch": (
         STIFF_THROUGH_PATCH_SENSOR, _options(stiffness=True, through=True, patch=True)),
     "patch-rig": (PATCH_SENSOR, _options(patch=True, stage_spread=PATCH_SESSION_STAGE_SPREAD)),
+    "session-patch": (PATCH_SENSOR, _options(session=True, patch=True)),
+    "session-patch-rig": (PATCH_SENSOR, _options(session=True, patch=True,
+                                                 stage_spread=PATCH_SESSION_STAGE_SPREAD)),
     "stiffness-patch-rig": (
         STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True,
                                      stage_spread=SESSION_STAGE_SPREAD)),
@@ -168,8 +172,10 @@ session press) with it, its stage level and split re-fitted; ``through``,
 ``stiffness-through``, ``stiffness-session-through``, ``stiffness-through-patch``: the
 stage's vibration passed on through the sample (``stage_through_sample``), alone, with the
 stiffness-coupled stage (and the session press, or the patch averaging), its level
-re-fitted; ``patch-rig``, ``stiffness-patch-rig``, ``stiffness-session-patch-rig``: the
-patch models with the recording session's stage factor (``session_stage_spread``)."""
+re-fitted; ``session-patch``: the patch averaging with the session press;
+``patch-rig``, ``session-patch-rig``, ``stiffness-patch-rig``,
+``stiffness-session-patch-rig``: the patch models (with the session press, the stiffness
+stage) with the recording session's stage factor (``session_stage_spread``)."""
 
 
 def material_session(name: str, seed: int, options: FlatSlideExperimental
