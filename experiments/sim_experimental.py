@@ -81,6 +81,10 @@ PATCH_SESSION_STAGE_SPREAD: Final[float] = 0.2
 """The same with the patch averaging alone (``--model patch``: 0.197, simulated 0.188; with
 the session press, ``--model session-patch-rig``, 0.2025, simulated 0.184)."""
 
+PATCH_WIDE_STAGE_SPREAD: Final[float] = 0.49
+"""The other reading of the same fit: all the calibration half's variance of the real level
+about the simulated one taken for the session (``--model session-patch-rig``: 0.488)."""
+
 
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
@@ -148,6 +152,8 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
     "session-patch": (PATCH_SENSOR, _options(session=True, patch=True)),
     "session-patch-rig": (PATCH_SENSOR, _options(session=True, patch=True,
                                                  stage_spread=PATCH_SESSION_STAGE_SPREAD)),
+    "session-patch-wide-rig": (PATCH_SENSOR, _options(session=True, patch=True,
+                                                      stage_spread=PATCH_WIDE_STAGE_SPREAD)),
     "stiffness-patch-rig": (
         STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True,
                                      stage_spread=SESSION_STAGE_SPREAD)),
@@ -173,7 +179,7 @@ session press) with it, its stage level and split re-fitted; ``through``,
 stage's vibration passed on through the sample (``stage_through_sample``), alone, with the
 stiffness-coupled stage (and the session press, or the patch averaging), its level
 re-fitted; ``session-patch``: the patch averaging with the session press;
-``patch-rig``, ``session-patch-rig``, ``stiffness-patch-rig``,
+``patch-rig``, ``session-patch-rig``, ``session-patch-wide-rig``, ``stiffness-patch-rig``,
 ``stiffness-session-patch-rig``: the patch models (with the session press, the stiffness
 stage) with the recording session's stage factor (``session_stage_spread``)."""
 
