@@ -131,15 +131,9 @@ class FlatSlideExperimental:
         check_number("experimental pitch_spread_deg", self.pitch_spread_deg, 0.0, 15.0)
         check_number("experimental pdc_fluctuation", self.pdc_fluctuation, 0.0, 0.2)
         check_number("experimental pdc_fluctuation_hz", self.pdc_fluctuation_hz, 1.0, 50.0)
-        if not isinstance(self.landing_force, bool):
-            raise ConfigError(f"experimental landing_force must be a bool, "
-                              f"got {self.landing_force!r}")
-        if not isinstance(self.fine_patch_averaging, bool):
-            raise ConfigError(f"experimental fine_patch_averaging must be a bool, "
-                              f"got {self.fine_patch_averaging!r}")
-        if not isinstance(self.stage_through_sample, bool):
-            raise ConfigError(f"experimental stage_through_sample must be a bool, "
-                              f"got {self.stage_through_sample!r}")
+        for name in ("landing_force", "fine_patch_averaging", "stage_through_sample"):
+            if not isinstance(value := getattr(self, name), bool):
+                raise ConfigError(f"experimental {name} must be a bool, got {value!r}")
         if self.stage_half_n != 0.0:
             check_number("experimental stage_half_n (0 or a force)", self.stage_half_n,
                          0.005, 1.0)
@@ -215,13 +209,14 @@ def draw_session(rng: np.random.Generator, press_spread: float, stage_spread: fl
         raise ConfigError(f"rng must be a numpy Generator, got {type(rng).__name__}")
     check_number("session press_spread", press_spread, 0.0, 1.0)
     check_number("session stage_spread", stage_spread, 0.0, 0.6)
-    log_press = float(np.clip(press_spread * rng.standard_normal(),
-                              -SESSION_PRESS_LIMIT, SESSION_PRESS_LIMIT))
-    log_stage = 0.0
-    if stage_spread > 0.0:
-        log_stage = float(np.clip(stage_spread * rng.standard_normal(),
-                                  -SESSION_STAGE_LIMIT, SESSION_STAGE_LIMIT))
-    return RecordingSession(press_factor=math.exp(log_press), stage_factor=math.exp(log_stage))
+    press = _log_normal_factor(rng, press_spread, SESSION_PRESS_LIMIT)
+    stage = _log_normal_factor(rng, stage_spread, SESSION_STAGE_LIMIT) if stage_spread else 1.0
+    return RecordingSession(press_factor=press, stage_factor=stage)
+
+
+def _log_normal_factor(rng: np.random.Generator, spread: float, limit: float) -> float:
+    """``exp(spread·z)`` of one standard normal draw ``z``, its log clipped to ±``limit``."""
+    return math.exp(float(np.clip(spread * rng.standard_normal(), -limit, limit)))
 
 
 def electrode_pitch_gain(pitch_deg: float, contact_along_mm: float) -> NDArray[np.float64]:
