@@ -8,6 +8,7 @@ materials (``experiments.sim_stats.split``). ``python -m experiments.sim_vs_real
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import sys
@@ -28,6 +29,7 @@ from numpy.typing import NDArray
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
 from experiments.compare_real import TRIAL_STATISTICS, TrialStats
+from experiments.sim_experimental import material_session
 from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
@@ -369,6 +371,43 @@ def calibrate_spreads(
     best = min(scores, key=lambda row: row["cost"])
     return (best["force_spread"], best["relaxation_spread"],
             best["stage_force_exponent"]), scores
+
+
+TRIAL_STAGE_GRID: Final[tuple[float, ...]] = (0.0, 0.04, 0.06, 0.08, 0.1, 0.12, 0.15)
+"""Log SDs of a stroke's stage factor the stroke-to-stroke fit tries."""
+
+
+def calibrate_trial_stage(
+    real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
+    sensor: FlatSlideSensor, options: FlatSlideExperimental, seed: int = 0,
+    per_material: int = SPREAD_FIT_PER_MATERIAL, grid: Sequence[float] = TRIAL_STAGE_GRID,
+) -> tuple[float, list[dict[str, float]]]:
+    """The stroke-to-stroke stage spread (``trial_stage_spread``) of a tried model whose
+    within-material spread of PAC RMS (quartiles over ``materials`` of the coefficients of
+    variation) is nearest the real one, as :func:`calibrate_spreads` scores it: a constant
+    of the rig's repeatability, on the calibration half only, each grid point on the same
+    draws (the factor comes from its own spawned stream). Returns the chosen spread and
+    one row per grid point."""
+    wanted = set(materials)
+    target = quartiles(within_material_cv([t for t in real if t.label in wanted], "pac_rms"))
+    scores = []
+    for spread in grid:
+        rng = np.random.default_rng(seed)
+        cand = dataclasses.replace(options, trial_stage_spread=spread)
+        sim = []
+        for m in materials:
+            session = material_session(m, seed, cand)
+            sim += [compare_real.trial_offsets(sense_flat_slide(
+                draw_flat_slide(library[m], rng, experimental=cand, session=session),
+                sensor=sensor))[0] for _ in range(per_material)]
+        got = quartiles(within_material_cv(sim, "pac_rms"))
+        cost = sum(((g - r) / target[1]) ** 2 for g, r in zip(got, target, strict=True))
+        scores.append({"trial_stage_spread": spread, "pac_rms_cv": got[1], "cost": cost})
+        print(f"trial stage spread {spread:.3f}: CV of pac_rms "
+              + " ".join(f"{v:.3f}" for v in got) + " (real "
+              + " ".join(f"{v:.3f}" for v in target) + f"), cost {cost:.3f}", file=sys.stderr)
+    best = min(scores, key=lambda row: row["cost"])
+    return best["trial_stage_spread"], scores
 
 
 SKIN_COMPLIANCE_GRID: Final[tuple[float, ...]] = (0.1, 0.25, 0.5, 1.0, 2.0)

@@ -86,11 +86,19 @@ PATCH_WIDE_STAGE_SPREAD: Final[float] = 0.49
 about the simulated one taken for the session (``--model session-patch-rig``: 0.488)."""
 
 
+STROKE_STAGE_SPREAD: Final[float] = 0.06
+"""The stroke-to-stroke stage spread with the stiffness-coupled stage and the session press
+(``python -m experiments.sim_vs_real --fit-trial-stage --experimental stiffness-session
+--per-material 20``, seed 0: the calibration half's within-material CV of PAC RMS, median
+0.091 against the real 0.093; 0.071 without it; cost 0.007, of 0-0.15)."""
+
+
 def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
              stage_half_n: float = 0.0, texture_force_exponent: float = 0.5,
              stage_lag_s: float = 0.0, indentation_tilt_mrad: float = 0.0,
              stiffness: bool = False, patch: bool = False,
-             through: bool = False, stage_spread: float = 0.0) -> FlatSlideExperimental:
+             through: bool = False, stage_spread: float = 0.0,
+             stroke_spread: float = 0.0) -> FlatSlideExperimental:
     """The options of one measured combination (each model with its measured values)."""
     return FlatSlideExperimental(
         session_press_spread=SESSION_PRESS_SPREAD if session else 0.0,
@@ -101,6 +109,7 @@ def _options(*, pdc: bool = False, session: bool = False, pitch: bool = False,
         stage_lag_s=stage_lag_s, indentation_tilt_mrad=indentation_tilt_mrad,
         stage_stiffness_exponent=1.0 / 3.0 if stiffness else 0.0,
         fine_patch_averaging=patch, stage_through_sample=through,
+        trial_stage_spread=stroke_spread,
     )
 
 
@@ -133,6 +142,9 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
     "stiffness-session": (
         dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
         _options(stiffness=True, session=True)),
+    "stiffness-session-stroke": (
+        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
+        _options(stiffness=True, session=True, stroke_spread=STROKE_STAGE_SPREAD)),
     "patch": (PATCH_SENSOR, _options(patch=True)),
     "stiffness-patch": (
         STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True)),
@@ -171,7 +183,8 @@ experiments.sim_pac_time --fit``); ``tilted``: the composite on a surface slopin
 away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid responses and
 stage level 0.136 re-set (``python -m experiments.sim_tilt``); ``stiffness``: the stage
 passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0.17 re-fitted;
-``stiffness-session``: that with the session press; ``patch``: the fine roughness averaged
+``stiffness-session``: that with the session press; ``stiffness-session-stroke``: that
+with a stage factor per stroke (``trial_stage_spread`` 0.06); ``patch``: the fine roughness averaged
 over the contact patch (``fine_patch_averaging``), the noise/vibration split re-fitted;
 ``stiffness-patch`` and ``stiffness-session-patch``: the stiffness-coupled stage (and the
 session press) with it, its stage level and split re-fitted; ``through``,

@@ -9,6 +9,7 @@ Run from the project root::
     python -m experiments.sim_vs_real --fit-contact           # only the fingertip's creep
     python -m experiments.sim_vs_real --fit-spectrum          # only the PAC spectrum's shape
     python -m experiments.sim_vs_real --experimental composite  # a tried model, not adopted
+    python -m experiments.sim_vs_real --fit-trial-stage --experimental stiffness-session
 
 The real dataset (``../shared/datasets/biotac_slide_20_50``, read in place) has 20 flat
 materials. The odd-numbered ones (1, 3, ..., 19: the library's "prior" role) are the
@@ -43,6 +44,7 @@ from experiments.sim_calibration import (
     calibrate,
     calibrate_contact,
     calibrate_spreads,
+    calibrate_trial_stage,
     calibrate_vibration,
 )
 from experiments.sim_experimental import EXPERIMENTS, material_session
@@ -159,6 +161,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                           "electrode gains) on the calibration half"),
         ("--fit-spectrum", "fit only the PAC high-pass corner and the force fluctuation's "
                            "bandwidth (its level kept at the PAC RMS) on the calibration half"),
+        ("--fit-trial-stage", "fit only the stroke-to-stroke stage spread of "
+                              "--experimental NAME on the calibration half"),
         ("--keep-shapes", "with --fit: keep the PAC corner, drag bandwidth and electrode "
                           "drop, re-fit the levels only"),
     ):
@@ -181,6 +185,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                       if args.fit_contact
                       else calibrate_spectrum(real, library, fit, seed=args.seed)[0])
             print(repr(sensor))
+            return 0
+        if args.fit_trial_stage:
+            library = materials_library()
+            fit, _ = split(library)
+            real, _, _ = real_trials(args.data)
+            sensor, options = EXPERIMENTS[args.experimental]
+            spread, _ = calibrate_trial_stage(real, library, fit, sensor, options,
+                                              seed=args.seed, per_material=args.per_material)
+            print(f"# {args.experimental}: trial_stage_spread {spread:g}")
             return 0
         if args.fit or args.fit_vibration or args.fit_spread:
             library = materials_library()

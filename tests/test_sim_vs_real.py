@@ -11,6 +11,7 @@ from biotac_driver_sim.flat_slide import (
     draw_flat_slide,
     sense_flat_slide,
 )
+from biotac_driver_sim.flat_slide_experimental import EXPERIMENTAL_OFF, FlatSlideExperimental
 from biotac_driver_sim.objects import materials_library
 from tactile_common.layout import PDC
 
@@ -19,6 +20,7 @@ from experiments.sim_calibration import (
     calibrate,
     calibrate_contact,
     calibrate_spreads,
+    calibrate_trial_stage,
     calibrate_vibration,
 )
 from experiments.sim_spectrum import calibrate_spectrum
@@ -118,6 +120,21 @@ def test_spread_fit_recovers_wide_spreads_from_their_own_trials():
     assert (force, relaxation) != (0.0, 0.0)
     assert exponent == FLAT_SLIDE_SENSOR.stage_force_exponent
     assert scores[0]["cost"] > 3.0 * min(r["cost"] for r in scores)
+
+
+def test_stroke_stage_fit_recovers_a_wide_spread_from_its_own_trials():
+    names = ["Metal", "Paper 1"]
+    library = materials_library()
+    rng = np.random.default_rng(5)
+    wide = FlatSlideExperimental(trial_stage_spread=0.3)
+    target = [trial_offsets(sense_flat_slide(draw_flat_slide(
+        library[m], rng, experimental=wide)))[0] for m in names for _ in range(10)]
+    spread, scores = calibrate_trial_stage(target, library, names, FLAT_SLIDE_SENSOR,
+                                           EXPERIMENTAL_OFF, seed=6, per_material=10,
+                                           grid=(0.0, 0.3))
+    assert [r["trial_stage_spread"] for r in scores] == [0.0, 0.3]
+    assert spread == 0.3 and scores[0]["cost"] > 3.0 * scores[1]["cost"]
+    assert scores[1]["pac_rms_cv"] > 2.0 * scores[0]["pac_rms_cv"]
 
 
 def test_relaxation_spread_sets_the_trial_to_trial_spread_of_pdc():

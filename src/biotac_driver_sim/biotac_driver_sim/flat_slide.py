@@ -263,7 +263,7 @@ class FlatSlideDraw:
     pitch_deg: float = 0.0  # the re-touch's pitch offset
     landing_force_n: float | None = None  # the landing's force (None: the press's)
     pdc_white: NDArray[np.float64] | None = None  # (n_frames,) unit PDC fluctuation
-    stage_factor: float = 1.0  # the recording session's drive vibration over the nominal
+    stage_factor: float = 1.0  # the stroke's drive vibration (session, stroke) over nominal
 
 
 def draw_flat_slide(
@@ -325,6 +325,7 @@ def draw_flat_slide(
     relaxation_scale = float(np.exp(np.clip(relaxation_spread * rng.standard_normal(),
                                             -1.2, 1.2)))
     pitch, landing, pdc_white = experimental.draw(rng, n_frames, CONTACT_FORCE_N)
+    stage_factor = session.stage_factor * experimental.draw_stage_factor(rng)
     return FlatSlideDraw(
         obj=obj, hand=hand, n_frames=n_frames, n_pre=n_pre, force0_n=force0,
         speed_m_s=speed, orientation_rad=orientation, location_mm=location,
@@ -334,7 +335,7 @@ def draw_flat_slide(
         texture_force_n=contact_stiffness_n_per_mm(compliance) * texture.coarse_um * 1e-3,
         drag_white=drag_white, noise_white=noise_white, joints=joints,
         relaxation_scale=relaxation_scale, experimental=experimental, pitch_deg=pitch,
-        landing_force_n=landing, pdc_white=pdc_white, stage_factor=session.stage_factor,
+        landing_force_n=landing, pdc_white=pdc_white, stage_factor=stage_factor,
     )
 
 

@@ -44,7 +44,10 @@ here, off by default, so their numbers can be re-run from the repository
   ripple of the platform carrying the sample, which reaches the fingertip as a force
   through the sample and the skin, springs in series, so a compliant sample passes on
   ``C_skin / (C_skin + C_sample)`` of what a rigid one does (``stage_through_sample``;
-  the real smooth rigid samples are among the loudest in 18-141 Hz).
+  the real smooth rigid samples are among the loudest in 18-141 Hz);
+- the stroke's stage: the rig's drive vibration differing from stroke to stroke, one
+  log-normal factor on the stage part of each trial (``trial_stage_spread``; the real PAC
+  RMS varies within a block by 0.104 in log, of which the press explains 37 %).
 
 Off (:data:`EXPERIMENTAL_OFF`) they draw no random numbers and change no frame. Their own
 random numbers come from streams spawned off the trial's generator, so every other draw
@@ -71,6 +74,8 @@ SESSION_PRESS_LIMIT: Final[float] = 0.7
 """Bound on a session's log press factor (0.5-2x the nominal press)."""
 SESSION_STAGE_LIMIT: Final[float] = 1.2
 """Bound on a session's log stage factor (0.3-3.3x the nominal stage level)."""
+TRIAL_STAGE_LIMIT: Final[float] = 0.7
+"""Bound on a stroke's log stage factor (0.5-2x the session's stage level)."""
 PITCH_LIMIT_DEG: Final[float] = 20.0
 """Bound on a trial's pitch offset (a re-touch that far off would be seen and redone)."""
 NOMINAL_PITCH_DEG: Final[float] = 45.0
@@ -124,10 +129,14 @@ class FlatSlideExperimental:
     """The stage's displacement ripple passed on through sample and skin in series: the
     stage part times ``C_skin / (C_skin + C_sample)`` (1 on a rigid sample; False: the
     same relative fluctuation on every sample as shipped)."""
+    trial_stage_spread: float = 0.0
+    """SD of the log stage factor of one stroke (0: every stroke of a session at its
+    stage level, as shipped)."""
 
     def __post_init__(self) -> None:
         check_number("experimental session_press_spread", self.session_press_spread, 0.0, 1.0)
         check_number("experimental session_stage_spread", self.session_stage_spread, 0.0, 0.6)
+        check_number("experimental trial_stage_spread", self.trial_stage_spread, 0.0, 0.5)
         check_number("experimental pitch_spread_deg", self.pitch_spread_deg, 0.0, 15.0)
         check_number("experimental pdc_fluctuation", self.pdc_fluctuation, 0.0, 0.2)
         check_number("experimental pdc_fluctuation_hz", self.pdc_fluctuation_hz, 1.0, 50.0)
@@ -174,6 +183,13 @@ class FlatSlideExperimental:
             LANDING_FORCE_SPREAD * extra.standard_normal(), -0.7, 0.7)))
         white = extra.standard_normal(n_frames)
         return pitch, (landing if self.landing_force else None), white
+
+    def draw_stage_factor(self, rng: np.random.Generator) -> float:
+        """One stroke's stage factor over its session's, from a stream spawned off ``rng``
+        (1, and nothing spawned, when ``trial_stage_spread`` is 0)."""
+        if self.trial_stage_spread == 0.0:
+            return 1.0
+        return _log_normal_factor(rng.spawn(1)[0], self.trial_stage_spread, TRIAL_STAGE_LIMIT)
 
 
 EXPERIMENTAL_OFF: Final[FlatSlideExperimental] = FlatSlideExperimental()

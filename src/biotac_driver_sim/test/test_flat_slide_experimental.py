@@ -61,7 +61,8 @@ def test_defaults_reproduce_the_flat_slide_bit_for_bit():
     ("stage_lag_s", 0.01), ("stage_lag_s", 6.0), ("indentation_tilt_mrad", -1.0),
     ("indentation_tilt_mrad", 12.0), ("stage_stiffness_exponent", -0.1),
     ("stage_stiffness_exponent", 1.5), ("session_stage_spread", -0.1),
-    ("session_stage_spread", 0.8),
+    ("session_stage_spread", 0.8), ("trial_stage_spread", -0.01),
+    ("trial_stage_spread", 0.6),
 ])
 def test_each_option_is_checked_against_its_physical_range(field, value):
     with pytest.raises(ConfigError, match=field):
@@ -151,6 +152,26 @@ def test_session_stage_factor_scales_the_stage_part_only_and_keeps_press_session
     quiet = sense_flat_slide(off, sensor=FLAT_SLIDE_SENSOR.replace(stage_fluctuation=0.0))
     none = sense_flat_slide(on, sensor=FLAT_SLIDE_SENSOR.replace(stage_fluctuation=0.0))
     assert _same(quiet.frames, none.frames)  # without a stage part the factor does nothing
+
+
+def test_stroke_stage_factor_scales_each_strokes_stage_part_only():
+    metal = materials_library()["Metal"]
+    session = RecordingSession(stage_factor=1.5)
+    off, on = _pair("Metal", FlatSlideExperimental(trial_stage_spread=0.2), session=session)
+    assert off.stage_factor == 1.5 and on.stage_factor != 1.5
+    assert on.force0_n == off.force0_n and _same(on.drag_white, off.drag_white)
+    a, b = _frames(off, on)
+    for column in (PDC, TDC, TAC, ELECTRODES):
+        assert _same(a[:, F, column], b[:, F, column])
+    ratio = on.stage_factor / off.stage_factor  # Metal's PAC is mostly the stage part's
+    pac_a, pac_b = (x[10:, F, PAC].astype(float).ravel() for x in (a, b))
+    assert np.std(pac_b) / np.std(pac_a) == pytest.approx(ratio, rel=0.15)
+    rng = np.random.default_rng(0)
+    options = FlatSlideExperimental(trial_stage_spread=0.2)
+    factors = [draw_flat_slide(metal, rng, experimental=options).stage_factor
+               for _ in range(150)]
+    assert np.std(np.log(factors)) == pytest.approx(0.2, rel=0.2)
+    assert len(set(factors)) == len(factors)  # a factor per stroke, not per session
 
 
 def test_pitch_changes_the_electrodes_only():
