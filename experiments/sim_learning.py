@@ -35,7 +35,10 @@ from experiments.sim_stats import NAME, group_spread
 from experiments.suite import CURVE_SPECS, RunContext, real_choose, real_data, run_curves
 
 LEARNING_VARIANTS: Final[tuple[str, ...]] = ("paper",)
-LEARNING_REPS: Final[int] = 20
+LEARNING_REPS: Final[int] = 50
+"""Draws of the real-data protocol in the comparison: the real run's own 50 (with 20, the
+standard error of no transfer's mean alone is 3.5 points at t = 1, its spread over draws
+15 points, so a 5-point gap could not be told from the draws)."""
 
 
 def simulated_materials_set(
@@ -101,20 +104,33 @@ def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS,
     real = without(real_data(ctx), drop)
     sim = without(simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
                                           experimental), drop)
-    curves = {}
+    curves, sems = {}, {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores
             result = run_curves(spec, ctx, reps, data, real_choose(data, spec.n_priors), {})
-        curves[label] = {name: result[name]["mean"] for name in ("hybrid", "no_transfer")}
-        curves[label].update({name: v["mean"] for name, v in result["variants"].items()})
+        summaries = {name: result[name] for name in ("hybrid", "no_transfer")}
+        summaries.update(result["variants"])
+        curves[label] = {name: v["mean"] for name, v in summaries.items()}
+        sems[label] = {name: v["sem"] for name, v in summaries.items()}
     gaps = {
         name: float(np.max(np.abs(np.subtract(curves["sim"][name], curves["real"][name]))))
         for name in curves["real"]
     }
+    gap_sem = {name: gap_standard_error(sems["real"][name], sems["sim"][name])
+               for name in curves["real"]}
     ratios = {label: between_within_ratios(data) for label, data in (("real", real),
                                                                       ("sim", sim))}
     between_within = {name: {"real": ratios["real"][name], "sim": ratios["sim"][name]}
                       for name in real.names if math.isfinite(ratios["real"][name])
                       and math.isfinite(ratios["sim"][name])}
-    return {"reps": reps, "curves": curves, "largest_gap": gaps,
+    return {"reps": reps, "curves": curves, "largest_gap": gaps, "gap_sem": gap_sem,
             "between_within_variance": between_within}
+
+
+def gap_standard_error(real_sem: Sequence[float], sim_sem: Sequence[float]) -> list[float]:
+    """Per t, the standard error of the simulated mean minus the real one: the two runs'
+    standard errors over their draws added in quadrature (the same draws of materials, but
+    independent trials, so no pairing is claimed)."""
+    if len(real_sem) != len(sim_sem):
+        raise ProtocolError(f"curves of {len(real_sem)} and {len(sim_sem)} points")
+    return [float(math.hypot(r, s)) for r, s in zip(real_sem, sim_sem, strict=True)]

@@ -232,10 +232,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print_table(result["statistics"])
     if result["learning"]:
-        for name, gap in result["learning"]["largest_gap"].items():
-            print(f"learning, {name}: real {_fmt(result['learning']['curves']['real'][name])}")
-            print(f"learning, {name}: sim  {_fmt(result['learning']['curves']['sim'][name])}"
-                  f"  (largest gap {gap:.3f})")
+        learning = result["learning"]
+        for name, gap in learning["largest_gap"].items():
+            print(f"learning, {name}: real {_fmt(learning['curves']['real'][name])}")
+            print(f"learning, {name}: sim  {_fmt(learning['curves']['sim'][name])}"
+                  f"  (largest gap {gap:.3f}; its standard error at most "
+                  f"{max(learning['gap_sem'][name]):.3f})")
         for name, r in result["learning"]["between_within_variance"].items():
             print(f"between/within-material variance, {name}: real {r['real']:.2f}, "
                   f"sim {r['sim']:.2f}")

@@ -247,6 +247,15 @@ def test_texture_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys)
     assert "not a readable npz dataset" in capsys.readouterr().err
 
 
+def test_gap_standard_error_adds_the_two_runs_in_quadrature_and_refuses_unequal_curves():
+    from experiments.errors import ProtocolError
+    from experiments.sim_learning import gap_standard_error
+
+    assert gap_standard_error([0.03, 0.0], [0.04, 0.02]) == pytest.approx([0.05, 0.02])
+    with pytest.raises(ProtocolError, match="curves of 2 and 1 points"):
+        gap_standard_error([0.03, 0.0], [0.04])
+
+
 def test_learning_sets_without_named_descriptors_keep_the_rest_and_refuse_unknown_names():
     from experiments.datasets import DescriptorSet
     from experiments.errors import ProtocolError
