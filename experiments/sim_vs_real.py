@@ -60,9 +60,9 @@ from experiments.sim_stats import (
     within_material_table,
 )
 
-DEFAULT_PER_MATERIAL: Final[int] = 20
-"""Simulated flat-slide trials per material in the comparison (the real data has 50 per
-material; 20 give stable medians in a few minutes)."""
+DEFAULT_PER_MATERIAL: Final[int] = 50
+"""Simulated flat-slide trials per material in the comparison: the real data's 50, so the
+within-material spreads are estimated from as many trials on both sides."""
 
 
 def run(
