@@ -44,19 +44,20 @@ standard error of no transfer's mean alone is 3.5 points at t = 1, its spread ov
 def simulated_materials_set(
     library: ObjectLibrary, per_material: int, seed: int, experimental: str = "none", *,
     force_spread: float = CONTACT_FORCE_SPREAD, speed_spread: float = SPEED_SPREAD,
-    sensor: FlatSlideSensor | None = None,
+    sensor: FlatSlideSensor | None = None, session_seed: int | None = None,
 ) -> DescriptorSet:
     """Descriptors of simulated flat-slide trials of every material, processed like the
     real data (the touching finger's ``|x - rest|``, one finger per window); with an
-    ``experimental`` model its options, each material's trials one recording session;
-    ``force_spread`` and ``speed_spread`` as in ``draw_flat_slide``; ``sensor`` in place
-    of the model's constants."""
+    ``experimental`` model its options, each material's trials one recording session
+    (drawn at ``session_seed``, by default ``seed``); ``force_spread`` and ``speed_spread``
+    as in ``draw_flat_slide``; ``sensor`` in place of the model's constants."""
     model_sensor, options = EXPERIMENTS[experimental]
     sensor = sensor if sensor is not None else model_sensor
     rows, labels = [], []
     for name in library.names():
         rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(name.encode()), 11]))
-        session = material_session(name, seed, options)
+        session = material_session(name, seed if session_seed is None else session_seed,
+                                   options)
         for i in range(per_material):
             draw = draw_flat_slide(library[name], rng, force_spread=force_spread,
                                    speed_spread=speed_spread, experimental=options,
@@ -91,19 +92,19 @@ def without(data: DescriptorSet, drop: Sequence[str]) -> DescriptorSet:
 
 
 def learning_comparison(out: Path, seed: int, reps: int = LEARNING_REPS,
-                        experimental: str = "none", drop: Sequence[str] = ()
-                        ) -> dict[str, Any]:
+                        experimental: str = "none", drop: Sequence[str] = (),
+                        session_seed: int | None = None) -> dict[str, Any]:
     """The real-data protocol (10 random prior materials, the other 10 new; the same draws)
     on the real descriptors and on simulated flat-slide trials of the same 20 materials
-    (the shipped simulator, or the tried model ``experimental`` names), both without the
-    descriptors named in ``drop``."""
+    (the shipped simulator, or the tried model ``experimental`` names, its recording
+    sessions drawn at ``session_seed``), both without the descriptors named in ``drop``."""
     spec = replace(CURVE_SPECS["real"], name=f"{NAME}-learning",
                    variant_names=LEARNING_VARIANTS)
     ctx = RunContext(out=out, seed=seed, protocol=Protocol(), cache_dir=out / "cache",
                      progress=False)
     real = without(real_data(ctx), drop)
     sim = without(simulated_materials_set(materials_library(), ctx.protocol.pool_size, seed,
-                                          experimental), drop)
+                                          experimental, session_seed=session_seed), drop)
     curves, sems = {}, {}
     for label, data in (("real", real), ("sim", sim)):
         with threadpool_limits(limits=1):  # as experiments.run: small products, few cores

@@ -68,11 +68,13 @@ within-material spreads are estimated from as many trials on both sides."""
 def run(
     out: Path, seed: int = 0, per_material: int = DEFAULT_PER_MATERIAL,
     data_dir: Path = DEFAULT_DATA, learning_reps: int = LEARNING_REPS,
-    experimental: str = "none",
+    experimental: str = "none", session_seed: int | None = None,
 ) -> dict[str, Any]:
     """Compare the shipped flat-slide sensor (or the tried model ``experimental`` names,
-    ``experiments.sim_experimental``) with the real held-out materials; write the JSON
-    and figures into ``out``; returns the JSON dict."""
+    ``experiments.sim_experimental``, its recording sessions drawn at ``session_seed``, by
+    default ``seed``) with the real held-out materials; write the JSON and figures into
+    ``out``; returns the JSON dict."""
+    sessions_at = seed if session_seed is None else session_seed
     sensor, options = EXPERIMENTS[experimental]
     t0 = time.perf_counter()
     library = materials_library()
@@ -83,7 +85,7 @@ def run(
     rng = np.random.default_rng(seed)
     sim, sim_raw = [], []
     for name in held_out:
-        session = material_session(name, seed, options)
+        session = material_session(name, sessions_at, options)
         for _ in range(per_material):
             draw = draw_flat_slide(library[name], rng, experimental=options, session=session)
             trial = sense_flat_slide(draw, sensor=sensor)
@@ -99,8 +101,8 @@ def run(
         trace_figure(out / f"{NAME}.png", real, real_raw, sim, sim_raw),
         statistics_figure(out / f"{NAME}-statistics.png", real_held, sim, real_vib, sim_vib),
     ]
-    learning = (learning_comparison(out, seed, learning_reps, experimental)
-                if learning_reps else None)
+    learning = (learning_comparison(out, seed, learning_reps, experimental,
+                                    session_seed=sessions_at) if learning_reps else None)
     if learning is not None:
         figures.append(learning_figure(out / f"{NAME}-learning.png", learning))
     result: dict[str, Any] = {
@@ -110,6 +112,7 @@ def run(
         "real_trials": len(real_held),
         "sim_trials_per_material": per_material,
         "seed": seed,
+        "session_seed": sessions_at,
         "protocol": {
             "contact_force_n": flat_slide.CONTACT_FORCE_N,
             "contact_force_spread": flat_slide.CONTACT_FORCE_SPREAD,
@@ -150,6 +153,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--per-material", type=int, default=DEFAULT_PER_MATERIAL)
+    parser.add_argument("--session-seed", type=int, default=None,
+                        help="draw a tried model's recording sessions at this seed, "
+                             "everything else at --seed (default: --seed)")
     for flag, text in (
         ("--fit", "fit the sensor constants on the calibration half and print them"),
         ("--fit-vibration", "fit the texture-vibration gain and PAC noise (then the spreads; "
@@ -226,7 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"stage_force_exponent = {exponent}")
             return 0
         result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps,
-                     args.experimental)
+                     args.experimental, args.session_seed)
     except FileNotFoundError as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2

@@ -247,6 +247,22 @@ def test_texture_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys)
     assert "not a readable npz dataset" in capsys.readouterr().err
 
 
+def test_session_seed_redraws_a_session_models_sessions_and_nothing_else():
+    from biotac_driver_sim.objects import ObjectLibrary, materials_library
+
+    from experiments.sim_learning import simulated_materials_set
+
+    full = materials_library()
+    library = ObjectLibrary([full["Cork"], full["Foam"]], protocol=full.protocol)
+
+    def x(model: str, session_seed: int | None) -> np.ndarray:
+        return simulated_materials_set(library, 2, 0, model, session_seed=session_seed).X
+
+    assert np.array_equal(x("session", None), x("session", 0))
+    assert not np.array_equal(x("session", None), x("session", 1))
+    assert np.array_equal(x("none", None), x("none", 1))  # no sessions to re-draw
+
+
 def test_gap_standard_error_adds_the_two_runs_in_quadrature_and_refuses_unequal_curves():
     from experiments.errors import ProtocolError
     from experiments.sim_learning import gap_standard_error
