@@ -184,8 +184,9 @@ away from the travel, the fingertip's relaxed fraction 0.5, PDC gain, fluid resp
 stage level 0.136 re-set (``python -m experiments.sim_tilt``); ``stiffness``: the stage
 passed on through the contact's stiffness, ``∝ (F/F0)^(1/3)`` (Hertz), level 0.17 re-fitted;
 ``stiffness-session``: that with the session press; ``stiffness-session-stroke``: that
-with a stage factor per stroke (``trial_stage_spread`` 0.06); ``patch``: the fine roughness averaged
-over the contact patch (``fine_patch_averaging``), the noise/vibration split re-fitted;
+with a stage factor per stroke (``trial_stage_spread`` 0.06); ``patch``: the fine
+roughness averaged over the contact patch (``fine_patch_averaging``), the noise/vibration
+split re-fitted;
 ``stiffness-patch`` and ``stiffness-session-patch``: the stiffness-coupled stage (and the
 session press) with it, its stage level and split re-fitted; ``through``,
 ``stiffness-through``, ``stiffness-session-through``, ``stiffness-through-patch``: the
