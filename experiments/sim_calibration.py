@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
 from experiments.compare_real import TRIAL_STATISTICS, TrialStats
-from experiments.sim_experimental import material_session
+from experiments.sim_pac_time import simulated_draws
 from experiments.sim_stats import (
     VIBRATION_STATISTICS,
     WITHIN_MATERIAL_STATISTICS,
@@ -357,8 +357,7 @@ def calibrate_spreads(
                             relaxation_spread=relaxation), sensor=cand))[0]
             for m in materials for _ in range(per_material)]
         got = {key: quartiles(within_material_cv(sim, key)) for key in target}
-        cost = sum(((g - r) / target[k][1]) ** 2 for k in target
-                   for g, r in zip(got[k], target[k], strict=True))
+        cost = sum(_quartile_cost(got[k], target[k]) for k in target)
         scores.append({"stage_force_exponent": exponent, "force_spread": force,
                        "relaxation_spread": relaxation,
                        **{k: q[1] for k, q in got.items()},
@@ -378,8 +377,8 @@ TRIAL_STAGE_GRID: Final[tuple[float, ...]] = (0.0, 0.04, 0.06, 0.08, 0.1, 0.12, 
 
 
 def calibrate_trial_stage(
-    real: Sequence[TrialStats], library: ObjectLibrary, materials: Sequence[str],
-    sensor: FlatSlideSensor, options: FlatSlideExperimental, seed: int = 0,
+    real: Sequence[TrialStats], materials: Sequence[str], sensor: FlatSlideSensor,
+    options: FlatSlideExperimental, seed: int = 0,
     per_material: int = SPREAD_FIT_PER_MATERIAL, grid: Sequence[float] = TRIAL_STAGE_GRID,
 ) -> tuple[float, list[dict[str, float]]]:
     """The stroke-to-stroke stage spread (``trial_stage_spread``) of a tried model whose
@@ -392,22 +391,22 @@ def calibrate_trial_stage(
     target = quartiles(within_material_cv([t for t in real if t.label in wanted], "pac_rms"))
     scores = []
     for spread in grid:
-        rng = np.random.default_rng(seed)
         cand = dataclasses.replace(options, trial_stage_spread=spread)
-        sim = []
-        for m in materials:
-            session = material_session(m, seed, cand)
-            sim += [compare_real.trial_offsets(sense_flat_slide(
-                draw_flat_slide(library[m], rng, experimental=cand, session=session),
-                sensor=sensor))[0] for _ in range(per_material)]
+        sim = simulate_stats(simulated_draws(materials, per_material, seed, cand), sensor)
         got = quartiles(within_material_cv(sim, "pac_rms"))
-        cost = sum(((g - r) / target[1]) ** 2 for g, r in zip(got, target, strict=True))
+        cost = _quartile_cost(got, target)
         scores.append({"trial_stage_spread": spread, "pac_rms_cv": got[1], "cost": cost})
         print(f"trial stage spread {spread:.3f}: CV of pac_rms "
               + " ".join(f"{v:.3f}" for v in got) + " (real "
               + " ".join(f"{v:.3f}" for v in target) + f"), cost {cost:.3f}", file=sys.stderr)
     best = min(scores, key=lambda row: row["cost"])
     return best["trial_stage_spread"], scores
+
+
+def _quartile_cost(got: Sequence[float], target: Sequence[float]) -> float:
+    """Sum of the squared differences of simulated from real quartiles, each over the real
+    median: how the spread fits score a candidate."""
+    return sum(((g - r) / target[1]) ** 2 for g, r in zip(got, target, strict=True))
 
 
 SKIN_COMPLIANCE_GRID: Final[tuple[float, ...]] = (0.1, 0.25, 0.5, 1.0, 2.0)

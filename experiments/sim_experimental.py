@@ -47,6 +47,9 @@ STIFF_STAGE_LEVEL: Final[float] = 0.17
 """The stage level with the stage passed on through the contact's stiffness (``python -m
 experiments.sim_texture --fit-stiffness``: the calibration half's pooled quartiles of the
 18-141 Hz level, 20 trials per material, seed 0)."""
+STIFF_SENSOR: Final[FlatSlideSensor] = FLAT_SLIDE_SENSOR.replace(
+    stage_fluctuation=STIFF_STAGE_LEVEL)
+"""The shipped constants with that stage level."""
 STIFF_PATCH_SENSOR: Final[FlatSlideSensor] = dataclasses.replace(
     FLAT_SLIDE_SENSOR, stage_fluctuation=0.21, vibration_gain=8.0, pac_noise_counts=11.95)
 """The stiffness-coupled stage with the fine roughness averaged over the contact patch,
@@ -65,6 +68,9 @@ calibration half's pooled quartiles of the 18-141 Hz level, seed 0; cost 0.56, o
 STIFF_THROUGH_LEVEL: Final[float] = 0.3
 """The same with the stage passed on through the contact's stiffness too (``--fit-stiffness
 --through --per-material 20``: cost 0.34, of 0.17-0.35)."""
+STIFF_THROUGH_SENSOR: Final[FlatSlideSensor] = FLAT_SLIDE_SENSOR.replace(
+    stage_fluctuation=STIFF_THROUGH_LEVEL)
+"""The shipped constants with that stage level."""
 STIFF_THROUGH_PATCH_SENSOR: Final[FlatSlideSensor] = STIFF_PATCH_SENSOR.replace(
     stage_fluctuation=0.45)
 """The stiffness-coupled stage through the sample with the fine roughness averaged over the
@@ -137,14 +143,10 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         _options(pdc=True, session=True, pitch=True, stage_half_n=0.03,
                  texture_force_exponent=0.0, indentation_tilt_mrad=2.0),
     ),
-    "stiffness": (dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
-                  _options(stiffness=True)),
-    "stiffness-session": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
-        _options(stiffness=True, session=True)),
+    "stiffness": (STIFF_SENSOR, _options(stiffness=True)),
+    "stiffness-session": (STIFF_SENSOR, _options(stiffness=True, session=True)),
     "stiffness-session-stroke": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_STAGE_LEVEL),
-        _options(stiffness=True, session=True, stroke_spread=STROKE_STAGE_SPREAD)),
+        STIFF_SENSOR, _options(stiffness=True, session=True, stroke_spread=STROKE_STAGE_SPREAD)),
     "patch": (PATCH_SENSOR, _options(patch=True)),
     "stiffness-patch": (
         STIFF_PATCH_SENSOR, _options(stiffness=True, patch=True)),
@@ -152,12 +154,9 @@ EXPERIMENTS: Final[dict[str, tuple[FlatSlideSensor, FlatSlideExperimental]]] = {
         STIFF_PATCH_SENSOR, _options(stiffness=True, session=True, patch=True)),
     "through": (dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=THROUGH_STAGE_LEVEL),
                 _options(through=True)),
-    "stiffness-through": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_THROUGH_LEVEL),
-        _options(stiffness=True, through=True)),
+    "stiffness-through": (STIFF_THROUGH_SENSOR, _options(stiffness=True, through=True)),
     "stiffness-session-through": (
-        dataclasses.replace(FLAT_SLIDE_SENSOR, stage_fluctuation=STIFF_THROUGH_LEVEL),
-        _options(stiffness=True, session=True, through=True)),
+        STIFF_THROUGH_SENSOR, _options(stiffness=True, session=True, through=True)),
     "stiffness-through-patch": (
         STIFF_THROUGH_PATCH_SENSOR, _options(stiffness=True, through=True, patch=True)),
     "patch-rig": (PATCH_SENSOR, _options(patch=True, stage_spread=PATCH_SESSION_STAGE_SPREAD)),

@@ -193,12 +193,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(repr(sensor))
             return 0
         if args.fit_trial_stage:
-            library = materials_library()
-            fit, _ = split(library)
+            fit, _ = split(materials_library())
             real, _, _ = real_trials(args.data)
             sensor, options = EXPERIMENTS[args.experimental]
-            spread, _ = calibrate_trial_stage(real, library, fit, sensor, options,
-                                              seed=args.seed, per_material=args.per_material)
+            spread, _ = calibrate_trial_stage(real, fit, sensor, options, seed=args.seed,
+                                              per_material=args.per_material)
             print(f"# {args.experimental}: trial_stage_spread {spread:g}")
             return 0
         if args.fit or args.fit_vibration or args.fit_spread:

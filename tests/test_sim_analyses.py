@@ -3,6 +3,8 @@ sim_pac_time, sim_tilt, sim_texture): recording sessions, the PAC time course, t
 and the texture bands' spreads, on known synthetic inputs and simulated stand-ins."""
 
 
+import importlib
+
 import numpy as np
 import pytest
 from biotac_driver_sim.flat_slide import (
@@ -120,13 +122,16 @@ def test_material_sessions_move_each_materials_press_and_nothing_when_off():
     assert np.mean(on) == pytest.approx(session.press_factor * np.mean(off), rel=1e-12)
 
 
-def test_session_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys):
-    from experiments import sim_sessions
-
-    assert sim_sessions.main(["--data", str(tmp_path)]) == 2
-    assert "biotac_slide_20_50.npz: no such file" in capsys.readouterr().err
+@pytest.mark.parametrize(("module", "missing"), [
+    ("sim_sessions", "biotac_slide_20_50.npz: no such file"),
+    ("sim_texture", "real dataset not found"),
+])
+def test_an_analysis_without_the_dataset_is_a_clear_error(module, missing, tmp_path, capsys):
+    analysis = importlib.import_module(f"experiments.{module}")
+    assert analysis.main(["--data", str(tmp_path)]) == 2
+    assert missing in capsys.readouterr().err
     (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
-    assert sim_sessions.main(["--data", str(tmp_path)]) == 2
+    assert analysis.main(["--data", str(tmp_path)]) == 2
     assert "not a readable npz dataset" in capsys.readouterr().err
 
 
@@ -235,16 +240,6 @@ def test_texture_bands_and_heights_come_from_the_descriptor_and_the_library():
     library = materials_library()
     assert rms_height_um(library, "Felt") == pytest.approx(30.0)  # roughness only
     assert rms_height_um(library, "Metal") == pytest.approx((0.25 + 0.5) ** 0.5)
-
-
-def test_texture_analysis_without_the_dataset_is_a_clear_error(tmp_path, capsys):
-    from experiments import sim_texture
-
-    assert sim_texture.main(["--data", str(tmp_path)]) == 2
-    assert "real dataset not found" in capsys.readouterr().err
-    (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
-    assert sim_texture.main(["--data", str(tmp_path)]) == 2
-    assert "not a readable npz dataset" in capsys.readouterr().err
 
 
 def test_session_seed_redraws_a_session_models_sessions_and_nothing_else():

@@ -129,9 +129,8 @@ def test_stroke_stage_fit_recovers_a_wide_spread_from_its_own_trials():
     wide = FlatSlideExperimental(trial_stage_spread=0.3)
     target = [trial_offsets(sense_flat_slide(draw_flat_slide(
         library[m], rng, experimental=wide)))[0] for m in names for _ in range(10)]
-    spread, scores = calibrate_trial_stage(target, library, names, FLAT_SLIDE_SENSOR,
-                                           EXPERIMENTAL_OFF, seed=6, per_material=10,
-                                           grid=(0.0, 0.3))
+    spread, scores = calibrate_trial_stage(target, names, FLAT_SLIDE_SENSOR, EXPERIMENTAL_OFF,
+                                           seed=6, per_material=10, grid=(0.0, 0.3))
     assert [r["trial_stage_spread"] for r in scores] == [0.0, 0.3]
     assert spread == 0.3 and scores[0]["cost"] > 3.0 * scores[1]["cost"]
     assert scores[1]["pac_rms_cv"] > 2.0 * scores[0]["pac_rms_cv"]
