@@ -29,6 +29,7 @@ from biotac_driver_sim.synthesis import DEFAULT_CONFIG, Trial, generate_trial
 from numpy.typing import NDArray
 from scipy import signal
 from tactile_common.layout import ELECTRODES, FINGERS, PAC, PAC_RATE_HZ, PDC
+from tactile_common.recordings import NpzRecording, RecordingError
 
 DEFAULT_DATA: Final[Path] = (
     Path(__file__).resolve().parents[1].parent / "shared" / "datasets" / "biotac_slide_20_50"
@@ -71,16 +72,16 @@ def _stats(label: str, pac: NDArray[np.float64], pdc: NDArray[np.float64],
     return stats, freqs
 
 
-def real_trials(data_dir: Path) -> tuple[list[TrialStats], list[NDArray[np.float64]], NDArray[Any]]:
-    """Stats of every real trial, the raw frames of each, and the material names."""
+def real_trials(data_dir: Path
+                ) -> tuple[list[TrialStats], list[NDArray[np.float64]], tuple[str, ...]]:
+    """Stats of every real trial, the raw frames of each, and the material names (a
+    damaged file is refused with a ``RecordingError`` naming it)."""
     path = data_dir / "biotac_slide_20_50.npz"
     if not path.is_file():
         raise FileNotFoundError(f"real dataset not found at {path} (use --data)")
-    with np.load(path, allow_pickle=False) as data:
-        frames = data["frames"].astype(np.float64)
-        offsets = data["offsets"]
-        material = data["material"]
-        names = data["material_names"]
+    recording = NpzRecording.load(path)
+    frames = recording.frames.astype(np.float64)
+    offsets, material, names = recording.offsets, recording.material, recording.material_names
     out, raw = [], []
     for i in range(len(offsets) - 1):
         t = frames[offsets[i] : offsets[i + 1]]
@@ -311,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--per-object must be at least 2")
     try:
         real, real_raw, _ = real_trials(args.data)
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, RecordingError) as exc:
         print(f"compare_real: {exc}", file=sys.stderr)
         return 2
     library = shipped_library()

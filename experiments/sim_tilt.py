@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import itertools
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Final
@@ -26,6 +27,7 @@ from typing import Final
 import numpy as np
 from biotac_driver_sim.flat_slide import FlatSlideDraw, FlatSlideSensor, sense_flat_slide
 from biotac_driver_sim.objects import materials_library
+from tactile_common.recordings import RecordingError
 
 from experiments import compare_real
 from experiments.compare_real import DEFAULT_DATA, TrialStats
@@ -102,7 +104,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tilts", type=float, nargs="+", default=list(TILTS_MRAD))
     parser.add_argument("--relaxed", type=float, nargs="+", default=list(RELAXED_FRACTIONS))
     args = parser.parse_args(argv)
-    rows = fit_tilt(args.data, args.per_material, args.seed, args.tilts, args.relaxed)
+    try:
+        rows = fit_tilt(args.data, args.per_material, args.seed, args.tilts, args.relaxed)
+    except (FileNotFoundError, RecordingError) as exc:
+        print(f"sim_tilt: {exc}", file=sys.stderr)
+        return 2
     for r, _ in rows:
         print(" ".join(f"{k} {v:.4g}" for k, v in r.items()))
     fluid = rows[0][1].electrode_fluid_counts_per_n

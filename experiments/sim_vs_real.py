@@ -34,6 +34,7 @@ from typing import Any, Final
 import numpy as np
 from biotac_driver_sim.flat_slide import draw_flat_slide, sense_flat_slide
 from biotac_driver_sim.objects import materials_library
+from tactile_common.recordings import RecordingError
 
 from biotac_driver_sim import flat_slide
 from experiments import compare_real
@@ -232,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         result = run(args.out, args.seed, args.per_material, args.data, args.learning_reps,
                      args.experimental, args.session_seed)
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, RecordingError) as exc:
         print(f"{NAME}: {exc}", file=sys.stderr)
         return 2
     print_table(result["statistics"])

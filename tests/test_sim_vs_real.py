@@ -256,3 +256,15 @@ def test_spectrum_fit_keeps_pac_rms_and_finds_a_wide_band_again():
     rms = float(np.median([t.pac_rms for t in target]))
     assert all(abs(np.log(r["pac_rms"] / rms)) < np.log(1.5) for r in rows
                if r["drag_bandwidth_hz"] >= 4.0)
+
+
+@pytest.mark.parametrize("module", ["sim_vs_real", "compare_real", "sim_tilt"])
+def test_a_damaged_or_missing_dataset_is_refused_with_its_name(module, tmp_path, capsys):
+    import importlib
+
+    command = importlib.import_module(f"experiments.{module}")
+    assert command.main(["--data", str(tmp_path)]) == 2
+    assert "biotac_slide_20_50.npz" in capsys.readouterr().err
+    (tmp_path / "biotac_slide_20_50.npz").write_bytes(b"not a zip")
+    assert command.main(["--data", str(tmp_path)]) == 2
+    assert "not a readable npz dataset" in capsys.readouterr().err
